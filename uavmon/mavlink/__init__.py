@@ -1,0 +1,1 @@
+"""The ground-station side of MAVLink: connect, detect the autopilot, missions, commands."""

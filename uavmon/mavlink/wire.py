@@ -1,0 +1,19 @@
+"""The one place that imports pymavlink, so every link speaks MAVLink 2 with one dialect.
+
+pymavlink picks its protocol version and dialect from environment variables at import
+time; setting them here, before the import, keeps the ground station and the mock vehicle
+on MAVLink 2 (needed for signing and MISSION_ITEM_INT extensions) with the ardupilotmega
+dialect (a superset of common, which PX4 also speaks).
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("MAVLINK20", "1")
+os.environ.setdefault("MAVLINK_DIALECT", "ardupilotmega")
+
+from pymavlink import mavutil
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+__all__ = ["mavlink", "mavutil"]

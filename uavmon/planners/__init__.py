@@ -1,0 +1,54 @@
+"""Planners, one module each, behind `uavmon.planners.base.Planner`.
+
+`make_planner(name, params)` builds one by name; `PLANNER_NAMES` lists those a user can pick.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+from uavmon.errors import BadInput
+from uavmon.model.params import ModelParams
+from uavmon.planners.base import Planner, Visit
+
+# name -> "module:Class"; modules are imported on demand so a new planner is one line here.
+_REGISTRY: dict[str, str] = {
+    "mdp": "uavmon.planners.mdp:MdpPlanner",
+    "greedy": "uavmon.planners.greedy:GreedyPlanner",
+    "tsp": "uavmon.planners.tsp:TspPlanner",
+    "random": "uavmon.planners.random_planner:RandomPlanner",
+}
+
+PAPER_PLANNERS: tuple[str, ...] = ("mdp", "greedy", "tsp", "random")
+
+
+def planner_names() -> list[str]:
+    return list(_REGISTRY)
+
+
+def make_planner(name: str, params: ModelParams) -> Planner:
+    """A fresh planner called `name`, configured from `params`."""
+    try:
+        target = _REGISTRY[name]
+    except KeyError:
+        raise BadInput(f"--planner: unknown planner {name!r} (choose from {', '.join(_REGISTRY)})") from None
+    module_name, class_name = target.split(":")
+    cls = getattr(importlib.import_module(module_name), class_name)
+    return cls(params)
+
+
+def parse_planner_list(text: str) -> list[str]:
+    """`mdp,tsp` or `all` (the paper's four) to a list of known planner names."""
+    if text.strip() == "all":
+        names = list(PAPER_PLANNERS)
+    else:
+        names = [p.strip() for p in text.split(",") if p.strip()]
+    if not names:
+        raise BadInput("--planner: no planner given")
+    for name in names:
+        if name not in _REGISTRY:
+            raise BadInput(f"--planner: unknown planner {name!r} (choose from {', '.join(_REGISTRY)})")
+    return names
+
+
+__all__ = ["PAPER_PLANNERS", "Planner", "Visit", "make_planner", "parse_planner_list", "planner_names"]

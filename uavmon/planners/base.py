@@ -1,0 +1,58 @@
+"""The planner seam: one small interface for the simulator, `uavmon-fly` and user planners.
+
+A planner sees the world only through `Visit`s, what a cluster head handed over when the
+UAV reached it. It never reads the trace, so whatever it does in simulation it can do in
+flight.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from uavmon.model.grid import Grid
+from uavmon.model.params import ModelParams
+
+
+@dataclass(frozen=True)
+class Visit:
+    """What one visit to a cell handed over: nothing else reaches a planner."""
+
+    cell: int
+    arrival_s: float
+    event_times_s: np.ndarray  # when each collected event happened (read-only view)
+    event_irs: np.ndarray  # each collected event's initial reward
+
+    @property
+    def n_events(self) -> int:
+        return len(self.event_times_s)
+
+    @property
+    def ir_sum(self) -> float:
+        return float(self.event_irs.sum()) if len(self.event_irs) else 0.0
+
+
+@runtime_checkable
+class Planner(Protocol):
+    """Decide where to fly next; learn from what each visit collected."""
+
+    name: str
+
+    def reset(self, grid: Grid, start: int, rng: np.random.Generator) -> None:
+        """Forget everything; the UAV is at `start` at time 0."""
+
+    def decide(self, cell: int, now_s: float) -> int:
+        """The next cell to fly to from `cell` (the same cell means hover one round)."""
+
+    def learn(self, visit: Visit) -> None:
+        """Take in what the visit to the cell last decided handed over."""
+
+
+
+
+
+def reward_of(visit: Visit, params: ModelParams) -> float:
+    """The paper's reward R (eq. 11): the IR sum of collected events, or R_negative."""
+    return visit.ir_sum if visit.n_events else params.r_negative
