@@ -1,5 +1,5 @@
 """The local frame: WGS84 <-> local ENU metres around the network origin (pyproj)."""
 
-from uavmon.geo.frame import LocalFrame, parse_latlon
+from uavmon.geo.frame import DEFAULT_ORIGIN, LocalFrame, parse_latlon
 
-__all__ = ["LocalFrame", "parse_latlon"]
+__all__ = ["DEFAULT_ORIGIN", "LocalFrame", "parse_latlon"]

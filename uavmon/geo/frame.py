@@ -18,6 +18,10 @@ from pyproj import Transformer
 
 from uavmon.errors import BadInput
 
+# The network's default centre: Mpala Research Centre near Nanyuki, Kenya, where ZebraNet
+# collared its zebras (the paper's first dataset).
+DEFAULT_ORIGIN: tuple[float, float] = (0.2930, 36.8990)
+
 
 @dataclass(frozen=True)
 class LocalFrame:
