@@ -1,0 +1,149 @@
+"""`python -m sitl_mock`: run one mock vehicle until Ctrl-C or SIGTERM.
+
+Bad options end with one line on stderr and exit status 2; the line printed on start says
+where the vehicle listens, so a script can wait for it before starting its ground station.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import signal
+import sys
+import threading
+from collections.abc import Sequence
+
+from sitl_mock.flavour import FLAVOURS
+from sitl_mock.signing import parse_key_hex, read_key_file
+from sitl_mock.vehicle import DEFAULT_HOME, MockVehicle, Timing
+from uavmon.errors import EXIT_BAD_INPUT, BadInput, UavmonError
+from uavmon.geo.frame import parse_latlon
+
+PROG = "sitl_mock"
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """argparse, but a usage error is one line (what and which value), exit status 2."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        print(f"{PROG}: error: {message}", file=sys.stderr)
+        raise SystemExit(EXIT_BAD_INPUT)
+
+
+def parse_home(text: str) -> tuple[float, float, float]:
+    """LAT,LON,ALT: the position through uavmon's own parser, then metres AMSL."""
+    if text.count(",") != 2:
+        raise BadInput(f"--home: expected LAT,LON,ALT (degrees, degrees, metres AMSL), got {text!r}")
+    latlon, alt_text = text.rsplit(",", 1)
+    lat, lon = parse_latlon(latlon, option="--home")
+    try:
+        alt = float(alt_text)
+    except ValueError:
+        raise BadInput(f"--home: altitude must be a number of metres, got {alt_text.strip()!r}") from None
+    if not (math.isfinite(alt) and -500 <= alt <= 10_000):
+        raise BadInput(f"--home: altitude {alt_text.strip()} m is outside [-500, 10000]")
+    return lat, lon, alt
+
+
+def positive_float(option: str):
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+        if not (math.isfinite(value) and value > 0):
+            raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+        return value
+    parse.__name__ = option
+    return parse
+
+
+def sysid_type(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer 1..255, got {text!r}") from None
+    if not 1 <= value <= 255:
+        raise argparse.ArgumentTypeError(f"expected an integer 1..255, got {text!r}")
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = OneLineParser(prog=PROG, description="A MAVLink mock vehicle (ArduCopter or PX4 multicopter) "
+                      "that QGroundControl, MAVProxy and MAVSDK can fly.")
+    p.add_argument("--link", action="append", metavar="CONN",
+                   help="pymavlink connection string: udpin:HOST:PORT, udpout:HOST:PORT, tcpin:HOST:PORT, "
+                        "tcp:HOST:PORT (repeatable; default udpout:127.0.0.1:14550, where a GCS listens)")
+    p.add_argument("--autopilot", choices=sorted(FLAVOURS), default="px4")
+    p.add_argument("--speedup", type=positive_float("speedup"), default=1.0,
+                   help="simulated seconds per wall second (default 1)")
+    p.add_argument("--home", default=None, metavar="LAT,LON,ALT",
+                   help="home position, degrees and metres AMSL "
+                        f"(default {DEFAULT_HOME[0]},{DEFAULT_HOME[1]},{DEFAULT_HOME[2]:g})")
+    p.add_argument("--sysid", type=sysid_type, default=1)
+    keys = p.add_mutually_exclusive_group()
+    keys.add_argument("--signing-key", metavar="HEX", help="MAVLink 2 signing key, 64 hex digits")
+    keys.add_argument("--signing-key-file", metavar="FILE", help="file whose first line is the key")
+    p.add_argument("--mission-store", metavar="FILE",
+                   help="keep mission, fence and rally in FILE across restarts")
+    p.add_argument("--alt-limit", type=positive_float("alt-limit"), metavar="M",
+                   help="refuse mission items higher than M metres above home")
+    p.add_argument("--truncating-upload", action="store_true",
+                   help="ArduPilot only: overwrite the mission in place during an upload, as real "
+                        "ArduPilot does (default: keep the old mission until an upload completes)")
+    p.add_argument("--no-gcs-failsafe", action="store_true", help="do not RTL/hold when the GCS goes quiet")
+    p.add_argument("--max-stream-hz", type=positive_float("max-stream-hz"), default=Timing.max_stream_hz,
+                   help="wall-clock cap per telemetry stream (default %(default)g)")
+    p.add_argument("--verbose", action="store_true", help="print the vehicle's STATUSTEXT lines")
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return run(args)
+    except UavmonError as exc:
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return exc.exit_status
+    except KeyboardInterrupt:
+        return 0
+
+
+def run(args: argparse.Namespace) -> int:
+    home = parse_home(args.home) if args.home else DEFAULT_HOME
+    key = None
+    if args.signing_key is not None:
+        key = parse_key_hex(args.signing_key)
+    elif args.signing_key_file is not None:
+        key = read_key_file(args.signing_key_file)
+    links = args.link or ["udpout:127.0.0.1:14550"]
+
+    def on_text(text: str) -> None:
+        print(f"{PROG}: {text}", file=sys.stderr, flush=True)
+
+    vehicle = MockVehicle(links=links, autopilot=args.autopilot, speedup=args.speedup, home=home,
+                          sysid=args.sysid, signing_key=key, alt_limit_m=args.alt_limit,
+                          mission_store=args.mission_store, truncating_upload=args.truncating_upload,
+                          gcs_failsafe=not args.no_gcs_failsafe,
+                          timing=Timing(max_stream_hz=args.max_stream_hz),
+                          on_text=on_text if args.verbose else None)
+    stop = threading.Event()
+
+    def on_signal(signum: int, _frame: object) -> None:
+        stop.set()
+
+    signal.signal(signal.SIGTERM, on_signal)
+    signal.signal(signal.SIGINT, on_signal)
+    with vehicle:
+        extras = [f"speedup {args.speedup:g}x"]
+        if key is not None:
+            extras.append("signing on")
+        if args.mission_store:
+            extras.append(f"mission store {args.mission_store}")
+        print(f"{PROG}: {args.autopilot} vehicle sysid {args.sysid} on {', '.join(vehicle.addresses)} "
+              f"({', '.join(extras)})", flush=True)
+        while not stop.wait(0.5):
+            if vehicle.loop_error is not None:
+                print(f"{PROG}: error: vehicle loop stopped: {vehicle.loop_error}", file=sys.stderr)
+                return 1
+    return 0

@@ -1,0 +1,161 @@
+"""What the airframe is doing: one motion leg at a time, and the next event on the timeline.
+
+Activities (take off, go to a point and hold, land, return to launch, hold) are chains of
+legs. Each schedules one event (reached, hold over, touched down, ...) at a time solved in
+closed form; `advance(now)` fires the events that are due, in order, each at its own exact
+simulated time, so nothing depends on how often the loop wakes up.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from sitl_mock.kinematics import Leg, Vec3, fly, hold
+
+Event = Callable[[float], None]
+
+LANDED_ON_GROUND, LANDED_IN_AIR, LANDED_TAKEOFF, LANDED_LANDING = 1, 2, 3, 4
+
+
+@dataclass
+class Performance:
+    """Speeds the airframe flies at (the flavour's defaults, changed by DO_CHANGE_SPEED)."""
+
+    cruise: float
+    climb: float
+    descent: float
+
+
+class Flight:
+    """The airframe's state on the simulated timeline."""
+
+    def __init__(self, perf: Performance) -> None:
+        self.perf = perf
+        self.leg = hold(0.0, (0.0, 0.0, 0.0))
+        self.landed = True
+        self.activity = "idle"
+        self._event_t = float("inf")
+        self._event: Event | None = None
+
+    # -------------------------------------------------------------- queries
+    def position(self, t: float) -> Vec3:
+        return self.leg.position(t)
+
+    def velocity(self, t: float) -> Vec3:
+        return self.leg.velocity(t)
+
+    def heading_deg(self) -> float | None:
+        return self.leg.heading_deg()
+
+    def landed_state(self) -> int:
+        if self.landed:
+            return LANDED_ON_GROUND
+        if self.activity == "takeoff":
+            return LANDED_TAKEOFF
+        if self.activity in ("land", "rtl-descend"):
+            return LANDED_LANDING
+        return LANDED_IN_AIR
+
+    @property
+    def next_event_t(self) -> float:
+        return self._event_t
+
+    # -------------------------------------------------------------- timeline
+    def _schedule(self, t: float, event: Event | None) -> None:
+        self._event_t = t if event is not None else float("inf")
+        self._event = event
+
+    def advance(self, now: float) -> None:
+        """Fire every event due by `now`, oldest first (an event may schedule the next)."""
+        for _ in range(10_000):
+            if self._event is None or self._event_t > now:
+                return
+            event, t = self._event, self._event_t
+            self._schedule(float("inf"), None)
+            event(t)
+
+    def _move(self, t: float, target: Vec3, speed: float | None = None) -> Leg:
+        here = self.position(t)
+        self.leg = fly(t, here, target, speed or self.perf.cruise, self.perf.climb, self.perf.descent)
+        if target[2] > 0.05:
+            self.landed = False
+        return self.leg
+
+    # -------------------------------------------------------------- activities
+    def stop(self, t: float, activity: str = "hold") -> None:
+        """Stop where it is (hold/loiter; on the ground it just sits)."""
+        self.leg = hold(t, self.position(t))
+        self.activity = "idle" if self.landed else activity
+        self._schedule(float("inf"), None)
+
+    def takeoff(self, t: float, alt: float, done: Event) -> None:
+        e, n, up = self.position(t)
+        self.activity = "takeoff"
+        leg = self._move(t, (e, n, max(alt, up)))
+        self._schedule(leg.t1, self._finish(done))
+
+    def goto(self, t: float, target: Vec3, radius: float, hold_s: float, done: Event,
+             on_reached: Event | None = None) -> None:
+        """Fly to `target`; after coming within `radius`, wait `hold_s`, then `done`."""
+        self.activity = "goto"
+        leg = self._move(t, target)
+        reach_t = max(t, leg.time_within(radius))
+
+        def reached(t_reached: float) -> None:
+            if on_reached is not None:
+                on_reached(t_reached)
+            self._schedule(t_reached + max(hold_s, 0.0), self._finish(done))
+
+        self._schedule(reach_t, reached)
+
+    def hold_forever(self, t: float, target: Vec3, radius: float) -> None:
+        """Fly to `target` and stay (LOITER_UNLIM)."""
+        self.activity = "goto"
+        self._move(t, target)
+        self._schedule(float("inf"), None)
+
+    def land(self, t: float, touchdown: Event, at: tuple[float, float] | None = None) -> None:
+        """Optionally fly to (east, north) at the current height, then descend and land."""
+        e, n, up = self.position(t)
+        if at is not None and (abs(at[0] - e) > 0.5 or abs(at[1] - n) > 0.5):
+            self.activity = "goto"
+            leg = self._move(t, (at[0], at[1], up))
+            self._schedule(leg.t1, lambda t2: self.land(t2, touchdown))
+            return
+        self.activity = "land"
+        self.leg = fly(t, (e, n, up), (e, n, 0.0), self.perf.cruise, self.perf.climb, self.perf.descent)
+        self._schedule(self.leg.t1, self._touchdown(touchdown))
+
+    def rtl(self, t: float, rtl_alt: float, loiter_s: float, touchdown: Event) -> None:
+        """Climb to the return altitude, fly home, loiter `loiter_s`, descend and land."""
+        e, n, up = self.position(t)
+        self.activity = "rtl"
+        cruise_alt = max(up, rtl_alt)
+        climb = self._move(t, (e, n, cruise_alt))
+
+        def go_home(t1: float) -> None:
+            leg = self._move(t1, (0.0, 0.0, cruise_alt))
+            self._schedule(leg.t1 + loiter_s, descend)
+
+        def descend(t2: float) -> None:
+            self.activity = "rtl-descend"
+            self.leg = fly(t2, self.position(t2), (0.0, 0.0, 0.0), self.perf.cruise, self.perf.climb,
+                           self.perf.descent)
+            self._schedule(self.leg.t1, self._touchdown(touchdown))
+
+        self._schedule(climb.t1, go_home)
+
+    def _finish(self, done: Event) -> Event:
+        def finished(t: float) -> None:
+            self.activity = "hold" if not self.landed else "idle"
+            done(t)
+        return finished
+
+    def _touchdown(self, touchdown: Event) -> Event:
+        def landed(t: float) -> None:
+            self.leg = hold(t, self.position(t))
+            self.landed = True
+            self.activity = "idle"
+            touchdown(t)
+        return landed

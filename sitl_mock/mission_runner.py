@@ -1,0 +1,222 @@
+"""Flies the mission on board: one navigation item at a time, DO items on the way.
+
+Navigation items: WAYPOINT (fly there, come within the acceptance radius, hold param1 s),
+LOITER_UNLIM, LOITER_TIME, LOITER_TURNS, TAKEOFF, LAND, RETURN_TO_LAUNCH (and SPLINE/VTOL
+variants flown as their plain twins). DO items run instantly as they are passed:
+DO_CHANGE_SPEED (param2 m/s) and DO_JUMP (param1 target, param2 repeats, -1 for ever); any
+other accepted DO item is skipped, as the firmware skips what it cannot do.
+
+What happens when the list changes under a flying mission is the vehicle's choice (it calls
+`start` again for PX4, or lets the current item finish for ArduPilot), so this class only
+ever reads `items` when it moves to the next item.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from sitl_mock.flavour import Flavour
+from sitl_mock.flight import Flight
+from sitl_mock.kinematics import Vec3
+from uavmon.mission.items import MissionItem
+
+MISSION_STATE_NO_MISSION, MISSION_STATE_NOT_STARTED, MISSION_STATE_ACTIVE = 1, 2, 3
+MISSION_STATE_PAUSED, MISSION_STATE_COMPLETE = 4, 5
+
+CMD_WAYPOINT, CMD_LOITER_UNLIM, CMD_LOITER_TURNS, CMD_LOITER_TIME = 16, 17, 18, 19
+CMD_RTL, CMD_LAND, CMD_TAKEOFF, CMD_SPLINE_WAYPOINT = 20, 21, 22, 82
+CMD_VTOL_TAKEOFF, CMD_VTOL_LAND = 84, 85
+CMD_DO_JUMP, CMD_DO_CHANGE_SPEED = 177, 178
+NAV_LIKE = {CMD_SPLINE_WAYPOINT: CMD_WAYPOINT, CMD_VTOL_TAKEOFF: CMD_TAKEOFF, CMD_VTOL_LAND: CMD_LAND}
+NAV = {CMD_WAYPOINT, CMD_LOITER_UNLIM, CMD_LOITER_TURNS, CMD_LOITER_TIME, CMD_RTL, CMD_LAND,
+       CMD_TAKEOFF, 92, 93, 94} | set(NAV_LIKE)
+
+
+@dataclass
+class RunnerEvents:
+    """How the runner tells the vehicle what happened."""
+
+    reached: Callable[[int], None]
+    current_changed: Callable[[int], None]
+    completed: Callable[[float], None]
+    touched_down: Callable[[float], None]
+    rtl_params: Callable[[], tuple[float, float]]  # (return altitude, loiter seconds at home)
+
+
+class MissionRunner:
+    """Executes `items` on a `Flight`, from `current` on."""
+
+    def __init__(self, flight: Flight, flavour: Flavour, to_enu: Callable[[MissionItem], Vec3],
+                 events: RunnerEvents) -> None:
+        self.flight = flight
+        self.flavour = flavour
+        self.to_enu = to_enu
+        self.events = events
+        self.items: list[MissionItem] = []
+        self.first_seq = 1 if flavour.home_at_seq0 else 0
+        self.current = self.first_seq
+        self.state = MISSION_STATE_NO_MISSION
+        self.running = False
+        self.executing: int | None = None  # the nav item being flown, as the firmware keeps a copy
+        self._jumps_left: dict[int, int] = {}
+        self._token = 0  # invalidates callbacks of an item that was abandoned
+
+    # ------------------------------------------------------------------ list
+    def set_items(self, items: list[MissionItem]) -> None:
+        self.items = items
+        if len(items) <= self.first_seq:
+            self.state = MISSION_STATE_NO_MISSION
+        elif self.state == MISSION_STATE_NO_MISSION:
+            self.state = MISSION_STATE_NOT_STARTED
+            self.current = self.first_seq
+
+    @property
+    def has_mission(self) -> bool:
+        return len(self.items) > self.first_seq
+
+    def starts_with_takeoff(self) -> bool:
+        for item in self.items[self.first_seq:]:
+            if item.command in NAV:
+                return NAV_LIKE.get(item.command, item.command) == CMD_TAKEOFF
+        return False
+
+    # ------------------------------------------------------------------ control
+    def start(self, t: float, seq: int | None = None) -> None:
+        """Fly from `seq` (default: where it stopped, or the start after completion)."""
+        if seq is None:
+            seq = self.first_seq if self.state == MISSION_STATE_COMPLETE else self.current
+        if seq == 0 and self.first_seq == 1:
+            seq = 1
+        self._jumps_left = {} if self.state != MISSION_STATE_PAUSED else self._jumps_left
+        self.running = True
+        self._execute(t, seq)
+
+    def pause(self, t: float) -> None:
+        """Leave mission mode: the airframe is someone else's now."""
+        if self.running:
+            self.running = False
+            self._token += 1
+            self.executing = None
+            if self.state == MISSION_STATE_ACTIVE:
+                self.state = MISSION_STATE_PAUSED
+
+    def set_current(self, t: float, seq: int) -> None:
+        """Jump to `seq`: fly it now if running, else start there next time."""
+        self.current = seq
+        self.events.current_changed(seq)
+        if self.state == MISSION_STATE_COMPLETE:
+            self.state = MISSION_STATE_PAUSED
+        if self.running:
+            self._execute(t, seq)
+
+    # ------------------------------------------------------------------ execution
+    def _execute(self, t: float, seq: int) -> None:
+        self._token += 1
+        for _ in range(len(self.items) + 64):  # DO items and jumps, bounded
+            if seq >= len(self.items):
+                self._complete(t)
+                return
+            item = self.items[seq]
+            if item.command in NAV:
+                self._fly(t, seq, item)
+                return
+            seq = self._do(item, seq)
+        self._complete(t)  # a DO_JUMP loop with no navigation item in it
+
+    def _do(self, item: MissionItem, seq: int) -> int:
+        """Run a DO item; the index of the next item to look at."""
+        if item.command == CMD_DO_CHANGE_SPEED and item.param2 > 0:
+            self.flight.perf.cruise = float(item.param2)
+        if item.command == CMD_DO_JUMP:
+            target = int(item.param1)
+            repeats = int(item.param2)
+            left = self._jumps_left.setdefault(seq, repeats)
+            if 0 <= target < len(self.items) and (left != 0):
+                if left > 0:
+                    self._jumps_left[seq] = left - 1
+                return target
+        return seq + 1
+
+    def _fly(self, t: float, seq: int, item: MissionItem) -> None:
+        self.current = seq
+        self.executing = seq
+        self.state = MISSION_STATE_ACTIVE
+        self.events.current_changed(seq)
+        token = self._token
+        command = NAV_LIKE.get(item.command, item.command)
+        target = self._target(t, item)
+
+        def done(t_done: float) -> None:
+            if token != self._token:
+                return
+            if command != CMD_LAND or self.flavour.reached_for_final_land:
+                self.events.reached(seq)
+            self._execute(t_done, self._next_after(seq))
+
+        flight = self.flight
+        low = flight.landed or flight.position(t)[2] < 0.5
+        if command == CMD_TAKEOFF:
+            flight.takeoff(t, max(target[2], self.flavour.takeoff_alt_m), done)
+        elif low and command not in (CMD_LAND, CMD_RTL):
+            # PX4 climbs before flying a mission that starts on the ground without a takeoff.
+            climb_to = max(target[2], self.flavour.takeoff_alt_m)
+            flight.takeoff(t, climb_to, lambda t2: self._fly(t2, seq, item) if token == self._token else None)
+        elif command == CMD_WAYPOINT:
+            flight.goto(t, target, self._radius(item), self._hold_s(item), done)
+        elif command == CMD_LOITER_TIME:
+            flight.goto(t, target, self._radius(item), max(item.param1, 0.0), done)
+        elif command == CMD_LOITER_TURNS:
+            radius = abs(item.param3) or 10.0
+            flight.goto(t, target, self._radius(item),
+                        max(item.param1, 0.0) * 2 * math.pi * radius / flight.perf.cruise, done)
+        elif command in (CMD_LOITER_UNLIM, 92, 93, 94):
+            flight.hold_forever(t, target, self._radius(item))
+        elif command == CMD_LAND:
+            at = (target[0], target[1]) if (item.x or item.y) else None
+            flight.land(t, lambda t2: self._landed(t2, seq, done, token), at)
+        elif command == CMD_RTL:
+            rtl_alt, loiter_s = self.events.rtl_params()
+            flight.rtl(t, rtl_alt, loiter_s, lambda t2: self._landed(t2, seq, done, token))
+
+    def _landed(self, t: float, seq: int, done: Callable[[float], None], token: int) -> None:
+        if token != self._token:
+            return
+        if self.flavour.reached_for_final_land:
+            self.events.reached(seq)
+        self.events.touched_down(t)
+        self._complete(t)
+
+    def _next_after(self, seq: int) -> int:
+        return seq + 1
+
+    def _complete(self, t: float) -> None:
+        self.running = False
+        self.executing = None
+        self.state = MISSION_STATE_COMPLETE
+        self._token += 1
+        self.events.completed(t)
+
+    # ------------------------------------------------------------------ item geometry
+    def _target(self, t: float, item: MissionItem) -> Vec3:
+        here = self.flight.position(t)
+        if item.x == 0 and item.y == 0:
+            e, n = here[0], here[1]
+        else:
+            e, n, _ = self.to_enu(item)
+        up = self.to_enu(item)[2] if (item.x or item.y) else self._alt_only(item)
+        if up == 0.0 and item.command == CMD_WAYPOINT and self.flavour.name == "ardupilot":
+            up = here[2]  # ArduPilot: altitude 0 means "keep the current altitude"
+        return (e, n, up)
+
+    def _alt_only(self, item: MissionItem) -> float:
+        return self.to_enu(item)[2]
+
+    def _radius(self, item: MissionItem) -> float:
+        if self.flavour.item_acceptance_radius_used and item.param2 > 0:
+            return float(item.param2)
+        return self.flavour.acceptance_radius_m
+
+    def _hold_s(self, item: MissionItem) -> float:
+        return max(float(item.param1), 0.0)

@@ -1,0 +1,175 @@
+"""Telemetry streams: which messages each link gets, how often, and what they say.
+
+Intervals are in simulated seconds (a 5 Hz GLOBAL_POSITION_INT is 5 per simulated second),
+so a ground station sees the nominal rate on the vehicle's own clock. Each stream is also
+capped at `max_wall_hz` messages per wall second: at a huge speedup the simulated rate
+degrades gracefully instead of flooding the link. ArduPilot's streams stay off until a ground
+station asks (REQUEST_DATA_STREAM or SET_MESSAGE_INTERVAL); PX4 starts its default set.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Protocol
+
+from sitl_mock.flavour import (
+    ID_ATTITUDE,
+    ID_EXTENDED_SYS_STATE,
+    ID_GLOBAL_POSITION_INT,
+    ID_GPS_RAW_INT,
+    ID_HEARTBEAT,
+    ID_HOME_POSITION,
+    ID_MISSION_CURRENT,
+    ID_SYS_STATUS,
+    ID_SYSTEM_TIME,
+    ID_VFR_HUD,
+)
+from uavmon.mavlink.wire import mavlink
+
+# REQUEST_DATA_STREAM groups (ArduCopter's STREAM_* lists, the messages this mock has).
+DATA_STREAM_GROUPS: dict[int, tuple[int, ...]] = {
+    2: (ID_SYS_STATUS, ID_MISSION_CURRENT, ID_GPS_RAW_INT, ID_EXTENDED_SYS_STATE),  # EXTENDED_STATUS
+    6: (ID_GLOBAL_POSITION_INT,),  # POSITION
+    10: (ID_ATTITUDE,),  # EXTRA1
+    11: (ID_VFR_HUD,),  # EXTRA2
+    12: (ID_SYSTEM_TIME,),  # EXTRA3
+    1: (), 3: (), 4: (),  # RAW_SENSORS, RC_CHANNELS, RAW_CONTROLLER: nothing simulated
+}
+DATA_STREAM_ALL = 0
+STREAMABLE = frozenset({ID_SYS_STATUS, ID_SYSTEM_TIME, ID_GPS_RAW_INT, ID_ATTITUDE,
+                        ID_GLOBAL_POSITION_INT, ID_MISSION_CURRENT, ID_VFR_HUD, ID_HOME_POSITION,
+                        ID_EXTENDED_SYS_STATE})
+DEFAULT_INTERVAL_HZ: dict[int, float] = {  # what interval 0 ("default rate") means
+    ID_SYS_STATUS: 1.0, ID_SYSTEM_TIME: 1.0, ID_GPS_RAW_INT: 1.0, ID_ATTITUDE: 10.0,
+    ID_GLOBAL_POSITION_INT: 5.0, ID_MISSION_CURRENT: 1.0, ID_VFR_HUD: 4.0, ID_HOME_POSITION: 0.5,
+    ID_EXTENDED_SYS_STATE: 1.0,
+}
+
+SENSORS = (1 | 2 | 4 | 8 | 32 | 1024 | 2048 | 4096 | 32768 | 2097152)  # gyro..GPS, motors, AHRS...
+PREARM_CHECK = 0x10000000  # MAV_SYS_STATUS_PREARM_CHECK: healthy means armable
+
+
+@dataclass
+class Stream:
+    interval_s: float  # simulated
+    next_due: float  # simulated
+    last_wall: float = -math.inf
+
+
+@dataclass
+class StreamTable:
+    """The streams of one link."""
+
+    max_wall_hz: float
+    streams: dict[int, Stream] = field(default_factory=dict)
+
+    def set_rate(self, msg_id: int, hz: float, now: float) -> None:
+        if hz <= 0:
+            self.streams.pop(msg_id, None)
+            return
+        interval = 1.0 / hz
+        old = self.streams.get(msg_id)
+        due = now if old is None else min(old.next_due, now + interval)
+        self.streams[msg_id] = Stream(interval, due)
+
+    def rate_hz(self, msg_id: int) -> float:
+        stream = self.streams.get(msg_id)
+        return 0.0 if stream is None else 1.0 / stream.interval_s
+
+    def due(self, now: float, wall: float) -> list[int]:
+        """Streams to send now; a stream the wall cap holds back keeps its turn."""
+        out = []
+        min_gap = 1.0 / self.max_wall_hz if self.max_wall_hz > 0 else 0.0
+        for msg_id, s in self.streams.items():
+            if now < s.next_due or wall - s.last_wall < min_gap:
+                continue
+            out.append(msg_id)
+            s.last_wall = wall
+            s.next_due += s.interval_s
+            if s.next_due < now:  # fell behind (wall cap or a stall): skip, do not burst
+                s.next_due = now + s.interval_s
+        return out
+
+    def next_wall_due(self, clock_wall_of) -> float:
+        best = math.inf
+        min_gap = 1.0 / self.max_wall_hz if self.max_wall_hz > 0 else 0.0
+        for s in self.streams.values():
+            best = min(best, max(clock_wall_of(s.next_due), s.last_wall + min_gap))
+        return best
+
+
+class VehicleView(Protocol):
+    """What the message builders read."""
+
+    def snapshot(self) -> Snapshot: ...
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    time_boot_ms: int
+    unix_usec: int
+    lat_e7: int
+    lon_e7: int
+    alt_amsl_m: float
+    rel_alt_m: float
+    vel_ned: tuple[float, float, float]
+    heading_deg: float
+    armed: bool
+    custom_mode: int
+    base_mode: int
+    system_status: int
+    landed_state: int
+    mission_seq: int
+    mission_total: int
+    mission_state: int
+    in_mission_mode: bool
+    home_lat_e7: int
+    home_lon_e7: int
+    home_alt_m: float
+    healthy: bool
+    mav_type: int
+    autopilot: int
+
+
+def build(msg_id: int, s: Snapshot) -> mavlink.MAVLink_message | None:
+    """One telemetry message from a snapshot (None for ids this mock does not stream)."""
+    vn, ve, vd = s.vel_ned
+    ground_speed = math.hypot(vn, ve)
+    if msg_id == ID_HEARTBEAT:
+        return mavlink.MAVLink_heartbeat_message(s.mav_type, s.autopilot, s.base_mode, s.custom_mode,
+                                                 s.system_status, 3)
+    if msg_id == ID_SYS_STATUS:
+        present = SENSORS | PREARM_CHECK
+        health = present if s.healthy else SENSORS & ~(32 | 2097152)
+        return mavlink.MAVLink_sys_status_message(present, present, health, 250, 12600, 850, 100,
+                                                  0, 0, 0, 0, 0, 0)
+    if msg_id == ID_GPS_RAW_INT:
+        fix = 3 if s.healthy else 1
+        return mavlink.MAVLink_gps_raw_int_message(s.unix_usec, fix, s.lat_e7, s.lon_e7,
+                                                   int(s.alt_amsl_m * 1000), 121, 200,
+                                                   int(ground_speed * 100), int(s.heading_deg * 100) % 36000,
+                                                   12 if s.healthy else 3)
+    if msg_id == ID_GLOBAL_POSITION_INT:
+        return mavlink.MAVLink_global_position_int_message(
+            s.time_boot_ms, s.lat_e7, s.lon_e7, int(s.alt_amsl_m * 1000), int(s.rel_alt_m * 1000),
+            int(vn * 100), int(ve * 100), int(vd * 100), int(s.heading_deg * 100) % 36000)
+    if msg_id == ID_ATTITUDE:
+        yaw = math.radians(s.heading_deg)
+        yaw = yaw - 2 * math.pi if yaw > math.pi else yaw
+        return mavlink.MAVLink_attitude_message(s.time_boot_ms, 0.0, 0.0, yaw, 0.0, 0.0, 0.0)
+    if msg_id == ID_HOME_POSITION:
+        return mavlink.MAVLink_home_position_message(s.home_lat_e7, s.home_lon_e7, int(s.home_alt_m * 1000),
+                                                     0.0, 0.0, 0.0, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0,
+                                                     s.unix_usec)
+    if msg_id == ID_EXTENDED_SYS_STATE:
+        return mavlink.MAVLink_extended_sys_state_message(0, s.landed_state)
+    if msg_id == ID_SYSTEM_TIME:
+        return mavlink.MAVLink_system_time_message(s.unix_usec, s.time_boot_ms)
+    if msg_id == ID_MISSION_CURRENT:
+        return mavlink.MAVLink_mission_current_message(s.mission_seq, s.mission_total, s.mission_state,
+                                                       1 if s.in_mission_mode else 2)
+    if msg_id == ID_VFR_HUD:
+        return mavlink.MAVLink_vfr_hud_message(ground_speed, ground_speed, int(s.heading_deg) % 360,
+                                               40 if s.armed else 0, s.alt_amsl_m, -vd)
+    return None
