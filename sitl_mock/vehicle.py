@@ -134,7 +134,7 @@ class MockVehicle:
         self._enu_cache: dict[tuple[int, int, int, float], Vec3] = {}
         self._reached_repeats: list[list[int]] = []  # PX4: [seq, repeats left]
         self._next_reached_repeat = math.inf
-        self._reject_text_at = -math.inf
+        self._reject_text_at: dict[tuple, float] = {}
         self._failsafe_timer = Timer(self.clock, self.flavour.gcs_failsafe_s, timing.failsafe_floor_s)
         self._failsafe_action_timer = Timer(self.clock, self.flavour.gcs_failsafe_hold_s,
                                             timing.failsafe_floor_s)
@@ -346,7 +346,7 @@ class MockVehicle:
             self._on_gcs_heartbeat(msg, trusted=authorised and (self._key is None or msg.get_signed()))
             return
         if not authorised:
-            self._reject_unsigned(msg)
+            self._reject_unsigned(peer, msg)
             return
         target = getattr(msg, "target_system", None)
         if target not in (None, 0, self.sysid):
@@ -368,12 +368,14 @@ class MockVehicle:
         elif msg_id == mavlink.MAVLINK_MSG_ID_SET_POSITION_TARGET_GLOBAL_INT:
             self._on_position_target(msg)
 
-    def _reject_unsigned(self, msg: mavlink.MAVLink_message) -> None:
+    def _reject_unsigned(self, peer: Peer, msg: mavlink.MAVLink_message) -> None:
+        """Drop it, and tell that sender why (at most once a second per sender)."""
         self.counters["rejected_unsigned"] += 1
         wall = self.clock.wall()
-        if wall - self._reject_text_at < REJECT_TEXT_INTERVAL_S:
+        sender = (peer.link.index, peer.address, msg.get_srcSystem())
+        if wall - self._reject_text_at.get(sender, -math.inf) < REJECT_TEXT_INTERVAL_S:
             return
-        self._reject_text_at = wall
+        self._reject_text_at[sender] = wall
         how = "badly signed" if signing.was_signed_attempt(msg) else "unsigned"
         self.statustext(f"Rejected {how} {msg.get_type()}: signing is required", SEV_WARNING)
 

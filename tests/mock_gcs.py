@@ -22,6 +22,7 @@ class RawGcs:
         if key is not None:
             self.conn.setup_signing(key, sign_outgoing=True, allow_unsigned_callback=lambda *_: True)
         self.mav = self.conn.mav
+        self.statustexts: list[str] = []  # every STATUSTEXT seen, whatever was waited for
         self.heartbeat()
 
     def close(self) -> None:
@@ -29,6 +30,7 @@ class RawGcs:
 
     def heartbeat(self) -> None:
         self.mav.heartbeat_send(6, 8, 0, 0, 0)
+        self._last_heartbeat = time.monotonic()
 
     def wait(self, types: str | Sequence[str], timeout: float = 3.0,
              where: Callable[[mavlink.MAVLink_message], bool] | None = None
@@ -39,13 +41,27 @@ class RawGcs:
             left = deadline - time.monotonic()
             if left <= 0:
                 return None
-            msg = self.conn.recv_match(type=wanted, blocking=True, timeout=min(left, 0.2))
-            if msg is not None and (where is None or where(msg)):
+            if time.monotonic() - self._last_heartbeat >= 1.0:  # like any GCS, 1 Hz while it listens
+                self.heartbeat()
+            msg = self.conn.recv_match(blocking=True, timeout=min(left, 0.2))
+            if msg is None:
+                continue
+            if msg.get_type() == "STATUSTEXT":
+                self.statustexts.append(msg.text)
+            if msg.get_type() in wanted and (where is None or where(msg)):
                 return msg
 
     def drain(self) -> None:
-        while self.conn.recv_match(blocking=False) is not None:
-            pass
+        while (msg := self.conn.recv_match(blocking=False)) is not None:
+            if msg.get_type() == "STATUSTEXT":
+                self.statustexts.append(msg.text)
+
+    def texts(self, timeout: float = 1.0) -> list[str]:
+        """STATUSTEXTs seen so far plus any arriving within `timeout`; the record is emptied."""
+        while self.wait("STATUSTEXT", timeout=timeout) is not None:
+            timeout = 0.2
+        out, self.statustexts = self.statustexts, []
+        return out
 
     def send_item(self, item: MissionItem, target: int = 1) -> None:
         self.mav.mission_item_int_send(target, 1, item.seq, item.frame, item.command, item.current,

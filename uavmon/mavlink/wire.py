@@ -16,4 +16,9 @@ os.environ.setdefault("MAVLINK_DIALECT", "ardupilotmega")
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+# If something imported pymavlink before this module, mavutil chose its dialect without the
+# variables above (MAVLink 1, "all"); choose again so connections opened later speak MAVLink 2.
+if mavutil.mavlink is not mavlink:
+    mavutil.set_dialect("ardupilotmega")
+
 __all__ = ["mavlink", "mavutil"]
