@@ -1,0 +1,87 @@
+"""One run of one planner, stepped from decision to decision rather than round by round.
+
+The run, exactly:
+- t = 0: the UAV is at the start cell's centre. Its cluster head hands over what it holds
+  (events at t ≤ 0; with aligned starts the animals' first fixes). That handover is the
+  run's first `Visit`; planners see it through `learn` like any other, but no decision led
+  to it (the MDP makes no Q update for it).
+- At each arrival (and at t = 0) the planner decides the next cell. The leg takes the
+  scenario's whole number of rounds (`Scenario.leg_rounds`; a stay takes one round); on
+  arrival the head of the target cell hands over everything buffered up to that instant,
+  and the planner learns from it.
+- End: an arrival exactly at the horizon still collects; a leg that would land after the
+  horizon collects nothing, but its straight line stays in the path (the UAV is really
+  flying it, and can still meet animals on the way until the horizon).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from uavmon.planners.base import Planner, Visit
+from uavmon.sim.heads import ClusterHeads
+from uavmon.sim.scenario import START_CELL, Scenario
+
+
+@dataclass
+class FlightLog:
+    """What one run did: its handovers and the UAV's time-stamped path (cell centres)."""
+
+    visits: list[Visit]
+    path_t_s: np.ndarray  # decision/arrival instants, non-decreasing
+    path_x_m: np.ndarray
+    path_y_m: np.ndarray
+    path_cells: np.ndarray  # the cell at each path point
+
+    @property
+    def decisions(self) -> int:
+        return len(self.path_cells) - 1
+
+
+def fly(scenario: Scenario, planner: Planner, rng: np.random.Generator) -> FlightLog:
+    """Fly `planner` over `scenario` until the horizon; deterministic given `rng`."""
+    grid = scenario.grid
+    n_cells = grid.n_cells
+    legs = scenario.leg_rounds
+    round_s = scenario.params.round_s
+    last_round = scenario.n_rounds
+    heads = ClusterHeads(scenario)
+    handover, decide, learn = heads.handover, planner.decide, planner.learn
+
+    planner.reset(grid, START_CELL, rng)
+    first = handover(START_CELL, 0.0)
+    learn(first)
+    visits = [first]
+    cells, rounds = [START_CELL], [0]
+    cell, k = START_CELL, 0
+    while True:
+        target = decide(cell, k * round_s)
+        if not (type(target) is int and 0 <= target < n_cells):
+            target = _checked_cell(target, n_cells, planner)
+        k_arrive = k + legs[cell][target]
+        cells.append(target)
+        rounds.append(k_arrive)
+        if k_arrive > last_round:
+            break
+        visit = handover(target, k_arrive * round_s)
+        visits.append(visit)
+        learn(visit)
+        cell, k = target, k_arrive
+
+    path_cells = np.array(cells, dtype=np.int64)
+    centres = grid.centres[path_cells]
+    return FlightLog(visits, np.array(rounds, dtype=np.float64) * round_s,
+                     centres[:, 0].copy(), centres[:, 1].copy(), path_cells)
+
+
+def _checked_cell(target: object, n_cells: int, planner: Planner) -> int:
+    """Accept integer-like cells from user planners (numpy ints); reject anything else."""
+    try:
+        cell = int(target)  # type: ignore[call-overload]
+    except (TypeError, ValueError):
+        raise ValueError(f"planner {planner.name!r} returned {target!r}, not a cell index") from None
+    if cell != target or not 0 <= cell < n_cells:
+        raise ValueError(f"planner {planner.name!r} returned cell {target!r}, outside 0..{n_cells - 1}")
+    return cell

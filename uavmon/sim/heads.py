@@ -1,0 +1,35 @@
+"""The cluster heads: each buffers its cell's events until the UAV arrives.
+
+A handover gives the visitor every event that happened in the cell at or before the arrival
+time and that no earlier visit took. The buffers are index pointers into each cell's
+time-sorted events, so a handover costs one bisect and two array views.
+"""
+
+from __future__ import annotations
+
+from bisect import bisect_right
+
+from uavmon.planners.base import Visit
+from uavmon.sim.scenario import Scenario
+
+
+class ClusterHeads:
+    """The buffers of one run (fresh pointers over the scenario's shared events)."""
+
+    __slots__ = ("_buffers", "_taken")
+
+    def __init__(self, scenario: Scenario) -> None:
+        self._buffers = scenario.cell_buffers
+        self._taken = [0] * len(self._buffers)
+
+    def handover(self, cell: int, now_s: float) -> Visit:
+        """The visit of `cell` at `now_s`: what its head has buffered since the last one."""
+        times, times_np, irs_np = self._buffers[cell]
+        lo = self._taken[cell]
+        hi = bisect_right(times, now_s, lo)
+        self._taken[cell] = hi
+        return Visit(cell, now_s, times_np[lo:hi], irs_np[lo:hi])
+
+    def pending(self) -> int:
+        """Events not yet handed over (including those that have not happened yet)."""
+        return sum(len(b[0]) - k for b, k in zip(self._buffers, self._taken, strict=True))

@@ -1,0 +1,94 @@
+"""What all runs and planners of one scenario share, computed once.
+
+A scenario is the tracks, the model parameters and the horizon. From them come the grid,
+the events (one table, shared read-only by every run), and the leg durations. A scenario
+pickles without its derived caches, so a sweep can ship it to other processes cheaply.
+
+Time: t = 0 is the simulation start; the horizon is `hours` after it. The UAV flies whole
+rounds: a leg of d metres takes ceil(d / (speed · round)) rounds, and at least one (a stay
+hovers for one round).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+
+from uavmon.errors import BadInput
+from uavmon.model.events import EventTable, events_from_tracks
+from uavmon.model.grid import Grid
+from uavmon.model.params import ModelParams
+from uavmon.model.tracks import Tracks
+from uavmon.sim.clock import round_samples, whole_rounds
+from uavmon.sim.encounters import EncounterIndex
+
+START_CELL = 0  # the paper's D: the top-left cell
+LEG_TOL_M = 1e-6  # a leg whose length is within this of k rounds' flight takes k rounds
+
+_CACHES = ("leg_rounds", "cell_buffers", "encounter_index")
+
+
+@dataclass
+class Scenario:
+    """The world of one experiment; read-only once built (see `prepare_scenario`)."""
+
+    params: ModelParams
+    grid: Grid
+    tracks: Tracks
+    events: EventTable
+    horizon_s: float
+    label: str = ""
+
+    @property
+    def n_rounds(self) -> int:
+        """Whole rounds within the horizon; the encounter check runs at the end of each."""
+        return whole_rounds(self.horizon_s, self.params.round_s)
+
+    @cached_property
+    def leg_rounds(self) -> list[list[int]]:
+        """Rounds to fly from cell i to cell j, as nested lists for the hot loop."""
+        step = self.params.speed_mps * self.params.round_s
+        rounds = np.ceil((self.grid.distances - LEG_TOL_M) / step).astype(np.int64)
+        return np.maximum(rounds, 1).tolist()
+
+    @cached_property
+    def cell_buffers(self) -> list[tuple[list[float], np.ndarray, np.ndarray]]:
+        """Per cell: event times as a list (for bisect) and as an array, and the IRs."""
+        return [(t.tolist(), t, ir) for t, ir in self.events.per_cell()]
+
+    @cached_property
+    def encounter_index(self) -> EncounterIndex:
+        """Where the animals can be at each round's end, shared by every run's metrics."""
+        return EncounterIndex(self.tracks, round_samples(self.horizon_s, self.params.round_s))
+
+    def __getstate__(self) -> dict[str, Any]:
+        return {k: v for k, v in self.__dict__.items() if k not in _CACHES}
+
+
+def trim_tracks(tracks: Tracks, horizon_s: float) -> Tracks:
+    """Fixes up to the horizon, plus each animal's first fix after it (so positions can
+    still be interpolated up to the horizon)."""
+    before = tracks.t_s <= horizon_s
+    keep = before.copy()
+    same_animal = tracks.animal[1:] == tracks.animal[:-1]
+    keep[1:] |= before[:-1] & same_animal
+    return Tracks(tracks.animal[keep], tracks.t_s[keep], tracks.x_m[keep], tracks.y_m[keep],
+                  list(tracks.names), tracks.source, dict(tracks.skipped))
+
+
+def prepare_scenario(tracks: Tracks, params: ModelParams, hours: float, label: str = "") -> Scenario:
+    """Build the grid and the events of the first `hours` of `tracks`."""
+    if not (math.isfinite(hours) and hours > 0):
+        raise BadInput(f"--hours must be a positive number of hours, got {hours}")
+    horizon_s = hours * 3600.0
+    grid = Grid(params.rows, params.cols, params.area_w_m, params.area_h_m)
+    trimmed = trim_tracks(tracks, horizon_s)
+    events = events_from_tracks(trimmed, grid, params.dt_stay_s, params.initial_reward)
+    keep = events.t_s <= horizon_s
+    events = EventTable(events.t_s[keep], events.cell[keep], events.animal[keep], events.ir[keep],
+                        events.n_cells)
+    return Scenario(params, grid, trimmed, events, horizon_s, label)
