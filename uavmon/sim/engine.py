@@ -5,10 +5,11 @@ The run, exactly:
   (events at t ≤ 0; with aligned starts the animals' first fixes). That handover is the
   run's first `Visit`; planners see it through `learn` like any other, but no decision led
   to it (the MDP makes no Q update for it).
-- At each arrival (and at t = 0) the planner decides the next cell. The leg takes the
-  scenario's whole number of rounds (`Scenario.leg_rounds`; a stay takes one round); on
-  arrival the head of the target cell hands over everything buffered up to that instant,
-  and the planner learns from it.
+- At each arrival (and at t = 0) the planner decides the next cell. The UAV flies there
+  in a straight line at its fixed speed and hovers until the end of the round in which it
+  got there (`Scenario.leg_rounds`; a stay hovers for one round). At that round's end the
+  head of the target cell hands over everything buffered up to that instant, and the
+  planner learns from it.
 - End: an arrival exactly at the horizon still collects; a leg that would land after the
   horizon collects nothing, but its straight line stays in the path (the UAV is really
   flying it, and can still meet animals on the way until the horizon).
@@ -30,14 +31,11 @@ class FlightLog:
     """What one run did: its handovers and the UAV's time-stamped path (cell centres)."""
 
     visits: list[Visit]
-    path_t_s: np.ndarray  # decision/arrival instants, non-decreasing
+    path_t_s: np.ndarray  # non-decreasing; linear motion between points
     path_x_m: np.ndarray
     path_y_m: np.ndarray
     path_cells: np.ndarray  # the cell at each path point
-
-    @property
-    def decisions(self) -> int:
-        return len(self.path_cells) - 1
+    decisions: int
 
 
 def fly(scenario: Scenario, planner: Planner, rng: np.random.Generator) -> FlightLog:
@@ -45,6 +43,7 @@ def fly(scenario: Scenario, planner: Planner, rng: np.random.Generator) -> Fligh
     grid = scenario.grid
     n_cells = grid.n_cells
     legs = scenario.leg_rounds
+    flight_s = scenario.leg_flight_s
     round_s = scenario.params.round_s
     last_round = scenario.n_rounds
     heads = ClusterHeads(scenario)
@@ -54,15 +53,19 @@ def fly(scenario: Scenario, planner: Planner, rng: np.random.Generator) -> Fligh
     first = handover(START_CELL, 0.0)
     learn(first)
     visits = [first]
-    cells, rounds = [START_CELL], [0]
-    cell, k = START_CELL, 0
+    # Path: the start, then per leg the instant the UAV reaches the target centre and the
+    # round's end when it hands over (the same place: it hovers in between).
+    cells, times = [START_CELL], [0.0]
+    cell, k, decisions = START_CELL, 0, 0
     while True:
-        target = decide(cell, k * round_s)
+        now = k * round_s
+        target = decide(cell, now)
+        decisions += 1
         if not (type(target) is int and 0 <= target < n_cells):
             target = _checked_cell(target, n_cells, planner)
         k_arrive = k + legs[cell][target]
-        cells.append(target)
-        rounds.append(k_arrive)
+        cells += (target, target)
+        times += (now + flight_s[cell][target], k_arrive * round_s)
         if k_arrive > last_round:
             break
         visit = handover(target, k_arrive * round_s)
@@ -72,8 +75,8 @@ def fly(scenario: Scenario, planner: Planner, rng: np.random.Generator) -> Fligh
 
     path_cells = np.array(cells, dtype=np.int64)
     centres = grid.centres[path_cells]
-    return FlightLog(visits, np.array(rounds, dtype=np.float64) * round_s,
-                     centres[:, 0].copy(), centres[:, 1].copy(), path_cells)
+    return FlightLog(visits, np.array(times), centres[:, 0].copy(), centres[:, 1].copy(), path_cells,
+                     decisions)
 
 
 def _checked_cell(target: object, n_cells: int, planner: Planner) -> int:

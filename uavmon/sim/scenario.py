@@ -4,9 +4,9 @@ A scenario is the tracks, the model parameters and the horizon. From them come t
 the events (one table, shared read-only by every run), and the leg durations. A scenario
 pickles without its derived caches, so a sweep can ship it to other processes cheaply.
 
-Time: t = 0 is the simulation start; the horizon is `hours` after it. The UAV flies whole
-rounds: a leg of d metres takes ceil(d / (speed · round)) rounds, and at least one (a stay
-hovers for one round).
+Time: t = 0 is the simulation start; the horizon is `hours` after it. A leg of d metres
+takes ceil(d / (speed · round)) whole rounds, at least one (a stay hovers for one round):
+the UAV flies d / speed seconds, then hovers at the target until that round ends.
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ from uavmon.sim.encounters import EncounterIndex
 START_CELL = 0  # the paper's D: the top-left cell
 LEG_TOL_M = 1e-6  # a leg whose length is within this of k rounds' flight takes k rounds
 
-_CACHES = ("leg_rounds", "cell_buffers", "encounter_index")
+_CACHES = ("leg_rounds", "leg_flight_s", "cell_buffers", "encounter_index")
 
 
 @dataclass
@@ -54,6 +54,13 @@ class Scenario:
         step = self.params.speed_mps * self.params.round_s
         rounds = np.ceil((self.grid.distances - LEG_TOL_M) / step).astype(np.int64)
         return np.maximum(rounds, 1).tolist()
+
+    @cached_property
+    def leg_flight_s(self) -> list[list[float]]:
+        """Seconds in the air from cell i to j at the fixed speed (never past the leg's rounds)."""
+        seconds = self.grid.distances / self.params.speed_mps
+        whole = np.array(self.leg_rounds, dtype=np.float64) * self.params.round_s
+        return np.minimum(seconds, whole).tolist()
 
     @cached_property
     def cell_buffers(self) -> list[tuple[list[float], np.ndarray, np.ndarray]]:

@@ -1,7 +1,8 @@
 """Many runs of one planner, summarised into the result JSON's object (DESIGN.md).
 
 - `{mean, std}`: over runs; std is the sample standard deviation (ddof = 1), 0 for one run.
-- `voi_curve`: the mean over runs of each run's cumulative VoI per hour.
+- `voi_curve`: the mean over runs of each run's cumulative VoI per hour (entry h: by the end
+  of hour h + 1); `voi_curve_std` its sample std.
 - `delay_minutes`: over every event collected in all runs, pooled (the paper's box plots);
   quartiles by linear interpolation (numpy's default). Null when nothing was collected.
 """
@@ -39,11 +40,13 @@ def summarise(planner: str, runs: Sequence[RunMetrics], parameters: dict[str, An
     if not runs:
         raise ValueError("summarise needs at least one run")
     generated = runs[0].events_generated
+    curves = np.array([r.voi_curve for r in runs])
     return {
         "planner": planner,
         "runs": len(runs),
         "voi_total": mean_std([r.voi_total for r in runs]),
-        "voi_curve": np.mean([r.voi_curve for r in runs], axis=0).tolist(),
+        "voi_curve": np.mean(curves, axis=0).tolist(),
+        "voi_curve_std": (np.std(curves, axis=0, ddof=1) if len(runs) > 1 else 0.0 * curves[0]).tolist(),
         "events_generated": generated,
         "events_collected": mean_std([r.events_collected for r in runs]),
         "collected_fraction": mean_std([r.events_collected / generated if generated else 0.0 for r in runs]),

@@ -1,0 +1,114 @@
+"""`uavmon simulate`: the paper's experiment offline: planners × runs over one scenario.
+
+Prints a table (mean ± std over runs), and on request writes the result JSON (DESIGN.md:
+a list with one object per planner) and the paper's figures.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+from uavmon.cli.scenario import (
+    add_scenario_arguments,
+    build_scenario,
+    positive_int,
+    scenario_options,
+    scenario_parameters,
+)
+from uavmon.errors import BadInput
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "simulate", help="run the planners offline and compare VoI, delays and encounters",
+        description="Fly the planners over a scenario in the offline simulator (rounds of 60 s) and "
+        "report VoI, message delays and animals encountered, mean ± std over runs.")
+    add_scenario_arguments(p)
+    p.add_argument("--planner", default="all", metavar="LIST",
+                   help="comma-separated planners (mdp, greedy, tsp, random) or all (default: all)")
+    p.add_argument("--runs", default="10", metavar="N", help="independent runs per planner (default: 10)")
+    p.add_argument("--json", metavar="OUT.json", help="write the results as JSON (atomically)")
+    p.add_argument("--plots", metavar="DIR", help="write the paper's figures as PNGs into DIR")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from uavmon.planners import parse_planner_list
+    from uavmon.sim.batch import run_planner
+    from uavmon.sim.summary import pooled_delays, summarise
+
+    options = scenario_options(args)
+    planners = parse_planner_list(args.planner)
+    runs = positive_int("--runs", args.runs, maximum=100_000)
+    json_path = _output_file("--json", args.json)
+    plots_dir = _output_dir("--plots", args.plots)
+
+    scenario = build_scenario(options)
+    parameters = scenario_parameters(options, scenario) | {"runs": runs, "planners": planners}
+    results, delays = [], {}
+    for name in planners:
+        metrics = run_planner(scenario, name, runs, options.seed)
+        results.append(summarise(name, metrics, parameters))
+        delays[name] = pooled_delays(metrics)
+
+    print_table(results, parameters)
+    if json_path is not None:
+        from uavmon.atomic import write_text
+
+        write_text(json_path, json.dumps(results, indent=1) + "\n")
+    if plots_dir is not None:
+        from uavmon.sim.plots import write_plots
+
+        grid = parameters["grid"].replace("x", "×")
+        subtitle = (f"{options.dataset}, {grid} grid, ε = {options.epsilon:g}, "
+                    f"{parameters['hours']:g} h, {runs} runs")
+        write_plots(results, delays, plots_dir, subtitle)
+    return 0
+
+
+def print_table(results: list[dict[str, Any]], parameters: dict[str, Any]) -> None:
+    """The terminal summary: one row per planner, mean ± std over runs."""
+    from rich.console import Console
+    from rich.markup import escape
+    from rich.table import Table
+
+    title = (f"{parameters['dataset']}: {parameters['hours']:g} h, {parameters['grid']} grid over "
+             f"{parameters['area_km'][0]:g}×{parameters['area_km'][1]:g} km, ε = {parameters['epsilon']:g}, "
+             f"γ = {parameters['gamma']:g}, {parameters['runs']} runs, seed {parameters['seed']}")
+    table = Table(title=escape(title), title_justify="left")
+    for column in ("planner", "VoI", "collected / generated", "delay median [q1, q3] min", "encounters",
+                   "episodes"):
+        table.add_column(escape(column), justify="left" if column == "planner" else "right")
+    for r in results:
+        d = r["delay_minutes"]
+        delay = "-" if d["median"] is None else f"{d['median']:.0f} [{d['q1']:.0f}, {d['q3']:.0f}]"
+        collected = f"{r['events_collected']['mean']:.1f} / {r['events_generated']}"
+        cells = (r["planner"], _pm(r["voi_total"], 1), collected, delay,
+                 _pm(r["encounters"], 1), _pm(r["encounter_episodes"], 1))
+        table.add_row(*(escape(c) for c in cells))
+    Console(width=160).print(table)
+
+
+def _pm(stat: dict[str, float], digits: int) -> str:
+    return f"{stat['mean']:.{digits}f} ± {stat['std']:.{digits}f}"
+
+
+def _output_file(option: str, text: str | None) -> Path | None:
+    if text is None:
+        return None
+    path = Path(text)
+    if not text.strip() or path.is_dir():
+        raise BadInput(f"{option}: {text!r} is a directory, not a file")
+    return path
+
+
+def _output_dir(option: str, text: str | None) -> Path | None:
+    if text is None:
+        return None
+    path = Path(text)
+    if not text.strip() or (path.exists() and not path.is_dir()):
+        raise BadInput(f"{option}: {text!r} exists and is not a directory")
+    return path
