@@ -32,8 +32,8 @@ class Tracks:
         n = len(self.t_s)
         if not (len(self.animal) == len(self.x_m) == len(self.y_m) == n):
             raise ValueError("track arrays must have equal lengths")
-        order = np.lexsort((self.t_s, self.animal))
-        if np.any(order != np.arange(n)):
+        if not sorted_by_animal_time(self.animal, self.t_s):
+            order = np.lexsort((self.t_s, self.animal))
             self.animal, self.t_s = self.animal[order], self.t_s[order]
             self.x_m, self.y_m = self.x_m[order], self.y_m[order]
 
@@ -79,3 +79,13 @@ class Tracks:
             ys[i] = np.interp(times, t, self.y_m[sl])
             valid[i] = inside
         return xs, ys, valid
+
+
+def sorted_by_animal_time(animal: np.ndarray, t: np.ndarray) -> bool:
+    """True when fixes are already ordered by animal, then time: an O(n) check, no sort
+    (13 M fixes from a generator come sorted; sorting them again costs a second)."""
+    if len(animal) < 2:
+        return True
+    if not np.all(animal[1:] >= animal[:-1]):
+        return False
+    return bool(np.all((t[1:] >= t[:-1]) | (animal[1:] != animal[:-1])))

@@ -27,6 +27,7 @@ from uavmon.traces.raw import RawTracks
 
 # Below this extent (metres) an axis counts as having none: fitting it would divide by ~0.
 _NO_EXTENT_M = 1e-6
+_CHUNK_FIXES = 250_000
 
 
 @dataclass(frozen=True)
@@ -64,6 +65,20 @@ def bbox_centre(lat_deg: np.ndarray, lon_deg: np.ndarray) -> tuple[float, float]
     return lat_c, lon_c
 
 
+def local_metres(raw: RawTracks) -> tuple[np.ndarray, np.ndarray]:
+    """East/north metres of every fix in a frame centred on the tracks' bounding box.
+
+    Converted in chunks written into the result, so 13 M fixes need no more temporary
+    memory than a few megabytes.
+    """
+    frame = LocalFrame(*bbox_centre(raw.lat_deg, raw.lon_deg))
+    east, north = np.empty(raw.n_fixes), np.empty(raw.n_fixes)
+    for lo in range(0, raw.n_fixes, _CHUNK_FIXES):
+        hi = lo + _CHUNK_FIXES
+        east[lo:hi], north[lo:hi] = frame.to_en(raw.lat_deg[lo:hi], raw.lon_deg[lo:hi])
+    return east, north
+
+
 def fit_box(east: np.ndarray, north: np.ndarray, area_w_m: float, area_h_m: float, *,
             true_scale: bool = False, keep_aspect: bool = False) -> BoxFit:
     """The mapping of the points' bounding box onto a W x H area (see the module docstring)."""
@@ -88,8 +103,7 @@ def project(raw: RawTracks, area_w_m: float, area_h_m: float, *, true_scale: boo
         raise ValueError("no fixes to project")
     if not (area_w_m > 0 and area_h_m > 0):
         raise ValueError(f"network area must be positive, got {area_w_m} x {area_h_m} m")
-    frame = LocalFrame(*bbox_centre(raw.lat_deg, raw.lon_deg))
-    east, north = frame.to_en(raw.lat_deg, raw.lon_deg)
+    east, north = local_metres(raw)
     fit = fit_box(east, north, area_w_m, area_h_m, true_scale=true_scale, keep_aspect=keep_aspect)
     x, y = fit.apply(east, north)
     return Tracks(raw.animal, simulation_clock(raw, align_starts), x, y, list(raw.names), raw.source,

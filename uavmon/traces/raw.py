@@ -11,6 +11,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from uavmon.model.tracks import sorted_by_animal_time
+
 
 @dataclass
 class RawTracks:
@@ -34,7 +36,7 @@ class RawTracks:
             raise ValueError("track arrays must have equal lengths")
         if n and (self.animal.min() < 0 or self.animal.max() >= len(self.names)):
             raise ValueError("animal index outside the list of names")
-        if not _is_sorted(self.animal, self.time_s):
+        if not sorted_by_animal_time(self.animal, self.time_s):
             order = np.lexsort((self.time_s, self.animal))
             self.animal, self.time_s = self.animal[order], self.time_s[order]
             self.lat_deg, self.lon_deg = self.lat_deg[order], self.lon_deg[order]
@@ -59,13 +61,3 @@ class RawTracks:
         first[has] = self.time_s[bounds[:-1][has]]
         return first
 
-
-def _is_sorted(animal: np.ndarray, time_s: np.ndarray) -> bool:
-    """True when fixes are already ordered by animal, then time (checked in O(n), no sort)."""
-    if len(animal) < 2:
-        return True
-    da = np.diff(animal)
-    if np.any(da < 0):
-        return False
-    same = da == 0
-    return bool(np.all(time_s[1:][same] >= time_s[:-1][same]))

@@ -35,7 +35,7 @@ REST, GRAZE, TRAVEL = 0, 1, 2
 GPS_ERROR_M = 4.0  # standard deviation per axis of a fix's position error
 _EARTH_RADIUS_M = 6_371_000.0
 _BLOCK_FIXES = 256  # fixes whose random numbers are drawn at once
-_CONVERT_FIXES = 2_000_000  # fixes converted to WGS84 per pyproj call (bounds peak memory)
+_CONVERT_FIXES = 250_000  # fixes converted to WGS84 per pyproj call (bounds peak memory)
 
 ZEBRA_START_S = datetime(2005, 6, 1, tzinfo=timezone.utc).timestamp()
 TORTOISE_START_S = datetime(2013, 1, 1, tzinfo=timezone.utc).timestamp()
@@ -43,7 +43,7 @@ TORTOISE_START_S = datetime(2013, 1, 1, tzinfo=timezone.utc).timestamp()
 # zebra: landscape
 ZEBRA_WATER_POINTS = 3
 ZEBRA_GRAZING_AREAS = 8
-ZEBRA_LANDSCAPE_RADIUS_M = 12_000.0
+ZEBRA_LANDSCAPE_RADIUS_M = 8_000.0
 ZEBRA_WATER_RADIUS_M = 800.0  # an animal that has drunk grazes about the water point
 ZEBRA_GRAZING_RADIUS_M = (800.0, 2_000.0)  # radius range of a grazing area
 # zebra: movement
@@ -52,13 +52,15 @@ ZEBRA_TRAVEL_SPEED_M_PER_MIN = 55.0
 ZEBRA_ARRIVAL_M = 150.0
 # zebra: behaviour-switch rates per hour, [from][to] for REST, GRAZE, TRAVEL, by time of day.
 # TRAVEL ends on arrival, not by a rate. Local solar hours: night 19-05, morning 05-09,
-# midday 09-15 (the trek to water), afternoon 15-19.
+# midday 09-15 (the trek to water, or rest in the heat once drunk), afternoon 15-19.
 _ZEBRA_BLOCK_STARTS_H = (5.0, 9.0, 15.0, 19.0)
+_ZEBRA_MIDDAY, _ZEBRA_MIDDAY_DRUNK = 1, 4
 _ZEBRA_RATES_PER_H = np.array([
-    [[0, 1.5, 0.1], [0.2, 0, 0.25], [0, 0, 0]],  # morning
-    [[0, 0.4, 0.3], [0.6, 0, 0.3], [0, 0, 0]],  # midday
-    [[0, 1.0, 0.1], [0.2, 0, 0.3], [0, 0, 0]],  # afternoon
-    [[0, 0.3, 0.02], [0.8, 0, 0.05], [0, 0, 0]],  # night
+    [[0, 1.5, 0.05], [0.2, 0, 0.12], [0, 0, 0]],  # morning
+    [[0, 0.4, 0.4], [0.5, 0, 0.4], [0, 0, 0]],  # midday, not yet drunk today
+    [[0, 1.0, 0.05], [0.2, 0, 0.15], [0, 0, 0]],  # afternoon
+    [[0, 0.5, 0.0], [0.6, 0, 0.02], [0, 0, 0]],  # night
+    [[0, 0.3, 0.02], [0.6, 0, 0.1], [0, 0, 0]],  # midday, drunk
 ])
 
 # tortoise
@@ -75,70 +77,93 @@ def zebra(n_animals: int = 5, days: float = 14.0, fix_interval_min: float = 10.0
     """Synthetic plains-zebra tracks (see the module docstring)."""
     rng = np.random.default_rng(seed)
     times, dt_min = _schedule(days, fix_interval_min, start_s)
-    water = _scatter(rng, ZEBRA_WATER_POINTS, 0.6 * ZEBRA_LANDSCAPE_RADIUS_M)
-    grazing = _scatter(rng, ZEBRA_GRAZING_AREAS, ZEBRA_LANDSCAPE_RADIUS_M)
-    grazing_radius = rng.uniform(*ZEBRA_GRAZING_RADIUS_M, ZEBRA_GRAZING_AREAS)
-    grazing_pref = np.cumsum(rng.dirichlet(np.full(ZEBRA_GRAZING_AREAS, 0.4), n_animals), axis=1)
-    water_pref = np.cumsum(rng.dirichlet(np.full(ZEBRA_WATER_POINTS, 0.7), n_animals), axis=1)
-
     n = n_animals
-    site = _pick(grazing_pref, rng.random(n))
-    centre = grazing[site].copy()
-    radius = grazing_radius[site].copy()
-    pos = centre + rng.normal(0.0, 0.3, (n, 2)) * radius[:, None]
+    # Places: water points first, then grazing areas; each animal favours a few of each.
+    places = np.vstack((_scatter(rng, ZEBRA_WATER_POINTS, 0.5 * ZEBRA_LANDSCAPE_RADIUS_M),
+                        _scatter(rng, ZEBRA_GRAZING_AREAS, ZEBRA_LANDSCAPE_RADIUS_M)))
+    place_r2 = np.r_[np.full(ZEBRA_WATER_POINTS, ZEBRA_WATER_RADIUS_M),
+                     rng.uniform(*ZEBRA_GRAZING_RADIUS_M, ZEBRA_GRAZING_AREAS)] ** 2
+    grazing_pref = np.cumsum(rng.dirichlet(np.full(ZEBRA_GRAZING_AREAS, 0.4), n), axis=1)
+    water_pref = np.cumsum(rng.dirichlet(np.full(ZEBRA_WATER_POINTS, 0.7), n), axis=1)
+
+    site = ZEBRA_WATER_POINTS + _pick(grazing_pref, rng.random(n))  # the place it is at
+    target = site.copy()  # the place it travels to
+    spread = 0.3 * np.sqrt(place_r2[site])
+    x = places[site, 0] + rng.normal(0.0, 1.0, n) * spread
+    y = places[site, 1] + rng.normal(0.0, 1.0, n) * spread
+    site_x, site_y, site_r2 = places[site, 0], places[site, 1], place_r2[site]
+    target_x, target_y = site_x.copy(), site_y.copy()
     heading = rng.uniform(-np.pi, np.pi, n)
+    dir_x, dir_y = np.cos(heading), np.sin(heading)
     mode = np.full(n, REST)
-    target = centre.copy()
-    target_is_water = np.zeros(n, dtype=bool)
     drunk = np.zeros(n, dtype=bool)
+
     step_cum = _step_probabilities(_ZEBRA_RATES_PER_H, dt_min / 60.0)
     block = _zebra_blocks(_local_hours(times, origin[1]))
     local_day = np.floor((times / 3600.0 + origin[1] / 15.0) / 24.0)
     new_day = np.r_[True, np.diff(local_day) > 0]  # the daily drink is due again
-    east = np.empty((len(times), n))
-    north = np.empty((len(times), n))
+    east = np.empty((len(times), n), dtype=np.float32)
+    north = np.empty((len(times), n), dtype=np.float32)
     graze_mean = ZEBRA_GRAZE_SPEED_M_PER_MIN * dt_min
     travel_mean = ZEBRA_TRAVEL_SPEED_M_PER_MIN * dt_min
+    turn_sd = np.array([0.0, 1.0, 0.35])  # heading noise per mode (rad); grazing off-area: 0.6
     for first in range(0, len(times), _BLOCK_FIXES):
         count = min(_BLOCK_FIXES, len(times) - first)
-        u_mode, u_pick = rng.random((count, n)), rng.random((count, n))
-        turn = rng.normal(0.0, 1.0, (count, n))
-        graze_len = rng.gamma(1.5, graze_mean / 1.5, (count, n))
-        travel_len = rng.gamma(6.0, travel_mean / 6.0, (count, n))
-        noise = rng.normal(0.0, GPS_ERROR_M, (count, n, 2))
+        u_mode = rng.random((count, n))
+        turn = rng.standard_normal((count, n))
+        # One gamma(2) draw (mean 2) sets the step in either moving mode: grazing steps
+        # vary widely (cv 0.7), travel steps are regular (cv 0.35).
+        spurt = rng.standard_gamma(2.0, (count, n))
+        graze_step = (0.5 * graze_mean) * spurt
+        travel_step = travel_mean * (0.5 + 0.25 * spurt)
         for k in range(count):
             i = first + k
-            drunk &= ~new_day[i]
-            was = mode
-            mode = _pick(step_cum[block[i]][mode], u_mode[k])
-            mode = np.where(was == TRAVEL, TRAVEL, mode)
-            starts = (mode == TRAVEL) & (was != TRAVEL)
-            if starts.any():
-                to_water = starts & (block[i] == 1) & ~drunk
-                w = water[_pick(water_pref, u_pick[k])]
-                g = grazing[_pick(grazing_pref, u_pick[k])]
-                target[starts] = np.where(to_water[:, None], w, g)[starts]
-                target_is_water = np.where(starts, to_water, target_is_water)
-            to_target = target - pos
-            dist_target = np.hypot(to_target[:, 0], to_target[:, 1])
-            off_centre = pos - centre
-            outside = np.hypot(off_centre[:, 0], off_centre[:, 1]) > radius
-            bearing_home = np.arctan2(-off_centre[:, 1], -off_centre[:, 0])
-            bearing_target = np.arctan2(to_target[:, 1], to_target[:, 0])
-            heading = np.where(mode == TRAVEL, bearing_target + 0.35 * turn[k],
-                               np.where(outside, bearing_home + 0.6 * turn[k], heading + turn[k]))
-            step = np.where(mode == TRAVEL, np.minimum(travel_len[k, :], dist_target),
-                            np.where(mode == GRAZE, graze_len[k], 0.0))
-            pos = pos + step[:, None] * np.column_stack((np.cos(heading), np.sin(heading)))
-            arrived = (mode == TRAVEL) & (dist_target - step < ZEBRA_ARRIVAL_M)
-            if arrived.any():
-                mode = np.where(arrived, GRAZE, mode)
-                centre[arrived] = target[arrived]
-                radius = np.where(arrived, np.where(target_is_water, ZEBRA_WATER_RADIUS_M,
-                                                    _radius_of(target, grazing, grazing_radius)), radius)
-                drunk |= arrived & target_is_water
-            east[i] = pos[:, 0] + noise[k, :, 0]
-            north[i] = pos[:, 1] + noise[k, :, 1]
+            if new_day[i]:
+                drunk[:] = False
+            travelling = mode == TRAVEL
+            if block[i] == _ZEBRA_MIDDAY:
+                cum = step_cum[np.where(drunk, _ZEBRA_MIDDAY_DRUNK, _ZEBRA_MIDDAY), mode]
+                below_1, below_2 = cum[:, 0], cum[:, 1]
+            else:
+                below_1, below_2 = step_cum[block[i], :, 0][mode], step_cum[block[i], :, 1][mode]
+            mode = (u_mode[k] > below_1).astype(np.int64) + (u_mode[k] > below_2)
+            mode[travelling] = TRAVEL  # a trek ends on arrival only
+            starts = np.flatnonzero((mode == TRAVEL) & ~travelling)
+            if len(starts):
+                u = rng.random(len(starts))
+                to_water = ~drunk[starts] if block[i] == _ZEBRA_MIDDAY else np.zeros(len(starts), bool)
+                target[starts] = np.where(to_water, _pick(water_pref[starts], u),
+                                          ZEBRA_WATER_POINTS + _pick(grazing_pref[starts], u))
+                target_x[starts], target_y[starts] = places[target[starts]].T
+            travelling = mode == TRAVEL
+            # Direction: to the target when travelling, back into the place when grazing has
+            # wandered out of it, else the previous heading; then turned by a random angle.
+            to_x, to_y = target_x - x, target_y - y
+            dist = np.sqrt(to_x * to_x + to_y * to_y)
+            off_x, off_y = x - site_x, y - site_y
+            off2 = off_x * off_x + off_y * off_y
+            outside = off2 > site_r2
+            inv_off = 1.0 / np.sqrt(np.maximum(off2, 1e-12))
+            inv_dist = 1.0 / np.maximum(dist, 1e-9)
+            base_x = np.where(travelling, to_x * inv_dist, np.where(outside, -off_x * inv_off, dir_x))
+            base_y = np.where(travelling, to_y * inv_dist, np.where(outside, -off_y * inv_off, dir_y))
+            angle = turn[k] * np.where(outside & ~travelling, 0.6, turn_sd[mode])
+            c, s = np.cos(angle), np.sin(angle)
+            dir_x, dir_y = base_x * c - base_y * s, base_x * s + base_y * c
+            step = np.where(travelling, np.minimum(travel_step[k], dist),
+                            np.where(mode == GRAZE, graze_step[k], 0.0))
+            x = x + step * dir_x
+            y = y + step * dir_y
+            arrived = np.flatnonzero(travelling & (dist - step < ZEBRA_ARRIVAL_M))
+            if len(arrived):
+                mode[arrived] = GRAZE
+                site[arrived] = target[arrived]
+                site_x[arrived], site_y[arrived] = target_x[arrived], target_y[arrived]
+                site_r2[arrived] = place_r2[site[arrived]]
+                drunk[arrived] |= target[arrived] < ZEBRA_WATER_POINTS
+            east[i] = x
+            north[i] = y
+        _add_gps_error(rng, east[first:first + count], north[first:first + count])
     return _to_raw(east, north, times, _names("zebra", n), origin,
                    f"synthetic zebra (seed {seed}, {n} animals, {days:g} d, {fix_interval_min:g} min)")
 
@@ -162,21 +187,21 @@ def tortoise(n_animals: int = 10, days: float = 90.0, fix_interval_min: float = 
     dt_h = dt_min / 60.0
     p_start = 1.0 - np.exp(-np.array(_TORTOISE_START_RATE_PER_H) * dt_h)
     p_stop = 1.0 - np.exp(-np.array(_TORTOISE_STOP_RATE_PER_H) * dt_h)
-    east = np.empty((len(times), n))
-    north = np.empty((len(times), n))
+    east = np.empty((len(times), n), dtype=np.float32)
+    north = np.empty((len(times), n), dtype=np.float32)
     for first in range(0, len(times), _BLOCK_FIXES):
         count = min(_BLOCK_FIXES, len(times) - first)
         u = rng.random((count, n))
-        kicks = rng.normal(0.0, 1.0, (count, n, 2))
-        noise = rng.normal(0.0, GPS_ERROR_M, (count, n, 2))
+        kicks = rng.standard_normal((count, n, 2))
         for k in range(count):
             i = first + k
             outside = 0 if in_window[i] else 1
             active = np.where(active, u[k] >= p_stop[outside], u[k] < p_start[outside])
             moved = centre + keep * (pos - centre) + kick[:, None] * kicks[k]
             pos = np.where(active[:, None], moved, pos)
-            east[i] = pos[:, 0] + noise[k, :, 0]
-            north[i] = pos[:, 1] + noise[k, :, 1]
+            east[i] = pos[:, 0]
+            north[i] = pos[:, 1]
+        _add_gps_error(rng, east[first:first + count], north[first:first + count])
     return _to_raw(east, north, times, _names("tortoise", n), origin,
                    f"synthetic tortoise (seed {seed}, {n} animals, {days:g} d, {fix_interval_min:g} min)")
 
@@ -187,6 +212,12 @@ def _schedule(days: float, fix_interval_min: float, start_s: float) -> tuple[np.
         raise ValueError(f"days and fix interval must be positive, got {days} d, {fix_interval_min} min")
     count = max(1, int(np.floor(days * 1440.0 / fix_interval_min + 1e-9)))
     return start_s + np.arange(count) * fix_interval_min * 60.0, float(fix_interval_min)
+
+
+def _add_gps_error(rng: np.random.Generator, east: np.ndarray, north: np.ndarray) -> None:
+    """Add each fix's position error (independent normal per axis) in place."""
+    east += rng.normal(0.0, GPS_ERROR_M, east.shape).astype(east.dtype)
+    north += rng.normal(0.0, GPS_ERROR_M, north.shape).astype(north.dtype)
 
 
 def _local_hours(times_s: np.ndarray, lon_deg: float) -> np.ndarray:
@@ -223,12 +254,6 @@ def _scatter(rng: np.random.Generator, count: int, radius_m: float) -> np.ndarra
     return np.column_stack((r * np.cos(a), r * np.sin(a)))
 
 
-def _radius_of(points: np.ndarray, sites: np.ndarray, radii: np.ndarray) -> np.ndarray:
-    """The radius of the site each point sits on (the nearest one)."""
-    d = np.hypot(points[:, None, 0] - sites[None, :, 0], points[:, None, 1] - sites[None, :, 1])
-    return radii[np.argmin(d, axis=1)]
-
-
 def _names(species: str, count: int) -> list[str]:
     width = max(2, len(str(count)))
     return [f"{species}-{i + 1:0{width}d}" for i in range(count)]
@@ -249,11 +274,12 @@ def _to_raw(east: np.ndarray, north: np.ndarray, times: np.ndarray, names: list[
     per_chunk = max(1, _CONVERT_FIXES // steps)
     for a0 in range(0, n, per_chunk):
         a1 = min(n, a0 + per_chunk)
-        e = east[:, a0:a1].T.ravel()
-        nn = north[:, a0:a1].T.ravel()
+        e = np.ascontiguousarray(east[:, a0:a1].T, dtype=np.float64).reshape(-1)
+        nn = np.ascontiguousarray(north[:, a0:a1].T, dtype=np.float64).reshape(-1)
         up = -(e * e + nn * nn) / (2.0 * _EARTH_RADIUS_M)
-        la, lo, _ = frame.to_wgs84(e, nn, up)
-        lat[a0 * steps:a1 * steps] = la
-        lon[a0 * steps:a1 * steps] = lo
-    animal = np.repeat(np.arange(n, dtype=np.int32), steps)
-    return RawTracks(animal, np.tile(times, n), lat, lon, names, source, {})
+        lat[a0 * steps:a1 * steps], lon[a0 * steps:a1 * steps], _ = frame.to_wgs84(e, nn, up)
+    animal = np.empty((n, steps), dtype=np.int32)
+    animal[:] = np.arange(n, dtype=np.int32)[:, None]
+    time_s = np.empty((n, steps))
+    time_s[:] = times
+    return RawTracks(animal.reshape(-1), time_s.reshape(-1), lat, lon, names, source, {})
