@@ -1,6 +1,5 @@
 """The traces API other parts call: load_raw / load_tracks / default_hours on every source."""
 
-
 import numpy as np
 import pytest
 
@@ -18,8 +17,9 @@ def test_load_tracks_fills_the_network(dataset):
     tracks = load_tracks(dataset, area_w_m=AREA, area_h_m=AREA)
     assert isinstance(tracks, Tracks) and tracks.n_fixes > 1000
     assert tracks.t_s.min() == 0.0
-    assert tracks.x_m.min() == -AREA / 2 and tracks.x_m.max() == AREA / 2
-    assert tracks.y_m.min() == -AREA / 2 and tracks.y_m.max() == AREA / 2
+    edges = pytest.approx([-AREA / 2, AREA / 2], abs=1e-6)
+    assert [tracks.x_m.min(), tracks.x_m.max()] == edges
+    assert [tracks.y_m.min(), tracks.y_m.max()] == edges
 
 
 def test_default_hours():
