@@ -37,13 +37,19 @@ class Encounters:
 class EncounterIndex:
     """Per (animal, block of samples) boxes of where the animal can be; tracks-only."""
 
-    def __init__(self, tracks: Tracks, sample_t_s: np.ndarray) -> None:
+    def __init__(self, tracks: Tracks, sample_t_s: np.ndarray, block: int | None = None) -> None:
+        """`block`: samples per block, a power of two (default: 8, doubled until the index
+        holds at most MAX_ENTRIES boxes)."""
         self.tracks = tracks
         self.samples = np.asarray(sample_t_s, dtype=float)
         n, n_animals = len(self.samples), tracks.n_animals
-        self.block = 8
-        while n_animals * n / self.block > MAX_ENTRIES:
-            self.block *= 2
+        if block is None:
+            block = 8
+            while n_animals * n / block > MAX_ENTRIES:
+                block *= 2
+        if block < 1 or block & (block - 1):
+            raise ValueError(f"block must be a power of two, got {block}")
+        self.block = block
         self._slices = tracks.animal_slices()
         entries = [self._animal_entries(a, sl) for a, sl in enumerate(self._slices)]
         kept = [e for e in entries if e is not None]
