@@ -8,6 +8,8 @@ whole milliseconds, as every built-in dataset's are).
 from __future__ import annotations
 
 import csv
+import gzip
+import io
 from pathlib import Path
 
 import numpy as np
@@ -24,11 +26,20 @@ def movebank_timestamps(time_s: np.ndarray) -> np.ndarray:
 
 
 def write_movebank(raw: RawTracks, path: str | Path) -> None:
-    """Atomically write `raw` as a Movebank CSV (header, then one row per fix)."""
+    """Atomically write `raw` as a Movebank CSV (header, then one row per fix).
+
+    A name ending in ``.gz`` gets a gzip-compressed file (which `read_movebank` reads).
+    """
     stamps = movebank_timestamps(raw.time_s)
     names = np.array(raw.names, dtype=object)[raw.animal] if raw.n_fixes else []
-    with atomic_open(path, "w", newline="") as handle:
+    with atomic_open(path, "wb", encoding=None) as binary:
+        sink = gzip.GzipFile(fileobj=binary, mode="wb", mtime=0) if str(path).endswith(".gz") else binary
+        handle = io.TextIOWrapper(sink, encoding="utf-8", newline="")
         writer = csv.writer(handle, lineterminator="\n")
         writer.writerow((TIMESTAMP, LONGITUDE, LATITUDE, INDIVIDUAL))
         writer.writerows(zip(stamps.tolist(), map(repr, raw.lon_deg.tolist()),
                              map(repr, raw.lat_deg.tolist()), names, strict=True))
+        handle.flush()
+        handle.detach()  # leave closing the file to atomic_open
+        if sink is not binary:
+            sink.close()
