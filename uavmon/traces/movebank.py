@@ -19,7 +19,6 @@ import gzip
 import io
 import zipfile
 import zlib
-from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -58,10 +57,14 @@ def read_movebank(path: str | Path) -> RawTracks:
         detail = ", ".join(f"{n} {reason}" for reason, n in skipped.items())
         raise BadInput(f"{path}: no usable fixes ({detail})")
     kept = [rows[i] for i in np.flatnonzero(keep)]
-    kept_lines = lines[keep]
-    time_s = _timestamps(path, kept, columns[TIMESTAMP], kept_lines, header)
-    lon = _coordinates(path, kept, columns[LONGITUDE], kept_lines, header, 180.0)
-    lat = _coordinates(path, kept, columns[LATITUDE], kept_lines, header, 90.0)
+    problems: list[_RowProblem] = []
+    time_s = _checked(problems, _timestamps, kept, columns[TIMESTAMP])
+    lon = _checked(problems, _coordinates, kept, columns[LONGITUDE], "longitude", 180.0)
+    lat = _checked(problems, _coordinates, kept, columns[LATITUDE], "latitude", 90.0)
+    if problems:  # report the one that comes first in the file
+        first = min(problems, key=lambda p: p.index)
+        column = header[first.column].strip()
+        raise BadInput(f"{where(path, int(lines[keep][first.index]), column)}: {first.detail}")
     names: dict[str, int] = {}
     i_id = columns[INDIVIDUAL]
     animal = np.fromiter((names.setdefault(row[i_id].strip(), len(names)) for row in kept),
@@ -187,20 +190,33 @@ def _usable_rows(rows: list[list[str]], columns: dict[str, int], skipped: dict[s
     return keep
 
 
-def _timestamps(path: Path, rows: list[list[str]], column: int, lines: np.ndarray,
-                header: Sequence[str]) -> np.ndarray:
+class _RowProblem(Exception):
+    """A bad value in row `index` (of the rows read) of a column."""
+
+    def __init__(self, index: int, column: int, detail: str) -> None:
+        super().__init__(detail)
+        self.index, self.column, self.detail = index, column, detail
+
+
+def _checked(problems: list[_RowProblem], parse, *args) -> np.ndarray:
+    """`parse(*args)`, or an empty array with its problem noted (so all columns get checked)."""
+    try:
+        return parse(*args)
+    except _RowProblem as problem:
+        problems.append(problem)
+        return np.zeros(0)
+
+
+def _timestamps(rows: list[list[str]], column: int) -> np.ndarray:
     try:
         return parse_timestamps([row[column] for row in rows])
     except TimestampError as exc:
-        raise BadInput(f"{where(path, int(lines[exc.index]), header[column].strip())}: "
-                       f"unparsable timestamp {exc.value!r} ({exc.reason})") from None
+        raise _RowProblem(exc.index, column, f"unparsable timestamp {exc.value!r} ({exc.reason})") from None
 
 
-def _coordinates(path: Path, rows: list[list[str]], column: int, lines: np.ndarray,
-                 header: Sequence[str], limit: float) -> np.ndarray:
+def _coordinates(rows: list[list[str]], column: int, kind: str, limit: float) -> np.ndarray:
     """Degrees of one coordinate column, each within [-limit, limit]."""
     texts = [row[column] for row in rows]
-    name = header[column].strip()
     try:
         values = np.array(texts, dtype=np.float64)
     except ValueError:
@@ -212,13 +228,11 @@ def _coordinates(path: Path, rows: list[list[str]], column: int, lines: np.ndarr
                     continue
             except ValueError:
                 pass
-            raise BadInput(f"{where(path, int(lines[i]), name)}: not a number: {text!r}")
+            raise _RowProblem(i, column, f"not a number: {text!r}")
     outside = np.flatnonzero(np.abs(values) > limit)
     if len(outside):
         i = int(outside[0])
-        kind = "latitude" if limit == 90.0 else "longitude"
-        raise BadInput(f"{where(path, int(lines[i]), name)}: {kind} {texts[i].strip()} "
-                       f"is outside [-{limit:g}, {limit:g}]")
+        raise _RowProblem(i, column, f"{kind} {texts[i].strip()} is outside [-{limit:g}, {limit:g}]")
     return values
 
 
