@@ -113,3 +113,15 @@ def test_planner_returning_a_bad_cell_is_an_error():
         fly(sc, Scripted([7]), run_seed(0, 0))
     log = fly(sc, Scripted([np.int64(3)]), run_seed(0, 0))  # numpy integers are fine
     assert log.visits[1].cell == 3
+
+
+def test_scenario_pickles_without_its_caches_and_runs_the_same_elsewhere():
+    import pickle
+
+    fixes = [(0, m, 500.0 - 20 * m, -500.0 + 15 * m) for m in range(0, 300, 10)]
+    sc = scenario(fixes, hours=5.0)
+    here = run_once(sc, "mdp", seed=3, run_index=2)
+    blob = pickle.dumps(sc)
+    assert "cell_buffers" not in pickle.loads(blob).__dict__
+    there = run_once(pickle.loads(blob), "mdp", seed=3, run_index=2)
+    assert (there.voi_total, there.encounters, there.visits) == (here.voi_total, here.encounters, here.visits)

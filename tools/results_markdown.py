@@ -18,8 +18,9 @@ def markdown(results: list[dict]) -> str:
         d = r["delay_minutes"]
         delay = "–" if d["median"] is None else f"{d['median']:.0f} [{d['q1']:.0f}, {d['q3']:.0f}]"
         mean_delay = "–" if d["mean"] is None else f"{d['mean']:.0f}"
+        collected = f"{r['events_collected']['mean']:.0f} / {r['events_generated']}"
         rows.append(f"| {r['planner']} | {r['voi_total']['mean']:.0f} ± {r['voi_total']['std']:.0f} | "
-                    f"{r['events_collected']['mean']:.0f} / {r['events_generated']} | {delay} | {mean_delay} | "
+                    f"{collected} | {delay} | {mean_delay} | "
                     f"{r['encounters']['mean']:.1f} ± {r['encounters']['std']:.1f} |")
     return "\n".join(rows)
 

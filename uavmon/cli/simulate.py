@@ -63,7 +63,7 @@ def run(args: argparse.Namespace) -> int:
         from uavmon.sim.plots import write_plots
 
         grid = parameters["grid"].replace("x", "×")
-        subtitle = (f"{options.dataset}, {grid} grid, ε = {options.epsilon:g}, "
+        subtitle = (f"{_dataset_label(options.dataset)}, {grid} grid, ε = {options.epsilon:g}, "
                     f"{parameters['hours']:g} h, {runs} runs")
         write_plots(results, delays, plots_dir, subtitle)
     return 0
@@ -75,7 +75,8 @@ def print_table(results: list[dict[str, Any]], parameters: dict[str, Any]) -> No
     from rich.markup import escape
     from rich.table import Table
 
-    title = (f"{parameters['dataset']}: {parameters['hours']:g} h, {parameters['grid']} grid over "
+    title = (f"{_dataset_label(parameters['dataset'])}: {parameters['hours']:g} h, "
+             f"{parameters['grid']} grid over "
              f"{parameters['area_km'][0]:g}×{parameters['area_km'][1]:g} km, ε = {parameters['epsilon']:g}, "
              f"γ = {parameters['gamma']:g}, {parameters['runs']} runs, seed {parameters['seed']}")
     table = Table(title=escape(title), title_justify="left")
@@ -90,6 +91,12 @@ def print_table(results: list[dict[str, Any]], parameters: dict[str, Any]) -> No
                  _pm(r["encounters"], 1), _pm(r["encounter_episodes"], 1))
         table.add_row(*(escape(c) for c in cells))
     Console(width=160).print(table)
+
+
+def _dataset_label(dataset: str) -> str:
+    """A file's name (not its whole path) or the built-in dataset's spec, for titles."""
+    path = Path(dataset)
+    return path.name if path.is_file() else dataset
 
 
 def _pm(stat: dict[str, float], digits: int) -> str:

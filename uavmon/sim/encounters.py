@@ -118,9 +118,12 @@ class EncounterIndex:
         near = np.flatnonzero((self.x0 <= bx1[b] + radius_m) & (self.x1 >= bx0[b] - radius_m)
                               & (self.y0 <= by1[b] + radius_m) & (self.y1 >= by0[b] - radius_m))
         found_animal, found_k = [], []
-        for a in np.unique(self.animal[near]):
-            cand = near[self.animal[near] == a]
-            k = self._samples_of(int(a), self.block_id[cand])
+        # Entries are grouped by animal, so each animal's candidates are one run of `near`.
+        near_animal = self.animal[near]
+        bounds = np.flatnonzero(np.diff(near_animal)) + 1
+        for cand in np.split(near, bounds) if len(near) else []:
+            a = int(self.animal[cand[0]])
+            k = self._samples_of(a, self.block_id[cand])
             sl = self._slices[a]
             t = self.tracks.t_s[sl]
             ax = np.interp(self.samples[k], t, self.tracks.x_m[sl])

@@ -27,7 +27,8 @@ from uavmon.sim.clock import round_samples, whole_rounds
 from uavmon.sim.encounters import EncounterIndex
 
 START_CELL = 0  # the paper's D: the top-left cell
-LEG_TOL_M = 1e-6  # a leg whose length is within this of k rounds' flight takes k rounds
+LEG_TOL_M = 1e-6
+EVENT_CHUNK_FIXES = 1 << 20  # a leg whose length is within this of k rounds' flight takes k rounds
 
 _CACHES = ("leg_rounds", "leg_flight_s", "cell_buffers", "encounter_index")
 
@@ -78,13 +79,37 @@ class Scenario:
 
 def trim_tracks(tracks: Tracks, horizon_s: float) -> Tracks:
     """Fixes up to the horizon, plus each animal's first fix after it (so positions can
-    still be interpolated up to the horizon)."""
+    still be interpolated up to the horizon). The same object when nothing is cut."""
     before = tracks.t_s <= horizon_s
     keep = before.copy()
     same_animal = tracks.animal[1:] == tracks.animal[:-1]
     keep[1:] |= before[:-1] & same_animal
+    if keep.all():
+        return tracks
     return Tracks(tracks.animal[keep], tracks.t_s[keep], tracks.x_m[keep], tracks.y_m[keep],
                   list(tracks.names), tracks.source, dict(tracks.skipped))
+
+
+def scenario_events(tracks: Tracks, grid: Grid, params: ModelParams, horizon_s: float) -> EventTable:
+    """The events up to the horizon, made a group of animals at a time: a big scenario's
+    temporaries then stay at about EVENT_CHUNK_FIXES fixes (events never span animals)."""
+    bounds = np.searchsorted(tracks.animal, np.arange(tracks.n_animals + 1))
+    parts = []
+    first = 0
+    while first < tracks.n_animals:
+        last = int(np.searchsorted(bounds, bounds[first] + EVENT_CHUNK_FIXES, side="right")) - 1
+        last = min(max(last, first + 1), tracks.n_animals)
+        sl = slice(int(bounds[first]), int(bounds[last]))
+        group = Tracks(tracks.animal[sl], tracks.t_s[sl], tracks.x_m[sl], tracks.y_m[sl], tracks.names)
+        ev = events_from_tracks(group, grid, params.dt_stay_s, params.initial_reward)
+        keep = ev.t_s <= horizon_s
+        parts.append((ev.t_s[keep], ev.cell[keep], ev.animal[keep], ev.ir[keep]))
+        first = last
+    if not parts:
+        return events_from_tracks(tracks, grid, params.dt_stay_s, params.initial_reward)
+    t, cell, animal, ir = (np.concatenate(c) for c in zip(*parts, strict=True))
+    order = np.lexsort((cell, t))
+    return EventTable(t[order], cell[order], animal[order], ir[order], grid.n_cells)
 
 
 def prepare_scenario(tracks: Tracks, params: ModelParams, hours: float, label: str = "") -> Scenario:
@@ -94,8 +119,5 @@ def prepare_scenario(tracks: Tracks, params: ModelParams, hours: float, label: s
     horizon_s = hours * 3600.0
     grid = Grid(params.rows, params.cols, params.area_w_m, params.area_h_m)
     trimmed = trim_tracks(tracks, horizon_s)
-    events = events_from_tracks(trimmed, grid, params.dt_stay_s, params.initial_reward)
-    keep = events.t_s <= horizon_s
-    events = EventTable(events.t_s[keep], events.cell[keep], events.animal[keep], events.ir[keep],
-                        events.n_cells)
+    events = scenario_events(trimmed, grid, params, horizon_s)
     return Scenario(params, grid, trimmed, events, horizon_s, label)
