@@ -77,6 +77,8 @@ def test_bad_option_is_one_line_exit_2_in_a_real_process(tmp_path):
 
 @pytest.mark.parametrize(("args", "words"), [
     (["--grid", "0"], ["--grid", "0"]),
+    (["--grid", "60"], ["--grid", "60", "2500"]),
+    (["--hours", "1e9"], ["--hours", "1e9"]),
     (["--epsilon", "1.5"], ["--epsilon", "1.5"]),
     (["--epsilon", "nan"], ["--epsilon", "nan"]),
     (["--gamma", "-0.1"], ["--gamma", "-0.1"]),

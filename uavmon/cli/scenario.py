@@ -19,6 +19,8 @@ from uavmon.model.params import ModelParams
 from uavmon.sim.scenario import Scenario, prepare_scenario
 
 DEFAULT_DATASET = "zebra"
+MAX_CELLS = 2500  # 50 x 50: the leg tables grow with the square of the cell count
+MAX_HOURS = 100_000.0  # about 11 years of rounds
 
 
 @dataclass(frozen=True)
@@ -71,8 +73,12 @@ def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
 def scenario_options(args: argparse.Namespace) -> ScenarioOptions:
     """Validate the parsed scenario options; BadInput names the first bad one."""
     rows, cols = parse_grid(args.grid)
+    if rows * cols > MAX_CELLS:
+        raise BadInput(f"--grid: at most {MAX_CELLS} cells, got {args.grid!r} ({rows * cols} cells)")
     width, height = parse_area(args.area_km)
     hours = None if args.hours is None else positive_float("--hours", args.hours)
+    if hours is not None and hours > MAX_HOURS:
+        raise BadInput(f"--hours: at most {MAX_HOURS:g}, got {args.hours!r}")
     dataset = str(args.dataset).strip()
     if not dataset:
         raise BadInput("--dataset: empty; expected zebra, tortoise or the path of a Movebank CSV")

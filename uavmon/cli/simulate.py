@@ -58,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
     if json_path is not None:
         from uavmon.atomic import write_text
 
-        write_text(json_path, json.dumps(results, indent=1) + "\n")
+        write_text(json_path, json.dumps(results, indent=1, allow_nan=False) + "\n")
     if plots_dir is not None:
         from uavmon.sim.plots import write_plots
 

@@ -7,8 +7,8 @@ On a full rectangular grid of square cells the optimum is known and built direct
   classes), and one diagonal step is enough: (n·m − 1 + √2)·side;
 - a single row or column: out and back, 2·(k − 1)·side (the inner cells twice per cycle);
 - one cell: the tour is that cell (the UAV hovers).
-Cells that are not square (or any other geometry) get the best of the serpentine
-constructions in both orientations and a nearest-neighbour tour improved by 2-opt.
+Cells that are not square get the best of the serpentine constructions in both
+orientations and (up to TWO_OPT_MAX_CELLS cells) a nearest-neighbour tour improved by 2-opt.
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ import numpy as np
 from uavmon.model.grid import Grid
 
 Rc = tuple[int, int]
+TWO_OPT_MAX_CELLS = 400  # 2-opt is quadratic per pass; bigger grids keep the serpentines
 
 
 def closed_tour(grid: Grid, start: int = 0) -> list[int]:
@@ -31,7 +32,7 @@ def closed_tour(grid: Grid, start: int = 0) -> list[int]:
         line = list(range(grid.n_cells))
         return _rotate(line + line[-2:0:-1], start)
     candidates = [_cells(grid, rc) for rc in _constructions(rows, cols)]
-    if not math.isclose(grid.cell_w, grid.cell_h, rel_tol=1e-12):
+    if not math.isclose(grid.cell_w, grid.cell_h, rel_tol=1e-12) and grid.n_cells <= TWO_OPT_MAX_CELLS:
         candidates.append(_two_opt(grid.distances, _nearest_neighbour(grid.distances, start)))
     best = min(candidates, key=lambda tour: tour_length(grid, tour))
     return _rotate(best, start)
