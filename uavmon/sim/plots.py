@@ -57,9 +57,18 @@ def _voi_over_time(ax: Any, results: Sequence[Mapping[str, Any]], delays: Mappin
 
 
 def _delay_boxplot(ax: Any, results: Sequence[Mapping[str, Any]], delays: Mapping[str, np.ndarray]) -> None:
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
     names = [r["planner"] for r in results]
     data = [delays.get(n, np.zeros(0)) for n in names]
-    ax.boxplot([d if len(d) else [np.nan] for d in data], showfliers=False)
+    ax.boxplot([d if len(d) else [np.nan] for d in data], showfliers=False,
+               medianprops={"color": "tab:orange"})
+    means = [float(np.mean(d)) if len(d) else np.nan for d in data]
+    ax.plot(range(1, len(names) + 1), means, "D", color="tab:blue")
+    ax.legend(handles=[Line2D([], [], color="tab:orange", label="median"),
+                       Line2D([], [], color="tab:blue", marker="D", linestyle="", label="mean"),
+                       Patch(facecolor="none", edgecolor="black", label="q1–q3")])
     ax.set_xticks(range(1, len(names) + 1), names)
     ax.set_xlabel("planner")
     ax.set_ylabel("message delay (minutes)")
