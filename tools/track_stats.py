@@ -23,14 +23,14 @@ KINDS = {"zebra": "synthetic", "tortoise": "synthetic", "buffalo": "real (Kruger
 
 def table(datasets: dict[str, str]) -> str:
     lines = ["| dataset | kind | animals | fixes | median interval | median step | 90th pct step "
-             "| within 1 km of 1 h earlier |",
-             "|---|---|---:|---:|---:|---:|---:|---:|"]
+             "| within 1 km of 1 h earlier | median 1-h displacement |",
+             "|---|---|---:|---:|---:|---:|---:|---:|---:|"]
     for name, spec in datasets.items():
         raw = load_raw(spec)
         s = step_stats(raw)
         lines.append(f"| {name} | {KINDS.get(name, '')} | {raw.n_animals} | {s.fixes:,} "
                      f"| {s.median_interval_min:.0f} min | {s.step_median_m:.0f} m | {s.step_p90_m:.0f} m "
-                     f"| {100 * s.within_1km_1h_share:.1f} % |")
+                     f"| {100 * s.within_1km_1h_share:.1f} % | {s.displacement_1h_median_m:.0f} m |")
     return "\n".join(lines)
 
 

@@ -96,7 +96,8 @@ def _table(summary: dict) -> str:
     lines.append(
         f"steps per fix: median {_number(t['step_median_m'])} m, 90th percentile "
         f"{_number(t['step_p90_m'])} m; within 1 km of the position 1 h earlier: "
-        f"{'-' if not math.isfinite(share) else f'{100 * share:.1f} %'} of fixes")
+        f"{'-' if not math.isfinite(share) else f'{100 * share:.1f} %'} of fixes "
+        f"(median distance from it {_number(t['displacement_1h_median_m'])} m)")
     skipped = summary["skipped"]
     lines.append("skipped rows: " + (", ".join(f"{n:,} {reason}" for reason, n in skipped.items())
                                       if skipped else "none"))

@@ -5,6 +5,7 @@ between consecutive fixes of one animal, whatever the interval. "Within 1 km an 
 before" is the share of fixes lying within 1 km of where the same animal was one hour
 earlier (its position then interpolated between fixes; fixes less than an hour after the
 animal's first fix are left out): high for animals that linger, low for ones on the move.
+The median of that one-hour displacement compares animals tracked at different intervals.
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ class StepStats:
     step_median_m: float
     step_p90_m: float
     within_1km_1h_share: float  # NaN when no fix has track an hour before it
+    displacement_1h_median_m: float  # median distance from the position an hour earlier
 
 
 @dataclass(frozen=True)
@@ -53,7 +55,7 @@ def step_stats(raw: RawTracks, east: np.ndarray | None = None, north: np.ndarray
         east, north = local_metres(raw)
     bounds = raw.animal_bounds()
     chosen = np.arange(raw.n_animals) if animals is None else np.asarray(animals)
-    intervals, steps, near, counted = [], [], 0, 0
+    intervals, steps, displacements = [], [], []
     for a in chosen:
         lo, hi = int(bounds[a]), int(bounds[a + 1])
         t, x, y = raw.time_s[lo:hi], east[lo:hi], north[lo:hi]
@@ -65,17 +67,18 @@ def step_stats(raw: RawTracks, east: np.ndarray | None = None, north: np.ndarray
         has_track = earlier >= t[0]
         dx = x[has_track] - np.interp(earlier[has_track], t, x)
         dy = y[has_track] - np.interp(earlier[has_track], t, y)
-        near += int(np.count_nonzero(np.hypot(dx, dy) <= NEAR_M))
-        counted += int(np.count_nonzero(has_track))
+        displacements.append(np.hypot(dx, dy))
     all_intervals = np.concatenate(intervals) if intervals else np.zeros(0)
     all_steps = np.concatenate(steps) if steps else np.zeros(0)
+    moved = np.concatenate(displacements) if displacements else np.zeros(0)
     fixes = int(sum(int(bounds[a + 1] - bounds[a]) for a in chosen))
     return StepStats(
         fixes=fixes,
         median_interval_min=_quantile(all_intervals, 0.5) / 60.0,
         step_median_m=_quantile(all_steps, 0.5),
         step_p90_m=_quantile(all_steps, 0.9),
-        within_1km_1h_share=near / counted if counted else float("nan"),
+        within_1km_1h_share=float(np.mean(moved <= NEAR_M)) if len(moved) else float("nan"),
+        displacement_1h_median_m=_quantile(moved, 0.5),
     )
 
 

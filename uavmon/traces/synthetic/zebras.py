@@ -46,6 +46,7 @@ TURN_SD_RAD = {GRAZE: 1.0, TRAVEL: 0.35, "back into the area": 0.6}  # heading n
 # Behaviour-switch rates per hour [from][to] (REST, GRAZE, TRAVEL) by time of day; TRAVEL
 # ends on arrival, not by a rate. Local solar hours: morning 05-09, midday 09-15 (the trek to
 # water, or rest in the heat once drunk), afternoon 15-19, night 19-05.
+_TINY, _ZERO = np.float32(1e-6), np.float32(0.0)
 _BLOCK_STARTS_H = (5.0, 9.0, 15.0, 19.0)
 _MIDDAY, _MIDDAY_DRUNK = 1, 4
 _RATES_PER_H = np.array([
@@ -71,10 +72,12 @@ def zebra(n_animals: int = 5, days: float = 14.0, fix_interval_min: float = 10.0
 
     site = WATER_POINTS + pick(grazing_pref, rng.random(n))  # the place each animal is at
     target = site.copy()  # the place it travels to
+    # The walk runs in single precision (twice the speed; ~1 mm at 10 km, far below GPS error).
+    places, place_radius = places.astype(np.complex64), place_radius.astype(np.float32)
     site_z, site_r = places[site], place_radius[site]
     target_z = site_z.copy()
-    z = site_z + 0.3 * site_r * (rng.standard_normal(n) + 1j * rng.standard_normal(n))
-    heading = np.exp(1j * rng.uniform(-np.pi, np.pi, n))  # unit vector
+    z = site_z + 0.3 * site_r * (rng.standard_normal(n) + 1j * rng.standard_normal(n)).astype(np.complex64)
+    heading = np.exp(1j * rng.uniform(-np.pi, np.pi, n)).astype(np.complex64)  # unit vector
     mode = np.full(n, REST)
     drunk = np.zeros(n, dtype=bool)
 
@@ -87,12 +90,12 @@ def zebra(n_animals: int = 5, days: float = 14.0, fix_interval_min: float = 10.0
     for first in range(0, len(times), BLOCK_FIXES):
         count = min(BLOCK_FIXES, len(times) - first)
         u_mode = rng.random((count, n))
-        turn = rng.standard_normal((count, n), dtype=np.float32)  # float32: 3x faster cos/sin
+        turn = rng.standard_normal((count, n), dtype=np.float32)
         # One gamma(2) draw (mean 2) sets the step in either moving mode: grazing steps vary
         # widely (cv 0.7), travel steps are regular (cv 0.35).
-        spurt = rng.standard_gamma(2.0, (count, n))
-        graze_step = (0.5 * GRAZE_SPEED_M_PER_MIN * fix_interval_min) * spurt
-        travel_step = TRAVEL_SPEED_M_PER_MIN * fix_interval_min * (0.5 + 0.25 * spurt)
+        spurt = rng.standard_gamma(2.0, (count, n), dtype=np.float32)
+        graze_step = np.float32(0.5 * GRAZE_SPEED_M_PER_MIN * fix_interval_min) * spurt
+        travel_step = np.float32(TRAVEL_SPEED_M_PER_MIN * fix_interval_min) * (0.5 + 0.25 * spurt)
         for k in range(count):
             i = first + k
             if new_day[i]:
@@ -121,13 +124,13 @@ def zebra(n_animals: int = 5, days: float = 14.0, fix_interval_min: float = 10.0
             off = z - site_z
             off_r = np.abs(off)
             outside = off_r > site_r
-            base = np.where(travelling, to_target / np.maximum(dist, 1e-9),
-                            np.where(outside, -off / np.maximum(off_r, 1e-9), heading))
+            base = np.where(travelling, to_target / np.maximum(dist, _TINY),
+                            np.where(outside, -off / np.maximum(off_r, _TINY), heading))
             sd = np.where(outside & ~travelling, np.float32(TURN_SD_RAD["back into the area"]), turn_sd[mode])
             angle = turn[k] * sd
             heading = base * (np.cos(angle) + 1j * np.sin(angle))
             step = np.where(travelling, np.minimum(travel_step[k], dist),
-                            np.where(mode == GRAZE, graze_step[k], 0.0))
+                            np.where(mode == GRAZE, graze_step[k], _ZERO))
             z = z + step * heading
             arrived = np.flatnonzero(travelling & (dist - step < ARRIVAL_M))
             if len(arrived):
