@@ -6,6 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from pyproj import Geod
 
+from uavmon.errors import BadInput
 from uavmon.traces import RawTracks, project
 from uavmon.traces.projection import bbox_centre, local_metres
 
@@ -104,3 +105,9 @@ def test_every_fix_lands_inside_the_area(box, count, seed, keep_aspect):
     hits_w = np.isclose([tr.x_m.min(), tr.x_m.max()], [-W / 2, W / 2], atol=1e-6).all()
     hits_h = np.isclose([tr.y_m.min(), tr.y_m.max()], [-H / 2, H / 2], atol=1e-6).all()
     assert (hits_w or hits_h) if keep_aspect else (hits_w and hits_h)
+
+
+@pytest.mark.parametrize("w, h", [(0.0, H), (W, -1.0), (float("nan"), H)])
+def test_area_must_be_positive(w, h):
+    with pytest.raises(BadInput, match="network area must be positive"):
+        project(raw_of([0.0, 0.1], [36.0, 36.1]), w, h)

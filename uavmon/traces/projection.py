@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from uavmon.errors import BadInput
 from uavmon.geo import LocalFrame
 from uavmon.model.tracks import Tracks
 from uavmon.traces.raw import RawTracks
@@ -100,9 +101,9 @@ def project(raw: RawTracks, area_w_m: float, area_h_m: float, *, true_scale: boo
             align_starts: bool = False, keep_aspect: bool = False) -> Tracks:
     """`raw` in the network frame and on the simulation clock, as `uavmon.model.Tracks`."""
     if raw.n_fixes == 0:
-        raise ValueError("no fixes to project")
-    if not (area_w_m > 0 and area_h_m > 0):
-        raise ValueError(f"network area must be positive, got {area_w_m} x {area_h_m} m")
+        raise BadInput(f"{raw.source or 'tracks'}: no fixes to place in the network")
+    if not (area_w_m > 0 and area_h_m > 0 and np.isfinite(area_w_m) and np.isfinite(area_h_m)):
+        raise BadInput(f"network area must be positive, got {area_w_m:g} x {area_h_m:g} m")
     east, north = local_metres(raw)
     fit = fit_box(east, north, area_w_m, area_h_m, true_scale=true_scale, keep_aspect=keep_aspect)
     x, y = fit.apply(east, north)
