@@ -125,3 +125,10 @@ def test_scenario_pickles_without_its_caches_and_runs_the_same_elsewhere():
     assert "cell_buffers" not in pickle.loads(blob).__dict__
     there = run_once(pickle.loads(blob), "mdp", seed=3, run_index=2)
     assert (there.voi_total, there.encounters, there.visits) == (here.voi_total, here.encounters, here.visits)
+
+
+def test_visits_hand_out_read_only_events():
+    sc = scenario([(0, 0, -500.0, 500.0), (0, 90, -500.0, 500.0)], hours=1.0)
+    log = fly(sc, Scripted([]), run_seed(0, 0))
+    with pytest.raises(ValueError, match="read-only"):
+        log.visits[0].event_times_s[0] = 5.0

@@ -65,8 +65,14 @@ class Scenario:
 
     @cached_property
     def cell_buffers(self) -> list[tuple[list[float], np.ndarray, np.ndarray]]:
-        """Per cell: event times as a list (for bisect) and as an array, and the IRs."""
-        return [(t.tolist(), t, ir) for t, ir in self.events.per_cell()]
+        """Per cell: event times as a list (for bisect) and as an array, and the IRs. The arrays
+        are read-only: visits hand out views of them, shared by every run."""
+        buffers = []
+        for t, ir in self.events.per_cell():
+            t.flags.writeable = False
+            ir.flags.writeable = False
+            buffers.append((t.tolist(), t, ir))
+        return buffers
 
     @cached_property
     def encounter_index(self) -> EncounterIndex:
