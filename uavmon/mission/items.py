@@ -9,6 +9,8 @@ strips ArduPilot's seq-0 home, nothing above it knows.
 from __future__ import annotations
 
 import enum
+import math
+import struct
 from dataclasses import dataclass, replace
 
 # MAV_FRAME values used by missions.
@@ -40,8 +42,23 @@ class MissionType(enum.IntEnum):
     RALLY = 2
 
 
+class LatLonE7:
+    """Degrees for people and files from x/y held as the wire's int 1e7."""
+
+    x: int
+    y: int
+
+    @property
+    def lat_deg(self) -> float:
+        return self.x / 1e7
+
+    @property
+    def lon_deg(self) -> float:
+        return self.y / 1e7
+
+
 @dataclass(frozen=True)
-class MissionItem:
+class MissionItem(LatLonE7):
     """A mission item with wire-exact fields (MISSION_ITEM_INT)."""
 
     seq: int
@@ -59,19 +76,31 @@ class MissionItem:
     mission_type: int = MissionType.MISSION
 
     @property
-    def lat_deg(self) -> float:
-        return self.x / 1e7
-
-    @property
-    def lon_deg(self) -> float:
-        return self.y / 1e7
-
-    @property
     def params(self) -> tuple[float, float, float, float]:
         return (self.param1, self.param2, self.param3, self.param4)
 
+    def _key(self) -> tuple:
+        # NaN is MAVLink's "unset" (e.g. yaw): two unset params are the same value.
+        return tuple("nan" if isinstance(v, float) and math.isnan(v) else v
+                     for v in (self.seq, self.frame, self.command, self.param1, self.param2,
+                               self.param3, self.param4, self.x, self.y, self.z, self.current,
+                               self.autocontinue, int(self.mission_type)))
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, MissionItem):
+            return NotImplemented
+        return self._key() == other._key()
+
+    def __hash__(self) -> int:
+        return hash(self._key())
+
     def renumbered(self, seq: int) -> MissionItem:
         return replace(self, seq=seq)
+
+
+def wire_float(value: float) -> float:
+    """A float as MISSION_ITEM_INT carries it (float32), so file and wire values compare equal."""
+    return float(struct.unpack("<f", struct.pack("<f", value))[0])
 
 
 def encode_deg(value_deg: float) -> int:
