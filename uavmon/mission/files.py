@@ -54,6 +54,9 @@ FORMATS: dict[str, MissionFormat] = {
                       "write_waypoints", frozenset({"home_alt"})),
         MissionFormat("plan", (".plan",), "uavmon.mission.qgc_plan", "read_plan", "write_plan",
                       frozenset({"home_alt", "fence", "speeds", "firmware"})),
+        MissionFormat("geojson", (".geojson",), "uavmon.mission.geojson", "read_geojson", "write_geojson",
+                      frozenset(PART_NAMES)),
+        MissionFormat("kml", (".kml",), "uavmon.mission.kml", "read_kml", "write_kml", frozenset(PART_NAMES)),
     )
 }
 
