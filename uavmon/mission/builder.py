@@ -30,8 +30,9 @@ from uavmon.mission.items import (
     renumber,
     wire_float,
 )
+from uavmon.mission.limits import Limits
 from uavmon.mission.mission import CellOutline, Home, Mission
-from uavmon.mission.safety import Limits, check_mission
+from uavmon.mission.safety import check_mission
 
 ALTITUDE_FRAMES: dict[str, int] = {
     "relative": FRAME_GLOBAL_RELATIVE_ALT_INT,

@@ -10,9 +10,11 @@ outlines for GIS files. Formats that cannot hold some part leave it empty, and
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 from uavmon.mission.items import (
+    CMD_DO_CHANGE_SPEED,
     CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION,
     CMD_NAV_LAND,
     CMD_NAV_LOITER_UNLIM,
@@ -117,6 +119,13 @@ class Mission:
     hover_speed_mps: float | None = None
     firmware: str | None = None  # "ardupilot" | "px4" | None
     cells: tuple[CellOutline, ...] = field(default=(), compare=False)
+
+    def speed_item_mps(self) -> float | None:
+        """The speed of the first DO_CHANGE_SPEED item (param2), if any sets one."""
+        for item in self.items:
+            if item.command == CMD_DO_CHANGE_SPEED and math.isfinite(item.param2) and item.param2 > 0:
+                return item.param2
+        return None
 
     def positioned(self) -> list[MissionItem]:
         return [item for item in self.items if has_position(item)]

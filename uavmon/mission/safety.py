@@ -9,31 +9,14 @@ mission that breaks a limit is refused, never trimmed or clamped.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
 from uavmon.errors import BadInput
 from uavmon.geo.network import NetworkArea
 from uavmon.mission.items import MissionItem
+from uavmon.mission.limits import Limits
 from uavmon.mission.mission import GLOBAL_FRAMES, Mission, command_name, has_position
-
-# ArduPilot keeps 650 mission items on common boards' storage (seq 0 is home), so 649 flight
-# items; PX4 stores more. The limit is an option.
-DEFAULT_MAX_ITEMS = 649
-DEFAULT_ALT_LIMIT_M = 120.0
-
-
-@dataclass(frozen=True)
-class Limits:
-    alt_limit_m: float = DEFAULT_ALT_LIMIT_M
-    max_items: int = DEFAULT_MAX_ITEMS
-
-    def __post_init__(self) -> None:
-        if not (math.isfinite(self.alt_limit_m) and self.alt_limit_m > 0):
-            raise BadInput(f"--alt-limit: must be a positive number of metres, got {self.alt_limit_m}")
-        if self.max_items < 1:
-            raise BadInput(f"--max-items: must be at least 1, got {self.max_items}")
 
 
 def _label(item: MissionItem) -> str:
@@ -70,8 +53,9 @@ def _check_altitude(item: MissionItem, mission: Mission, limits: Limits) -> None
                        f"[0, {limits.alt_limit_m:g}] m (the altitude limit, --alt-limit)")
 
 
-def check_mission(mission: Mission, limits: Limits = Limits(), area: NetworkArea | None = None) -> None:
-    """Raise BadInput for the first item that breaks a limit; return None when all pass."""
+def check_mission(mission: Mission, limits: Limits | None = None, area: NetworkArea | None = None) -> None:
+    """Raise BadInput for the first item that breaks a limit (default `Limits()`); None when all pass."""
+    limits = limits or Limits()
     items = mission.items
     if len(items) > limits.max_items:
         raise BadInput(f"the mission has {len(items)} items, more than the limit of {limits.max_items} "
