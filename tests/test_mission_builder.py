@@ -106,3 +106,15 @@ def test_bad_cells_are_named():
         build_mission([0, 1, 16], area_4x4())
     with pytest.raises(BadInput, match="cell sequence: empty"):
         build_mission([], area_4x4())
+
+
+def test_home_option_and_the_fence_across_the_antimeridian():
+    area = area_4x4(origin=(-16.5, 179.95), side_m=40_000.0)  # Fiji: the area spans +/-180
+    lat, lon = area.centre_latlon(5)
+    mission = build_mission(SERPENTINE, area, MissionOptions(home_latlon=(lat, lon)))
+    assert (mission.home.x, mission.home.y) == (encode_deg(lat), encode_deg(lon))
+    assert {i.y > 0 for i in mission.items if i.frame == 6} == {True, False}  # both sides of 180
+    check_mission(mission)  # every item inside its own fence
+    with pytest.raises(BadInput, match=r"--home: .* is outside the network area"):
+        build_mission(SERPENTINE, area, MissionOptions(home_latlon=(lat + 1.0, lon)))
+    assert area.centres_lla(100.0)[5].tolist() == [lat, lon, 100.0]

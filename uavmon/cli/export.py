@@ -44,6 +44,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                     help="after the last cell: return to launch, or loiter there (default: rtl)")
     fl.add_argument("--firmware", default="ardupilot", choices=("ardupilot", "px4"),
                     help="firmware the .plan is made for (default: ardupilot)")
+    fl.add_argument("--home", default=None, metavar="LAT,LON",
+                    help="launch and return point inside the network (default: the start cell's centre)")
     fl.add_argument("--home-alt", default=None, metavar="M",
                     help="home altitude AMSL, for files that record it (default: unknown, written as 0)")
     ro = p.add_argument_group("planner")
@@ -113,7 +115,8 @@ def run(args: argparse.Namespace) -> int:
         accept_radius_m=_non_negative("--accept-radius", args.accept_radius),
         speed_mps=_speed(args.speed, params.speed_mps), end=args.end, altitude_frame=args.frame,
         stay_s=params.round_s, firmware=args.firmware,
-        home_alt_amsl_m=parse_metres("--home-alt", args.home_alt), limits=limits_from(args))
+        home_alt_amsl_m=parse_metres("--home-alt", args.home_alt), limits=limits_from(args),
+        home_latlon=None if args.home is None else parse_latlon(args.home, "--home"))
     grid = Grid(rows, cols, params.area_w_m, params.area_h_m)
     scenario = build_scenario(scenario_options) if args.train else None
     rollout = planner_cells(planner, params, grid, steps=_count("--steps", args.steps),

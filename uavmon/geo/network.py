@@ -50,6 +50,10 @@ class NetworkArea:
         lat, lon = self.centres_latlon[cell]
         return float(lat), float(lon)
 
+    def centres_lla(self, alt_m: float) -> np.ndarray:
+        """(n_cells, 3) array of cell-centre (lat, lon, alt): alt as given (e.g. above home)."""
+        return np.column_stack([self.centres_latlon, np.full(self.grid.n_cells, float(alt_m))])
+
     def home_latlon(self, start: int = START_CELL) -> tuple[float, float]:
         """Where the UAV launches and returns by default: the start cell's centre."""
         return self.centre_latlon(start)

@@ -57,6 +57,7 @@ class MissionOptions:
     stay_s: float = 60.0  # one planner round hovering, for a "stay"
     firmware: str = "ardupilot"
     home_alt_amsl_m: float | None = None
+    home_latlon: tuple[float, float] | None = None  # None: the start cell's centre
     limits: Limits = field(default_factory=Limits)
 
     def __post_init__(self) -> None:
@@ -111,7 +112,9 @@ def build_mission(cells: Sequence[int], area: NetworkArea, options: MissionOptio
     if not 0 <= start < area.grid.n_cells:
         raise BadInput(f"start cell {start} is not a cell of a {area.grid.n_cells}-cell grid")
     frame = options.frame
-    home_lat, home_lon = area.home_latlon(start)
+    home_lat, home_lon = options.home_latlon or area.home_latlon(start)
+    if not area.contains_latlon(home_lat, home_lon):
+        raise BadInput(f"--home: {home_lat:.7f}, {home_lon:.7f} is outside the network area")
     items = [_positioned(CMD_NAV_TAKEOFF, frame, home_lat, home_lon, options.alt_m, p4=options.yaw_deg)]
     if options.speed_mps is not None:
         items.append(MissionItem(seq=0, frame=FRAME_MISSION, command=CMD_DO_CHANGE_SPEED,

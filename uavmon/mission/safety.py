@@ -23,8 +23,17 @@ def _label(item: MissionItem) -> str:
     return f"item {item.seq} ({command_name(item.command)})"
 
 
+def _unwrap(lon: float, reference: float) -> float:
+    """`lon` shifted by 360 degrees to within 180 of `reference` (for the antimeridian)."""
+    return (lon - reference + 180.0) % 360.0 - 180.0 + reference
+
+
 def point_in_polygon(lat: float, lon: float, ring: list[tuple[float, float]]) -> bool:
-    """Even-odd rule in the lat/lon plane, as autopilots test polygon fences."""
+    """Even-odd rule in the lat/lon plane, as autopilots test polygon fences; longitudes are
+    unwrapped around the first vertex so a fence across the antimeridian still works."""
+    reference = ring[0][1]
+    ring = [(a, _unwrap(b, reference)) for a, b in ring]
+    lon = _unwrap(lon, reference)
     inside = False
     n = len(ring)
     for i in range(n):
