@@ -89,6 +89,11 @@ class Flight:
         self.activity = "idle" if self.landed else activity
         self._schedule(float("inf"), None)
 
+    def settle(self, t: float) -> None:
+        """Finish the current leg to its end point and hold there (PX4 loiters at the last item)."""
+        self.activity = "idle" if self.landed else "hold"
+        self._schedule(float("inf"), None)
+
     def takeoff(self, t: float, alt: float, done: Event) -> None:
         e, n, up = self.position(t)
         self.activity = "takeoff"

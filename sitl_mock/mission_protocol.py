@@ -373,7 +373,9 @@ class MissionProtocol:
         else:
             items = [up.items[s] for s in range(up.first, up.last + 1)]
             changed = None
-        self._commit(up.mission_type, items, up.current, changed)
+        unchanged = [replace(i, seq=n) for n, i in enumerate(items)] == self.store.items(up.mission_type)
+        if not (self.is_px4 and unchanged):  # PX4 compares checksums: the same list changes nothing
+            self._commit(up.mission_type, items, up.current, changed)
         if up.mission_type == MissionType.MISSION and not self.is_px4:
             self.host.statustext("Flight plan received")
         self.last_completed = (up.sysid, up.compid, up.mission_type, up.last)

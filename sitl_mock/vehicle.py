@@ -141,6 +141,7 @@ class MockVehicle:
         self._disarm_timer = Timer(self.clock, 10.0, timing.disarm_floor_s)
         self.counters = {"bad_frames": 0, "rejected_unsigned": 0, "messages": 0}
         self.after_ack: list[Callable[[], object]] = []
+        self.reached_log: list[tuple[int, float]] = []  # (seq, simulated time) of every item reached
 
         self.store = MissionStore(mission_store, autopilot=self.flavour.name)
         self.protocol = MissionProtocol(self, self.store, truncating_upload=truncating_upload,
@@ -658,6 +659,7 @@ class MockVehicle:
 
     # ================================================================== runner events
     def _on_reached(self, seq: int) -> None:
+        self.reached_log.append((seq, self.clock.now()))
         self.broadcast(mavlink.MAVLink_mission_item_reached_message(seq))
         if self.flavour.reached_repeats:
             self._reached_repeats = [[seq, self.flavour.reached_repeats]]
@@ -689,17 +691,24 @@ class MockVehicle:
                 self.flight.stop(t, "hold")  # ArduCopter loiters in AUTO
         else:
             if self.flight.landed:
-                self._disarm_timer.duration_s = self.params["COM_DISARM_LAND"]
-            else:
-                self._enter_mode(self.flavour.hold_mode, t)
+                self._start_disarm_timer(self.params["COM_DISARM_LAND"], 0.0)
+            else:  # AUTO.LOITER at the last item's position
+                self.mode = self.flavour.hold_mode
+                self.flight.settle(t)
         self.broadcast(build(ID_MISSION_CURRENT, self.snapshot()))
 
     def _on_touchdown(self, t: float) -> None:
         if self.flavour.name == "ardupilot":
             self._disarm_now("Disarming motors")
         else:
-            self._disarm_timer.duration_s = self.params["COM_DISARM_LAND"]
-            self._disarm_timer.start()
+            self._start_disarm_timer(self.params["COM_DISARM_LAND"], 0.0)
+
+    def _start_disarm_timer(self, duration_s: float, floor_s: float) -> None:
+        """Disarm after `duration_s` on the ground. Before a first takeoff the wall floor gives a
+        ground station time to start the mission; after a landing nothing needs waiting for."""
+        self._disarm_timer.duration_s = duration_s
+        self._disarm_timer.floor_s = floor_s
+        self._disarm_timer.start()
 
     # ================================================================== modes
     def _behaviour(self, mode: str | None = None) -> str:
@@ -784,9 +793,8 @@ class MockVehicle:
         self.armed = True
         self.auto_armed = False
         self.flight.stop(now)
-        self._disarm_timer.duration_s = (self.params["DISARM_DELAY"] if self.flavour.name == "ardupilot"
-                                         else self.params["COM_DISARM_PRFLT"])
-        self._disarm_timer.start()
+        self._start_disarm_timer(self.params["DISARM_DELAY"] if self.flavour.name == "ardupilot"
+                                 else self.params["COM_DISARM_PRFLT"], self.timing.disarm_floor_s)
         self.statustext("Arming motors" if self.flavour.name == "ardupilot" else "Armed by external command")
         if self._behaviour() == BEHAVIOUR_MISSION and self.flavour.name == "px4":
             self._maybe_start_mission(now)
@@ -819,13 +827,9 @@ class MockVehicle:
         self.statustext(text)
 
     def _check_auto_disarm(self, now: float) -> None:
-        if not self.armed:
+        if not self.armed or not self.flight.landed or self.flight.activity == "takeoff":
             self._disarm_timer.stop()
             return
-        if not self.flight.landed or self.flight.activity == "takeoff":
-            return
-        if not self._disarm_timer.running:
-            self._disarm_timer.start()
         if self._disarm_timer.expired():
             self._disarm_now("Disarming motors" if self.flavour.name == "ardupilot"
                              else "Disarmed by auto preflight disarming")

@@ -73,7 +73,8 @@ class RawGcs:
         self.mav.mission_count_send(1, 1, len(items), mission_type)
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
-            msg = self.wait(["MISSION_REQUEST", "MISSION_REQUEST_INT", "MISSION_ACK"], timeout=1.0)
+            left = deadline - time.monotonic()
+            msg = self.wait(["MISSION_REQUEST", "MISSION_REQUEST_INT", "MISSION_ACK"], timeout=min(1.0, left))
             if msg is None:
                 continue
             if msg.get_type() == "MISSION_ACK":

@@ -31,10 +31,13 @@ def test_signing_accepts_the_keyed_gcs_and_rejects_the_others(flavour: str) -> N
         v.wait_for(lambda veh: veh.sim_time > 1.0, 3.0)
 
         for stranger, how in ((unsigned, "unsigned"), (wrong, "badly signed")):
+            stranger.drain()  # it was not reading: its socket buffer is full of telemetry
+            stranger.statustexts.clear()
             assert stranger.upload(items, timeout=0.6) is None  # MISSION_COUNT dropped: no answer
             assert stranger.command(400, 1, timeout=0.3) is None  # no ACK for an unsigned arm
             assert not v.armed and len(v.mission_items()) == (1 if flavour == "ardupilot" else 0)
-            assert any(f"Rejected {how}" in t for t in stranger.texts(timeout=0.3))
+            seen = stranger.texts(timeout=0.3)
+            assert any(f"Rejected {how}" in t for t in seen), (how, seen, v.counters)
             hb = stranger.wait("HEARTBEAT")  # a stranger still sees the vehicle
             assert hb is not None and hb.get_signed() is False  # (it cannot check our signature)
 
