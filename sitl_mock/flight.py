@@ -66,14 +66,16 @@ class Flight:
         self._event_t = t if event is not None else float("inf")
         self._event = event
 
-    def advance(self, now: float) -> None:
-        """Fire every event due by `now`, oldest first (an event may schedule the next)."""
-        for _ in range(10_000):
-            if self._event is None or self._event_t > now:
-                return
+    def advance(self, now: float) -> int:
+        """Fire every event due by `now`, oldest first (an event may schedule the next);
+        how many fired."""
+        fired = 0
+        while fired < 100_000 and self._event is not None and self._event_t <= now:
             event, t = self._event, self._event_t
             self._schedule(float("inf"), None)
             event(t)
+            fired += 1
+        return fired
 
     def _move(self, t: float, target: Vec3, speed: float | None = None) -> Leg:
         here = self.position(t)

@@ -38,7 +38,7 @@ NAV = {CMD_WAYPOINT, CMD_LOITER_UNLIM, CMD_LOITER_TURNS, CMD_LOITER_TIME, CMD_RT
 class RunnerEvents:
     """How the runner tells the vehicle what happened."""
 
-    reached: Callable[[int], None]
+    reached: Callable[[int, float], None]  # (seq, simulated time it was reached)
     current_changed: Callable[[int], None]
     completed: Callable[[float], None]
     touched_down: Callable[[float], None]
@@ -152,7 +152,7 @@ class MissionRunner:
             if token != self._token:
                 return
             if command != CMD_LAND or self.flavour.reached_for_final_land:
-                self.events.reached(seq)
+                self.events.reached(seq, t_done)
             self._execute(t_done, self._next_after(seq))
 
         flight = self.flight
@@ -184,7 +184,7 @@ class MissionRunner:
         if token != self._token:
             return
         if self.flavour.reached_for_final_land:
-            self.events.reached(seq)
+            self.events.reached(seq, t)
         self.events.touched_down(t)
         self._complete(t)
 

@@ -20,6 +20,7 @@ from uavmon.errors import BadInput
 from uavmon.mavlink.wire import mavlink
 
 UDP_PEER_EXPIRY_S = 30.0  # a UDP ground station silent this long is forgotten
+UDP_DATAGRAM_BYTES = 1400  # frames queued in one loop round share datagrams up to this size
 TCP_RECONNECT_S = 1.0
 MAX_TCP_BACKLOG_BYTES = 1 << 20
 KINDS = ("udpin", "udp", "udpout", "tcpin", "tcp")
@@ -103,6 +104,9 @@ class Link:
     def send(self, peer: Peer, data: bytes) -> None:
         raise NotImplementedError
 
+    def flush(self) -> None:
+        """Put on the wire what `send` queued during this loop round."""
+
     def housekeeping(self, now: float) -> None:
         """Forget silent UDP peers, reconnect TCP clients."""
 
@@ -168,12 +172,26 @@ class UdpLink(Link):
         return out
 
     def send(self, peer: Peer, data: bytes) -> None:
+        """Queue a frame; frames of one loop round travel together, as a telemetry radio
+        packs them (and as ArduPilot SITL's UDP port does), which saves a syscall each."""
+        if len(peer.backlog) + len(data) > UDP_DATAGRAM_BYTES:
+            self._send_datagram(peer)
+        peer.backlog += data
+
+    def flush(self) -> None:
+        for peer in self.peers:
+            if peer.backlog:
+                self._send_datagram(peer)
+
+    def _send_datagram(self, peer: Peer) -> None:
         try:
-            self.sock.sendto(data, peer.address)
+            self.sock.sendto(peer.backlog, peer.address)
         except OSError:
             self.errors += 1  # a full buffer or an unreachable GCS: the datagram is lost, as on a radio
+        peer.backlog = bytearray()
 
     def housekeeping(self, now: float) -> None:
+        self.flush()
         self.peers = [p for p in self.peers if now - p.last_heard < UDP_PEER_EXPIRY_S]
 
     def close(self) -> None:

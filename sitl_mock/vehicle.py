@@ -55,7 +55,7 @@ from sitl_mock.telemetry import (
     StreamTable,
     build,
 )
-from sitl_mock.transport import Link, Peer, open_link, parse_connection
+from sitl_mock.transport import Endpoint, Link, Peer, open_link, parse_connection
 from uavmon.errors import BadInput
 from uavmon.geo.frame import DEFAULT_ORIGIN, LocalFrame
 from uavmon.mavlink.wire import mavlink
@@ -69,6 +69,8 @@ MAV_STATE_BOOT, MAV_STATE_STANDBY, MAV_STATE_ACTIVE, MAV_STATE_CRITICAL = 1, 3, 
 FLAG_CUSTOM, FLAG_AUTO, FLAG_GUIDED, FLAG_STABILIZE, FLAG_MANUAL_INPUT, FLAG_ARMED = 1, 4, 8, 16, 64, 128
 ABSOLUTE_FRAMES = (FRAME_GLOBAL, FRAME_GLOBAL_INT)
 LOOP_MAX_SLEEP_S = 0.05
+LOOP_MIN_SLEEP_S = 0.001
+SNAPSHOT_REUSE_S = 0.002  # wall seconds a telemetry snapshot serves (until anything arrives)
 REJECT_TEXT_INTERVAL_S = 1.0
 
 
@@ -141,6 +143,8 @@ class MockVehicle:
         self._disarm_timer = Timer(self.clock, 10.0, timing.disarm_floor_s)
         self.counters = {"bad_frames": 0, "rejected_unsigned": 0, "messages": 0}
         self.after_ack: list[Callable[[], object]] = []
+        self._snapshot: Snapshot | None = None
+        self._snapshot_wall = -math.inf
         self.reached_log: list[tuple[int, float]] = []  # (seq, simulated time) of every item reached
 
         self.store = MissionStore(mission_store, autopilot=self.flavour.name)
@@ -162,16 +166,27 @@ class MockVehicle:
         self._heartbeat_next = 0.0
         self._heartbeat_wall = -math.inf
         try:
-            for index, endpoint in enumerate(endpoints):
-                link = open_link(endpoint, index, self._codec_factory(index))
-                self.links.append(link)
-                table = StreamTable(timing.max_stream_hz)
-                for msg_id, hz in self.flavour.streams_at_boot.items():
-                    table.set_rate(msg_id, hz, 0.0)
-                self.streams[index] = table
+            for endpoint in endpoints:
+                self._open(endpoint)
         except BaseException:
             self._close_links()
             raise
+
+    def _open(self, endpoint: Endpoint) -> Link:
+        index = len(self.links)
+        link = open_link(endpoint, index, self._codec_factory(index))
+        table = StreamTable(self.timing.max_stream_hz)
+        for msg_id, hz in self.flavour.streams_at_boot.items():
+            table.set_rate(msg_id, hz, self.clock.now())
+        self.streams[index] = table
+        self.links.append(link)
+        return link
+
+    def add_link(self, connection: str) -> str:
+        """Serve one more link while running (a second radio, a GCS that reconnects elsewhere)."""
+        endpoint = parse_connection(connection)
+        with self._lock:
+            return self._open(endpoint).describe()
 
     # ================================================================== lifecycle
     def start(self) -> MockVehicle:
@@ -276,7 +291,9 @@ class MockVehicle:
             for sock in link.write_sockets():
                 writers.append(sock)
                 owner[sock.fileno()] = link
-        timeout = min(max(self._next_wakeup() - self.clock.wall(), 0.0), LOOP_MAX_SLEEP_S)
+        # Wake for the next due event, but at most once a millisecond: what falls due within
+        # one millisecond goes out together (input still wakes the loop at once).
+        timeout = min(max(self._next_wakeup() - self.clock.wall(), LOOP_MIN_SLEEP_S), LOOP_MAX_SLEEP_S)
         try:
             readable, writable, _ = select.select(readers, writers, [], timeout)
         except (OSError, ValueError):
@@ -293,6 +310,9 @@ class MockVehicle:
             for peer, data in link.on_readable(sock, now):
                 with self._lock:
                     self._receive(peer, data)
+        with self._lock:
+            for link in self.links:
+                link.flush()  # answers go out before the next wait
 
     def _next_wakeup(self) -> float:
         due = [self.clock.wall_of(self.flight.next_event_t), self.protocol.next_wall_due(),
@@ -304,7 +324,8 @@ class MockVehicle:
 
     def _tick(self) -> None:
         now = self.clock.now()
-        self.flight.advance(now)
+        if self.flight.advance(now):
+            self._snapshot = None
         self._update_auto_state(now)
         self.protocol.update()
         self._check_failsafe(now)
@@ -322,6 +343,7 @@ class MockVehicle:
         return make
 
     def _receive(self, peer: Peer, data: bytes) -> None:
+        self._snapshot = None  # whatever arrives may change what telemetry should say
         try:
             messages = peer.codec.parse_buffer(data) or []
         except Exception:
@@ -453,6 +475,17 @@ class MockVehicle:
             vendor, product, 0x4D4F434B00000000 | self.sysid)
 
     def snapshot(self) -> Snapshot:
+        """The vehicle's state for telemetry, reused for a couple of wall milliseconds so the
+        streams that fall due together share one coordinate conversion (and one time stamp)."""
+        wall = self.clock.wall()
+        cached = self._snapshot
+        if cached is not None and wall - self._snapshot_wall < SNAPSHOT_REUSE_S:
+            return cached
+        self._snapshot = self._take_snapshot()
+        self._snapshot_wall = wall
+        return self._snapshot
+
+    def _take_snapshot(self) -> Snapshot:
         now = self.clock.now()
         e, n, up = self.flight.position(now)
         ve, vn, vu = self.flight.velocity(now)
@@ -658,8 +691,8 @@ class MockVehicle:
         self.store.current_seq = runner.current
 
     # ================================================================== runner events
-    def _on_reached(self, seq: int) -> None:
-        self.reached_log.append((seq, self.clock.now()))
+    def _on_reached(self, seq: int, t: float) -> None:
+        self.reached_log.append((seq, t))
         self.broadcast(mavlink.MAVLink_mission_item_reached_message(seq))
         if self.flavour.reached_repeats:
             self._reached_repeats = [[seq, self.flavour.reached_repeats]]
@@ -678,11 +711,13 @@ class MockVehicle:
             self._next_reached_repeat = now + 1.0
 
     def _on_current_changed(self, seq: int) -> None:
+        self._snapshot = None
         self.store.current_seq = seq
         snap = self.snapshot()
         self.broadcast(build(ID_MISSION_CURRENT, snap))
 
     def _on_mission_complete(self, t: float) -> None:
+        self._snapshot = None
         if self.flavour.name == "ardupilot":
             self.statustext("Mission complete" if not self.flight.landed else "Mission complete, disarming")
             if self.flight.landed:
@@ -742,6 +777,7 @@ class MockVehicle:
         return None
 
     def _enter_mode(self, name: str, now: float) -> None:
+        self._snapshot = None
         previous = self._behaviour()
         self.mode = name
         behaviour = self._behaviour()
@@ -812,6 +848,7 @@ class MockVehicle:
         return MAV_RESULT_ACCEPTED
 
     def _disarm_now(self, text: str) -> None:
+        self._snapshot = None
         now = self.clock.now()
         if not self.armed:
             return

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from sitl_mock import MockVehicle
-from tests.mock_gcs import RawGcs, waypoints
+from sitl_mock.raw_gcs import RawGcs, waypoints
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 pytestmark = pytest.mark.timeout(30)

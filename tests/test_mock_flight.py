@@ -9,7 +9,7 @@ import pytest
 
 from sitl_mock import MockVehicle, Timing
 from sitl_mock.mission_runner import MISSION_STATE_COMPLETE
-from tests.mock_gcs import RawGcs
+from sitl_mock.raw_gcs import RawGcs
 from uavmon.errors import BadInput
 from uavmon.geo.frame import LocalFrame
 from uavmon.mission.items import MissionItem

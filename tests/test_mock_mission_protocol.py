@@ -9,7 +9,7 @@ from __future__ import annotations
 import pytest
 
 from sitl_mock import MockVehicle, Timing
-from tests.mock_gcs import RawGcs, waypoints
+from sitl_mock.raw_gcs import RawGcs, waypoints
 
 pytestmark = pytest.mark.timeout(30)
 ACCEPTED, ERROR, UNSUPPORTED_FRAME, NO_SPACE, INVALID_SEQUENCE, DENIED, CANCELLED = 0, 1, 2, 4, 13, 14, 15

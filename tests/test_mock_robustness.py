@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 from sitl_mock import MockVehicle, Timing
-from tests.mock_gcs import RawGcs, waypoints
+from sitl_mock.raw_gcs import RawGcs, waypoints
 from uavmon.mavlink.wire import mavlink
 
 REPO_ROOT = Path(__file__).resolve().parents[1]

@@ -1,7 +1,9 @@
-"""A small raw-pymavlink ground station for the sitl_mock tests (real UDP on 127.0.0.1).
+"""A bare pymavlink ground station for probing a vehicle: tests, benchmarks, debugging.
 
-It speaks the mission protocol by hand so each test can send exactly the frames it means to
-(out of order, from a second system id, never at all) and read exactly what comes back.
+It speaks the mission protocol by hand so a caller can send exactly the frames it means to
+(out of order, from a second system id, never at all) and read exactly what comes back. It is
+deliberately not uavmon's ground-station layer: the mock is checked against something that
+shares no code with the product it serves.
 """
 
 from __future__ import annotations
