@@ -1,0 +1,408 @@
+"""How the autopilot behaves: modes, arming, commands, the mission on board, failsafes.
+
+A part of `MockVehicle` (a mixin over its state): everything here runs under the vehicle's
+lock, from the event loop, and talks to ground stations only through the vehicle's
+`send`, `broadcast` and `statustext`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from sitl_mock import fence
+from sitl_mock.flavour import (
+    BEHAVIOUR_HOLD,
+    BEHAVIOUR_LAND,
+    BEHAVIOUR_MISSION,
+    BEHAVIOUR_RTL,
+    BEHAVIOUR_TAKEOFF,
+    ID_MISSION_CURRENT,
+    MAV_RESULT_ACCEPTED,
+    MAV_RESULT_DENIED,
+    MAV_RESULT_FAILED,
+    MAV_RESULT_TEMPORARILY_REJECTED,
+    MAV_RESULT_UNSUPPORTED,
+)
+from sitl_mock.kinematics import Vec3, hold
+from sitl_mock.mission_protocol import SEV_CRITICAL, SEV_WARNING
+from sitl_mock.mission_runner import (
+    MISSION_STATE_COMPLETE,
+    MISSION_STATE_NOT_STARTED,
+)
+from sitl_mock.telemetry import (
+    build,
+)
+from uavmon.mavlink.wire import mavlink
+from uavmon.mission.items import FRAME_GLOBAL, FRAME_GLOBAL_INT, MissionItem, MissionType
+
+ABSOLUTE_FRAMES = (FRAME_GLOBAL, FRAME_GLOBAL_INT)
+
+
+class AutopilotBehaviour:
+    """Flight-controller logic, per flavour."""
+
+    # ================================================================== geometry
+    def _en_of(self, lat: float, lon: float) -> tuple[float, float]:
+        e, n = self.frame.to_en(lat, lon)
+        return float(e), float(n)
+
+    def _item_enu(self, item: MissionItem) -> Vec3:
+        key = (item.x, item.y, item.frame, item.z)
+        cached = self._enu_cache.get(key)
+        if cached is None:
+            e, n = self._en_of(item.x / 1e7, item.y / 1e7) if (item.x or item.y) else (0.0, 0.0)
+            up = item.z - self.home[2] if item.frame in ABSOLUTE_FRAMES else item.z
+            cached = (e, n, float(up))
+            if len(self._enu_cache) > 100_000:
+                self._enu_cache.clear()
+            self._enu_cache[key] = cached
+        return cached
+
+    def home_item(self) -> MissionItem:
+        return MissionItem(seq=0, frame=FRAME_GLOBAL, command=16, x=round(self.home[0] * 1e7),
+                           y=round(self.home[1] * 1e7), z=float(np.float32(self.home[2])), autocontinue=1)
+
+    def limit_check(self, item: MissionItem, mission_type: int) -> str | None:
+        """Why the vehicle refuses this item (fence, altitude limit), or None."""
+        if mission_type != MissionType.MISSION or not (item.x or item.y) or item.frame == 2:
+            return None
+        e, n, up = self._item_enu(item)
+        if self.alt_limit_m is not None and up > self.alt_limit_m + 1e-6:
+            return f"Mission item {item.seq} above altitude limit {self.alt_limit_m:g} m"
+        why = fence.fence_refusal((e, n), self._zones, self.flavour.fence_inside_all)
+        if why is not None:
+            return f"Mission item {item.seq} {why}"
+        return None
+
+    def _rebuild_zones(self) -> None:
+        uploaded = fence.zones_from_items(self.store.items(MissionType.FENCE),
+                                          lambda it: self._item_enu(it)[:2])
+        self._zones = self._fixed_zones + uploaded
+
+    # ================================================================== mission host hooks
+    def executing_seq(self) -> int | None:
+        if self.runner.state == MISSION_STATE_NOT_STARTED and self.flavour.name == "px4":
+            return self.runner.current
+        return self.runner.executing if self.flavour.name == "ardupilot" else self.runner.current
+
+    def mission_committed(self, mission_type: int, items: list[MissionItem], current: int | None,
+                          changed: tuple[int, int] | None) -> None:
+        if mission_type == MissionType.FENCE:
+            self._rebuild_zones()
+            return
+        if mission_type != MissionType.MISSION:
+            return
+        now = self.clock.now()
+        runner = self.runner
+        was_running = runner.running
+        runner.set_items(items)
+        if self.flavour.name == "px4":
+            # PX4 restarts the mission at the `current` of the new upload (or 0).
+            start = current if current is not None and current < len(items) else 0
+            if not items:
+                runner.pause(now)
+                runner.current = 0
+                if was_running:
+                    self._enter_mode(self.flavour.hold_mode, now)
+                return
+            runner.current = start
+            if runner.state == MISSION_STATE_COMPLETE:
+                runner.state = MISSION_STATE_NOT_STARTED
+            if was_running:
+                runner.start(now, start)
+            else:
+                self._on_current_changed(start)
+        else:
+            # ArduPilot flies the nav command it holds to completion, then reads the new list.
+            if not was_running and runner.current >= len(items):
+                runner.current = runner.first_seq
+        self.store.current_seq = runner.current
+
+    # ================================================================== runner events
+    def _on_reached(self, seq: int, t: float) -> None:
+        self.reached_log.append((seq, t))
+        self.broadcast(mavlink.MAVLink_mission_item_reached_message(seq))
+        if self.flavour.reached_repeats:
+            self._reached_repeats = [[seq, self.flavour.reached_repeats]]
+            self._next_reached_repeat = self.clock.now() + 1.0
+
+    def _send_reached_repeats(self, now: float) -> None:
+        if not self._reached_repeats or now < self._next_reached_repeat:
+            return
+        entry = self._reached_repeats[0]
+        self.broadcast(mavlink.MAVLink_mission_item_reached_message(entry[0]))
+        entry[1] -= 1
+        if entry[1] <= 0:
+            self._reached_repeats = []
+            self._next_reached_repeat = math.inf
+        else:
+            self._next_reached_repeat = now + 1.0
+
+    def _on_current_changed(self, seq: int) -> None:
+        self._snapshot = None
+        self.store.current_seq = seq
+        snap = self.snapshot()
+        self.broadcast(build(ID_MISSION_CURRENT, snap))
+
+    def _on_mission_complete(self, t: float) -> None:
+        self._snapshot = None
+        if self.flavour.name == "ardupilot":
+            self.statustext("Mission complete" if not self.flight.landed else "Mission complete, disarming")
+            if self.flight.landed:
+                self._disarm_now("Disarming motors")
+            else:
+                self.flight.stop(t, "hold")  # ArduCopter loiters in AUTO
+        else:
+            if self.flight.landed:
+                self._start_disarm_timer(self.params["COM_DISARM_LAND"], 0.0)
+            else:  # AUTO.LOITER at the last item's position
+                self.mode = self.flavour.hold_mode
+                self.flight.settle(t)
+        self.broadcast(build(ID_MISSION_CURRENT, self.snapshot()))
+
+    def _on_touchdown(self, t: float) -> None:
+        if self.flavour.name == "ardupilot":
+            self._disarm_now("Disarming motors")
+        else:
+            self._start_disarm_timer(self.params["COM_DISARM_LAND"], 0.0)
+
+    def _start_disarm_timer(self, duration_s: float, floor_s: float) -> None:
+        """Disarm after `duration_s` on the ground. Before a first takeoff the wall floor gives a
+        ground station time to start the mission; after a landing nothing needs waiting for."""
+        self._disarm_timer.duration_s = duration_s
+        self._disarm_timer.floor_s = floor_s
+        self._disarm_timer.start()
+
+    # ================================================================== modes
+    def _behaviour(self, mode: str | None = None) -> str:
+        return self.flavour.mode_behaviour.get(mode or self.mode, BEHAVIOUR_HOLD)
+
+    def set_mode_number(self, custom_mode: int) -> int:
+        name = self.flavour.mode_name(int(custom_mode))
+        if name is None:
+            return MAV_RESULT_FAILED if self.flavour.name == "ardupilot" else MAV_RESULT_UNSUPPORTED
+        return self.set_mode_name(name)
+
+    def set_mode_name(self, name: str) -> int:
+        now = self.clock.now()
+        refusal = self._mode_refusal(name)
+        if refusal is not None:
+            self.statustext(refusal, SEV_WARNING)
+            return MAV_RESULT_FAILED if self.flavour.name == "ardupilot" else MAV_RESULT_TEMPORARILY_REJECTED
+        self._enter_mode(name, now)
+        return MAV_RESULT_ACCEPTED
+
+    def _mode_refusal(self, name: str) -> str | None:
+        behaviour = self._behaviour(name)
+        if behaviour == BEHAVIOUR_MISSION and not self.runner.has_mission:
+            return "Mode change to AUTO failed: no mission" if self.flavour.name == "ardupilot" \
+                else "Mode change to Mission rejected: no valid mission"
+        if (self.flavour.name == "ardupilot" and behaviour == BEHAVIOUR_MISSION and self.armed
+                and self.flight.landed and not self.runner.starts_with_takeoff()):
+            return "Auto: Missing Takeoff Cmd"
+        if behaviour in (BEHAVIOUR_RTL, BEHAVIOUR_LAND, BEHAVIOUR_TAKEOFF) and not self._ekf_ready():
+            return "Mode change failed: need position estimate"
+        return None
+
+    def _enter_mode(self, name: str, now: float) -> None:
+        self._snapshot = None
+        previous = self._behaviour()
+        self.mode = name
+        behaviour = self._behaviour()
+        if previous == BEHAVIOUR_MISSION and behaviour != BEHAVIOUR_MISSION:
+            self.runner.pause(now)
+        if behaviour == BEHAVIOUR_MISSION:
+            self._maybe_start_mission(now)
+        elif behaviour == BEHAVIOUR_RTL:
+            if self.armed and not self.flight.landed:
+                alt, loiter = self._rtl_params()
+                self.flight.rtl(now, alt, loiter, self._on_touchdown)
+        elif behaviour == BEHAVIOUR_LAND:
+            if self.armed and not self.flight.landed:
+                self.flight.land(now, self._on_touchdown)
+        elif behaviour == BEHAVIOUR_TAKEOFF:
+            if self.armed:
+                self._takeoff_px4(now, self.params["MIS_TAKEOFF_ALT"])
+        else:
+            self.flight.stop(now, "hold")
+
+    def _maybe_start_mission(self, now: float) -> None:
+        """Fly the mission if allowed: armed, and for ArduCopter on the ground, auto-armed."""
+        if not self.armed or self.runner.running:
+            return
+        if self.flavour.name == "ardupilot" and self.flight.landed and not self.auto_armed:
+            return  # ArduCopter waits for MISSION_START (no throttle stick here)
+        self.runner.start(now)
+
+    def _update_auto_state(self, now: float) -> None:
+        if self.armed and not self.flight.landed:
+            self.auto_armed = True
+
+    # ================================================================== commands
+    def _ekf_ready(self) -> bool:
+        return self.clock.now() >= self.prearm_s
+
+    def arm(self, force: bool = False) -> int:
+        if self.armed:
+            return MAV_RESULT_ACCEPTED
+        if not force:
+            if not self._ekf_ready():
+                self.statustext(self.flavour.arm_refused_text, SEV_CRITICAL)
+                return self.flavour.arm_refused_result
+            if self.mode not in self.flavour.armable_modes:
+                self.statustext("Arm: Mode not armable" if self.flavour.name == "ardupilot"
+                                else "Arming denied: not allowed in this mode", SEV_CRITICAL)
+                return self.flavour.arm_refused_result
+        now = self.clock.now()
+        self.armed = True
+        self.auto_armed = False
+        self.flight.stop(now)
+        self._start_disarm_timer(self.params["DISARM_DELAY"] if self.flavour.name == "ardupilot"
+                                 else self.params["COM_DISARM_PRFLT"], self.timing.disarm_floor_s)
+        self.statustext("Arming motors" if self.flavour.name == "ardupilot" else "Armed by external command")
+        if self._behaviour() == BEHAVIOUR_MISSION and self.flavour.name == "px4":
+            self._maybe_start_mission(now)
+        return MAV_RESULT_ACCEPTED
+
+    def disarm(self, force: bool = False) -> int:
+        if not self.armed:
+            return MAV_RESULT_ACCEPTED
+        if not self.flight.landed and not force:
+            self.statustext("Disarm: vehicle in air" if self.flavour.name == "ardupilot"
+                            else "Disarming denied: not landed", SEV_CRITICAL)
+            return MAV_RESULT_FAILED if self.flavour.name == "ardupilot" else MAV_RESULT_TEMPORARILY_REJECTED
+        self._disarm_now("Disarming motors" if self.flavour.name == "ardupilot"
+                         else "Disarmed by external command")
+        return MAV_RESULT_ACCEPTED
+
+    def _disarm_now(self, text: str) -> None:
+        self._snapshot = None
+        now = self.clock.now()
+        if not self.armed:
+            return
+        self.armed = False
+        self.auto_armed = False
+        self._disarm_timer.stop()
+        self.runner.pause(now)
+        if not self.flight.landed:  # forced disarm in the air: it falls
+            e, n, _ = self.flight.position(now)
+            self.flight.leg = hold(now, (e, n, 0.0))
+            self.flight.landed = True
+        self.flight.stop(now)
+        self.statustext(text)
+
+    def _check_auto_disarm(self, now: float) -> None:
+        if not self.armed or not self.flight.landed or self.flight.activity == "takeoff":
+            self._disarm_timer.stop()
+            return
+        if self._disarm_timer.expired():
+            self._disarm_now("Disarming motors" if self.flavour.name == "ardupilot"
+                             else "Disarmed by auto preflight disarming")
+
+    def takeoff_command(self, alt: float) -> int:
+        now = self.clock.now()
+        if not self.armed:
+            self.statustext("Takeoff: vehicle not armed" if self.flavour.name == "ardupilot"
+                            else "Takeoff denied: disarmed", SEV_WARNING)
+            return MAV_RESULT_FAILED if self.flavour.name == "ardupilot" else MAV_RESULT_TEMPORARILY_REJECTED
+        if self.flavour.name == "ardupilot":
+            if self.mode != "GUIDED" or not self.flight.landed:
+                return MAV_RESULT_FAILED
+            self.auto_armed = True
+            self.flight.takeoff(now, max(alt, 1.0), lambda t: self.flight.stop(t, "hold"))
+            return MAV_RESULT_ACCEPTED
+        # PX4: param7 is AMSL; NaN means MIS_TAKEOFF_ALT above home
+        rel = self.params["MIS_TAKEOFF_ALT"] if not math.isfinite(alt) else alt - self.home[2]
+        self.mode = self.flavour.takeoff_mode or self.mode
+        self.runner.pause(now)
+        self._takeoff_px4(now, rel)
+        return MAV_RESULT_ACCEPTED
+
+    def _takeoff_px4(self, now: float, rel_alt: float) -> None:
+        def done(t: float) -> None:
+            self._enter_mode(self.flavour.hold_mode, t)
+        self.flight.takeoff(now, max(rel_alt, 1.0), done)
+
+    def mission_start(self, first: int) -> int:
+        now = self.clock.now()
+        if not self.runner.has_mission:
+            return MAV_RESULT_FAILED if self.flavour.name == "ardupilot" else MAV_RESULT_DENIED
+        if not self.armed and self.flavour.name == "ardupilot":
+            return MAV_RESULT_FAILED
+        if self.flavour.name == "ardupilot":
+            if self._behaviour() != BEHAVIOUR_MISSION:
+                refusal = self._mode_refusal(self.flavour.mission_mode)
+                if refusal is not None:
+                    self.statustext(refusal, SEV_WARNING)
+                    return MAV_RESULT_FAILED
+                self.mode = self.flavour.mission_mode
+            self.auto_armed = True
+            if not self.runner.running:
+                self.runner.start(now, first if first > 0 else None)
+            return MAV_RESULT_ACCEPTED
+        if first > 0:
+            self.runner.current = first
+        self._enter_mode(self.flavour.mission_mode, now)
+        return MAV_RESULT_ACCEPTED
+
+    def set_mission_current(self, seq: int) -> int:
+        now = self.clock.now()
+        count = len(self.runner.items)
+        if not (self.runner.first_seq <= seq < count or (seq == 0 and count > self.runner.first_seq)):
+            self.statustext("WPM: WP CURR CMD: Not in list" if self.flavour.name == "px4"
+                            else "Mission item out of range", SEV_WARNING)
+            return MAV_RESULT_DENIED if self.flavour.name == "px4" else MAV_RESULT_FAILED
+        seq = max(seq, self.runner.first_seq)
+        if self.protocol.upload is not None and self.flavour.name == "px4":
+            self.statustext("WPM: IGN WP CURR CMD: Busy", SEV_CRITICAL)
+            return MAV_RESULT_TEMPORARILY_REJECTED
+        self.runner.set_current(now, seq)
+        if self._behaviour() == BEHAVIOUR_MISSION and not self.runner.running:
+            self._maybe_start_mission(now)
+        return MAV_RESULT_ACCEPTED
+
+    def reposition(self, lat: float, lon: float, alt: float, speed: float) -> int:
+        now = self.clock.now()
+        if not self.armed or self.flight.landed or not (math.isfinite(lat) and math.isfinite(lon)):
+            return MAV_RESULT_FAILED if self.flavour.name == "ardupilot" else MAV_RESULT_DENIED
+        if self.flavour.name == "ardupilot" and self.mode != "GUIDED":
+            return MAV_RESULT_FAILED
+        if self.flavour.name == "px4":
+            self._enter_mode(self.flavour.hold_mode, now)
+        e, n = self._en_of(lat, lon)
+        up = alt - self.home[2] if math.isfinite(alt) else self.flight.position(now)[2]
+        if speed > 0:
+            self.flight.perf.cruise = speed
+        self.flight.goto(now, (e, n, up), self._acceptance_default(), 0.0,
+                         lambda t: self.flight.stop(t, "hold"))
+        return MAV_RESULT_ACCEPTED
+
+    def _on_position_target(self, msg: mavlink.MAVLink_message) -> None:
+        flying_guided = self.mode == "GUIDED" and self.armed and not self.flight.landed
+        if self.flavour.name == "ardupilot" and flying_guided:
+            now = self.clock.now()
+            e, n = self._en_of(msg.lat_int / 1e7, msg.lon_int / 1e7)
+            self.flight.goto(now, (e, n, float(msg.alt)), self._acceptance_default(), 0.0,
+                             lambda t: self.flight.stop(t, "hold"))
+
+    # ================================================================== failsafe
+    def _check_failsafe(self, now: float) -> None:
+        if self.in_failsafe and self._failsafe_action_timer.expired():
+            self._failsafe_action_timer.stop()
+            self.statustext("Failsafe: returning to launch", SEV_CRITICAL)
+            self._enter_mode(self.flavour.rtl_mode, now)
+            return
+        if (not self.gcs_failsafe or not self._gcs_seen or self.in_failsafe or not self.armed
+                or self.flight.landed or not self._failsafe_timer.expired()):
+            return
+        self.in_failsafe = True
+        if self.flavour.name == "ardupilot":
+            self.statustext("GCS Failsafe", SEV_CRITICAL)
+            self._enter_mode(self.flavour.rtl_mode, now)
+        else:
+            self.statustext("Connection to ground station lost", SEV_CRITICAL)
+            self._enter_mode(self.flavour.hold_mode, now)
+            self._failsafe_action_timer.duration_s = self.params["COM_FAIL_ACT_T"]
+            self._failsafe_action_timer.start()

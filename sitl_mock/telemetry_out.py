@@ -1,0 +1,159 @@
+"""What the vehicle tells its ground stations unprompted or on request: streams, identity.
+
+A part of `MockVehicle` (a mixin over its state), kept apart so each file has one job.
+"""
+
+from __future__ import annotations
+
+from sitl_mock.flavour import (
+    BEHAVIOUR_HOLD,
+    BEHAVIOUR_MISSION,
+    ID_HEARTBEAT,
+    MAV_RESULT_ACCEPTED,
+    MAV_RESULT_UNSUPPORTED,
+)
+from sitl_mock.telemetry import (
+    DATA_STREAM_ALL,
+    DATA_STREAM_GROUPS,
+    DEFAULT_INTERVAL_HZ,
+    STREAMABLE,
+    Snapshot,
+    StreamTable,
+    build,
+)
+from sitl_mock.transport import Peer
+from uavmon.mavlink.wire import mavlink
+
+MAV_TYPE_QUADROTOR = 2
+MAV_STATE_BOOT, MAV_STATE_STANDBY, MAV_STATE_ACTIVE, MAV_STATE_CRITICAL = 1, 3, 4, 5
+FLAG_CUSTOM, FLAG_AUTO, FLAG_GUIDED, FLAG_STABILIZE, FLAG_MANUAL_INPUT, FLAG_ARMED = 1, 4, 8, 16, 64, 128
+SNAPSHOT_REUSE_S = 0.002  # wall seconds a telemetry snapshot serves (until anything arrives)
+
+
+class TelemetryOut:
+    """Streams per link, the state snapshot they are built from, requested messages."""
+
+    def streams_for(self, peer: Peer) -> StreamTable:
+        return self.streams[peer.link.index]
+
+    def _send_streams(self, now: float) -> None:
+        wall = self.clock.wall()
+        snap: Snapshot | None = None
+        if now >= self._heartbeat_next and wall - self._heartbeat_wall >= 1.0 / self.timing.max_heartbeat_hz:
+            self._heartbeat_next = max(self._heartbeat_next + 1.0, now - 1.0)
+            if self._heartbeat_next <= now:
+                self._heartbeat_next = now + 1.0
+            self._heartbeat_wall = wall
+            snap = self.snapshot()
+            self.broadcast(build(ID_HEARTBEAT, snap))
+        for link in self.links:
+            due = self.streams[link.index].due(now, wall)
+            if not due or not link.peers:
+                continue
+            snap = snap or self.snapshot()
+            for msg_id in due:
+                msg = build(msg_id, snap)
+                if msg is not None:
+                    self.broadcast(msg, [link])
+
+    def send_message_now(self, peer: Peer, msg_id: int) -> bool:
+        if msg_id == mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
+            self.send(peer, self._autopilot_version())
+            return True
+        msg = build(msg_id, self.snapshot())
+        if msg is None:
+            return False
+        self.send(peer, msg)
+        return True
+
+    def _autopilot_version(self) -> mavlink.MAVLink_message:
+        version = (4 << 24) | (5 << 16) | (7 << 8) | 255 if self.flavour.name == "ardupilot" else \
+            (1 << 24) | (14 << 16) | (3 << 8) | 255
+        vendor, product = (0x1209, 0x5741) if self.flavour.name == "ardupilot" else (0x26AC, 0x0011)
+        return mavlink.MAVLink_autopilot_version_message(
+            self.flavour.capabilities, version, 0, 0, 0, list(b"5afe17a1"), [0] * 8, [0] * 8,
+            vendor, product, 0x4D4F434B00000000 | self.sysid)
+
+    def snapshot(self) -> Snapshot:
+        """The vehicle's state for telemetry, reused for a couple of wall milliseconds so the
+        streams that fall due together share one coordinate conversion (and one time stamp)."""
+        wall = self.clock.wall()
+        cached = self._snapshot
+        if cached is not None and wall - self._snapshot_wall < SNAPSHOT_REUSE_S:
+            return cached
+        self._snapshot = self._take_snapshot()
+        self._snapshot_wall = wall
+        return self._snapshot
+
+    def _take_snapshot(self) -> Snapshot:
+        now = self.clock.now()
+        e, n, up = self.flight.position(now)
+        ve, vn, vu = self.flight.velocity(now)
+        lat, lon = self.frame.to_latlon(e, n)
+        heading = self.flight.heading_deg()
+        if heading is not None:
+            self._last_heading = heading
+        total, seq = self._mission_progress_numbers()
+        return Snapshot(
+            time_boot_ms=self.clock.time_boot_ms(now), unix_usec=self.clock.unix_usec(now),
+            lat_e7=round(float(lat) * 1e7), lon_e7=round(float(lon) * 1e7),
+            alt_amsl_m=self.home[2] + up, rel_alt_m=up, vel_ned=(vn, ve, -vu),
+            heading_deg=getattr(self, "_last_heading", 0.0), armed=self.armed,
+            custom_mode=self.flavour.modes[self.mode], base_mode=self._base_mode(),
+            system_status=self._system_status(), landed_state=self.flight.landed_state(),
+            mission_seq=seq, mission_total=total, mission_state=self.runner.state,
+            in_mission_mode=self._behaviour() == BEHAVIOUR_MISSION,
+            home_lat_e7=round(self.home[0] * 1e7), home_lon_e7=round(self.home[1] * 1e7),
+            home_alt_m=self.home[2], healthy=self._ekf_ready(), mav_type=MAV_TYPE_QUADROTOR,
+            autopilot=self.flavour.autopilot)
+
+    def _mission_progress_numbers(self) -> tuple[int, int]:
+        count = len(self.runner.items)
+        if self.flavour.home_at_seq0:
+            return max(count - 1, 0), self.runner.current if count > 1 else 0
+        return (count if count > 0 else 65535), self.runner.current
+
+    def _base_mode(self) -> int:
+        flags = FLAG_CUSTOM | FLAG_STABILIZE
+        if self.flavour.name == "ardupilot":
+            flags |= FLAG_MANUAL_INPUT
+        if self._behaviour() != BEHAVIOUR_HOLD or self.mode.startswith("AUTO") or self.mode == "GUIDED":
+            flags |= FLAG_GUIDED | (FLAG_AUTO if self.flavour.name == "px4" else 0)
+        if self.armed:
+            flags |= FLAG_ARMED
+        return flags
+
+    def _system_status(self) -> int:
+        if not self._ekf_ready():
+            return MAV_STATE_BOOT if self.flavour.name == "px4" else MAV_STATE_STANDBY
+        if self.in_failsafe:
+            return MAV_STATE_CRITICAL
+        return MAV_STATE_ACTIVE if self.armed else MAV_STATE_STANDBY
+
+    # ================================================================== streams & params
+    def set_message_interval(self, peer: Peer, msg_id: int, interval_us: float) -> int:
+        if msg_id not in STREAMABLE:
+            return MAV_RESULT_UNSUPPORTED if msg_id != ID_HEARTBEAT else MAV_RESULT_ACCEPTED
+        table = self.streams_for(peer)
+        if interval_us < 0:
+            table.set_rate(msg_id, 0.0, self.clock.now())
+        elif interval_us == 0:
+            table.set_rate(msg_id, DEFAULT_INTERVAL_HZ[msg_id], self.clock.now())
+        else:
+            table.set_rate(msg_id, 1e6 / interval_us, self.clock.now())
+        return MAV_RESULT_ACCEPTED
+
+    def request_message(self, peer: Peer, msg_id: int) -> int:
+        """Queue `msg_id` to follow the COMMAND_ACK (UNSUPPORTED when the mock has no such message)."""
+        if msg_id != mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION and msg_id not in STREAMABLE | {ID_HEARTBEAT}:
+            return MAV_RESULT_UNSUPPORTED
+        self.after_ack.append(lambda: self.send_message_now(peer, msg_id))
+        return MAV_RESULT_ACCEPTED
+
+    def _request_data_stream(self, peer: Peer, msg: mavlink.MAVLink_message) -> None:
+        groups = list(DATA_STREAM_GROUPS) if msg.req_stream_id == DATA_STREAM_ALL else [msg.req_stream_id]
+        rate = float(msg.req_message_rate) if msg.start_stop else 0.0
+        table = self.streams_for(peer)
+        for group in groups:
+            for msg_id in DATA_STREAM_GROUPS.get(group, ()):
+                table.set_rate(msg_id, rate, self.clock.now())
