@@ -83,9 +83,8 @@ class AutopilotBehaviour:
 
     # ================================================================== mission host hooks
     def executing_seq(self) -> int | None:
-        if self.runner.state == MISSION_STATE_NOT_STARTED and self.flavour.name == "px4":
-            return self.runner.current
-        return self.runner.executing if self.flavour.name == "ardupilot" else self.runner.current
+        """PX4: its current item, flying or not; ArduPilot: the nav command it is flying."""
+        return self.runner.current if self.flavour.name == "px4" else self.runner.executing
 
     def mission_committed(self, mission_type: int, items: list[MissionItem], current: int | None,
                           changed: tuple[int, int] | None) -> None:
@@ -119,6 +118,8 @@ class AutopilotBehaviour:
             if not was_running and runner.current >= len(items):
                 runner.current = runner.first_seq
         self.store.current_seq = runner.current
+        if self.flavour.name == "px4":
+            self.store.save()  # PX4 keeps its mission state (current item) in dataman too
 
     # ================================================================== runner events
     def _on_reached(self, seq: int, t: float) -> None:

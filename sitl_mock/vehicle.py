@@ -59,7 +59,7 @@ class Timing:
     failsafe_floor_s: float = 3.0
     disarm_floor_s: float = 10.0
     max_stream_hz: float = 100.0
-    max_heartbeat_hz: float = 10.0
+    max_heartbeat_hz: float = 50.0
 
 
 class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
@@ -133,8 +133,10 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
             rtl_params=self._rtl_params))
         self.runner.set_items(self.store.items(MissionType.MISSION))
         self._rebuild_zones()
-        if self.store.current_seq and self.store.current_seq < len(self.runner.items):
-            self.runner.current = self.store.current_seq
+        # PX4 resumes at the current item it stored; ArduPilot restarts at item 1 after a boot.
+        stored_current = self.store.current_seq
+        if self.flavour.name == "px4" and 0 < stored_current < len(self.runner.items):
+            self.runner.current = stored_current
 
         endpoints = [parse_connection(text) for text in links]
         self.links: list[Link] = []
