@@ -142,13 +142,11 @@ class AutopilotBehaviour:
             self._next_reached_repeat = now + 1.0
 
     def _on_current_changed(self, seq: int) -> None:
-        self._snapshot = None
         self.store.current_seq = seq
         snap = self.snapshot()
         self.broadcast(build(ID_MISSION_CURRENT, snap))
 
     def _on_mission_complete(self, t: float) -> None:
-        self._snapshot = None
         if self.flavour.name == "ardupilot":
             self.statustext("Mission complete" if not self.flight.landed else "Mission complete, disarming")
             if self.flight.landed:
@@ -208,7 +206,6 @@ class AutopilotBehaviour:
         return None
 
     def _enter_mode(self, name: str, now: float) -> None:
-        self._snapshot = None
         previous = self._behaviour()
         self.mode = name
         behaviour = self._behaviour()
@@ -279,7 +276,6 @@ class AutopilotBehaviour:
         return MAV_RESULT_ACCEPTED
 
     def _disarm_now(self, text: str) -> None:
-        self._snapshot = None
         now = self.clock.now()
         if not self.armed:
             return

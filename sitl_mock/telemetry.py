@@ -50,53 +50,79 @@ SENSORS = (1 | 2 | 4 | 8 | 32 | 1024 | 2048 | 4096 | 32768 | 2097152)  # gyro..G
 PREARM_CHECK = 0x10000000  # MAV_SYS_STATUS_PREARM_CHECK: healthy means armable
 
 
+BURST_S = 0.05  # a stream may catch up this many wall seconds' worth of its cap at once
+
+
+def aligned(t: float, interval: float) -> float:
+    """The first multiple of `interval` at or after `t`: streams of commensurate rates fall due
+    together, so one state snapshot serves them all."""
+    return math.ceil(t / interval - 1e-9) * interval
+
+
 @dataclass
 class Stream:
     interval_s: float  # simulated
     next_due: float  # simulated
-    last_wall: float = -math.inf
+    cap_hz: float  # messages per wall second at most
+    tokens: float = 1.0
+    refilled_wall: float = -math.inf
+
+    def take(self, wall: float) -> bool:
+        """One message's worth of the wall-rate budget (a token bucket), if there is one."""
+        capacity = max(1.0, self.cap_hz * BURST_S)
+        if self.refilled_wall == -math.inf:
+            self.tokens = capacity
+        else:
+            self.tokens = min(capacity, self.tokens + (wall - self.refilled_wall) * self.cap_hz)
+        self.refilled_wall = wall
+        if self.tokens >= 1.0:
+            self.tokens -= 1.0
+            return True
+        return False
 
 
 @dataclass
 class StreamTable:
-    """The streams of one link."""
+    """The streams of one link, HEARTBEAT (1 Hz, not removable) among them."""
 
     max_wall_hz: float
+    heartbeat_cap_hz: float
     streams: dict[int, Stream] = field(default_factory=dict)
 
+    def __post_init__(self) -> None:
+        self.streams[ID_HEARTBEAT] = Stream(1.0, 0.0, self.heartbeat_cap_hz)
+
     def set_rate(self, msg_id: int, hz: float, now: float) -> None:
+        if msg_id == ID_HEARTBEAT:
+            return  # the heartbeat is the vehicle's, not the GCS's, to change
         if hz <= 0:
             self.streams.pop(msg_id, None)
             return
         interval = 1.0 / hz
-        old = self.streams.get(msg_id)
-        due = now if old is None else min(old.next_due, now + interval)
-        self.streams[msg_id] = Stream(interval, due)
+        self.streams[msg_id] = Stream(interval, aligned(now, interval), self.max_wall_hz)
 
     def rate_hz(self, msg_id: int) -> float:
         stream = self.streams.get(msg_id)
         return 0.0 if stream is None else 1.0 / stream.interval_s
 
-    def due(self, now: float, wall: float) -> list[int]:
-        """Streams to send now; a stream the wall cap holds back keeps its turn."""
-        out = []
-        min_gap = 1.0 / self.max_wall_hz if self.max_wall_hz > 0 else 0.0
-        for msg_id, s in self.streams.items():
-            if now < s.next_due or wall - s.last_wall < min_gap:
-                continue
-            out.append(msg_id)
-            s.last_wall = wall
-            s.next_due += s.interval_s
-            if s.next_due < now:  # fell behind (wall cap or a stall): skip, do not burst
-                s.next_due = now + s.interval_s
-        return out
+    def earliest_due(self) -> float:
+        return min((s.next_due for s in self.streams.values()), default=math.inf)
 
-    def next_wall_due(self, clock_wall_of) -> float:
-        best = math.inf
-        min_gap = 1.0 / self.max_wall_hz if self.max_wall_hz > 0 else 0.0
-        for s in self.streams.values():
-            best = min(best, max(clock_wall_of(s.next_due), s.last_wall + min_gap))
-        return best
+    def pop_due(self, t: float, wall: float, now: float, speedup: float) -> list[int]:
+        """The streams due at simulated time `t` that the wall cap lets through. A stream out
+        of budget resumes at the simulated time its next token arrives (it thins out, and
+        costs nothing meanwhile)."""
+        out = []
+        for msg_id, s in self.streams.items():
+            if s.next_due > t:
+                continue
+            if s.take(wall):
+                out.append(msg_id)
+                s.next_due = max(s.next_due + s.interval_s, aligned(t + 1e-9, s.interval_s))
+            else:
+                token_wall = wall + (1.0 - s.tokens) / s.cap_hz
+                s.next_due = aligned(max(now + (token_wall - wall) * speedup, t + 1e-9), s.interval_s)
+        return out
 
 
 class VehicleView(Protocol):

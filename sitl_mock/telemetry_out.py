@@ -5,6 +5,8 @@ A part of `MockVehicle` (a mixin over its state), kept apart so each file has on
 
 from __future__ import annotations
 
+import math
+
 from sitl_mock.flavour import (
     BEHAVIOUR_HOLD,
     BEHAVIOUR_MISSION,
@@ -27,7 +29,7 @@ from uavmon.mavlink.wire import mavlink
 MAV_TYPE_QUADROTOR = 2
 MAV_STATE_BOOT, MAV_STATE_STANDBY, MAV_STATE_ACTIVE, MAV_STATE_CRITICAL = 1, 3, 4, 5
 FLAG_CUSTOM, FLAG_AUTO, FLAG_GUIDED, FLAG_STABILIZE, FLAG_MANUAL_INPUT, FLAG_ARMED = 1, 4, 8, 16, 64, 128
-SNAPSHOT_REUSE_S = 0.002  # wall seconds a telemetry snapshot serves (until anything arrives)
+MAX_STREAM_INSTANTS_PER_ROUND = 5000  # bounds one loop round's catch-up after a stall
 
 
 class TelemetryOut:
@@ -37,24 +39,26 @@ class TelemetryOut:
         return self.streams[peer.link.index]
 
     def _send_streams(self, now: float) -> None:
+        """Send every stream message due by `now`, in simulated-time order, each describing the
+        vehicle at its own due time: the flight is advanced to that instant first, so a burst
+        after a slow loop round still carries evenly spaced, exact positions."""
         wall = self.clock.wall()
-        snap: Snapshot | None = None
-        if now >= self._heartbeat_next and wall - self._heartbeat_wall >= 1.0 / self.timing.max_heartbeat_hz:
-            self._heartbeat_next = max(self._heartbeat_next + 1.0, now - 1.0)
-            if self._heartbeat_next <= now:
-                self._heartbeat_next = now + 1.0
-            self._heartbeat_wall = wall
-            snap = self.snapshot()
-            self.broadcast(build(ID_HEARTBEAT, snap))
-        for link in self.links:
-            due = self.streams[link.index].due(now, wall)
-            if not due or not link.peers:
-                continue
-            snap = snap or self.snapshot()
-            for msg_id in due:
-                msg = build(msg_id, snap)
-                if msg is not None:
-                    self.broadcast(msg, [link])
+        speedup = self.clock.speedup
+        for _ in range(MAX_STREAM_INSTANTS_PER_ROUND):
+            t = min((table.earliest_due() for table in self.streams.values()), default=math.inf)
+            if t > now:
+                return
+            self.flight.advance(t)
+            snap: Snapshot | None = None
+            for link in self.links:
+                due = self.streams[link.index].pop_due(t, wall, now, speedup)
+                if not due or not link.peers:
+                    continue
+                snap = snap or self._take_snapshot(t)
+                for msg_id in due:
+                    msg = build(msg_id, snap)
+                    if msg is not None:
+                        self.broadcast(msg, [link])
 
     def send_message_now(self, peer: Peer, msg_id: int) -> bool:
         if msg_id == mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
@@ -75,18 +79,10 @@ class TelemetryOut:
             vendor, product, 0x4D4F434B00000000 | self.sysid)
 
     def snapshot(self) -> Snapshot:
-        """The vehicle's state for telemetry, reused for a couple of wall milliseconds so the
-        streams that fall due together share one coordinate conversion (and one time stamp)."""
-        wall = self.clock.wall()
-        cached = self._snapshot
-        if cached is not None and wall - self._snapshot_wall < SNAPSHOT_REUSE_S:
-            return cached
-        self._snapshot = self._take_snapshot()
-        self._snapshot_wall = wall
-        return self._snapshot
+        """The vehicle's state for telemetry, now."""
+        return self._take_snapshot(self.clock.now())
 
-    def _take_snapshot(self) -> Snapshot:
-        now = self.clock.now()
+    def _take_snapshot(self, now: float) -> Snapshot:
         e, n, up = self.flight.position(now)
         ve, vn, vu = self.flight.velocity(now)
         lat, lon = self.frame.to_latlon(e, n)

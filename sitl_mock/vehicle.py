@@ -33,7 +33,6 @@ from sitl_mock.mission_store import MissionStore
 from sitl_mock.param_server import ParamServer
 from sitl_mock.params import ParamTable
 from sitl_mock.telemetry import (
-    Snapshot,
     StreamTable,
 )
 from sitl_mock.telemetry_out import TelemetryOut
@@ -119,8 +118,7 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
         self._disarm_timer = Timer(self.clock, 10.0, timing.disarm_floor_s)
         self.counters = {"bad_frames": 0, "rejected_unsigned": 0, "messages": 0}
         self.after_ack: list[Callable[[], object]] = []
-        self._snapshot: Snapshot | None = None
-        self._snapshot_wall = -math.inf
+
         self.reached_log: list[tuple[int, float]] = []  # (seq, simulated time) of every item reached
 
         self.store = MissionStore(mission_store, autopilot=self.flavour.name)
@@ -141,8 +139,6 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
         endpoints = [parse_connection(text) for text in links]
         self.links: list[Link] = []
         self.streams: dict[int, StreamTable] = {}
-        self._heartbeat_next = 0.0
-        self._heartbeat_wall = -math.inf
         try:
             for endpoint in endpoints:
                 self._open(endpoint)
@@ -153,7 +149,7 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
     def _open(self, endpoint: Endpoint) -> Link:
         index = len(self.links)
         link = open_link(endpoint, index, self._codec_factory(index))
-        table = StreamTable(self.timing.max_stream_hz)
+        table = StreamTable(self.timing.max_stream_hz, self.timing.max_heartbeat_hz)
         for msg_id, hz in self.flavour.streams_at_boot.items():
             table.set_rate(msg_id, hz, self.clock.now())
         self.streams[index] = table
@@ -294,22 +290,20 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
 
     def _next_wakeup(self) -> float:
         due = [self.clock.wall_of(self.flight.next_event_t), self.protocol.next_wall_due(),
-               self.clock.wall_of(self._heartbeat_next) if self.links else math.inf,
                self._failsafe_timer.wall_due(), self._failsafe_action_timer.wall_due(),
                self._disarm_timer.wall_due(), self.clock.wall_of(self._next_reached_repeat)]
-        due.extend(table.next_wall_due(self.clock.wall_of) for table in self.streams.values())
+        due.extend(self.clock.wall_of(table.earliest_due()) for table in self.streams.values())
         return min(due)
 
     def _tick(self) -> None:
         now = self.clock.now()
-        if self.flight.advance(now):
-            self._snapshot = None
+        self._send_streams(now)  # advances the flight through each telemetry instant in order
+        self.flight.advance(now)
         self._update_auto_state(now)
         self.protocol.update()
         self._check_failsafe(now)
         self._check_auto_disarm(now)
         self._send_reached_repeats(now)
-        self._send_streams(now)
         wall = self.clock.wall()
         for link in self.links:
             link.housekeeping(wall)
@@ -321,7 +315,6 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
         return make
 
     def _receive(self, peer: Peer, data: bytes) -> None:
-        self._snapshot = None  # whatever arrives may change what telemetry should say
         try:
             messages = peer.codec.parse_buffer(data) or []
         except Exception:
