@@ -308,7 +308,7 @@ class AutopilotBehaviour:
             if self.mode != "GUIDED" or not self.flight.landed:
                 return MAV_RESULT_FAILED
             self.auto_armed = True
-            self.flight.takeoff(now, max(alt, 1.0), lambda t: self.flight.stop(t, "hold"))
+            self.flight.takeoff(now, max(alt, 1.0), lambda t: self.flight.settle(t))
             return MAV_RESULT_ACCEPTED
         # PX4: param7 is AMSL; NaN means MIS_TAKEOFF_ALT above home
         rel = self.params["MIS_TAKEOFF_ALT"] if not math.isfinite(alt) else alt - self.home[2]
@@ -373,7 +373,7 @@ class AutopilotBehaviour:
         if speed > 0:
             self.flight.perf.cruise = speed
         self.flight.goto(now, (e, n, up), self._acceptance_default(), 0.0,
-                         lambda t: self.flight.stop(t, "hold"))
+                         lambda t: self.flight.settle(t))
         return MAV_RESULT_ACCEPTED
 
     def _on_position_target(self, msg: mavlink.MAVLink_message) -> None:
@@ -382,7 +382,7 @@ class AutopilotBehaviour:
             now = self.clock.now()
             e, n = self._en_of(msg.lat_int / 1e7, msg.lon_int / 1e7)
             self.flight.goto(now, (e, n, float(msg.alt)), self._acceptance_default(), 0.0,
-                             lambda t: self.flight.stop(t, "hold"))
+                             lambda t: self.flight.settle(t))
 
     # ================================================================== failsafe
     def _check_failsafe(self, now: float) -> None:
