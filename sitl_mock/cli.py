@@ -45,6 +45,14 @@ def parse_home(text: str) -> tuple[float, float, float]:
     return lat, lon, alt
 
 
+def parse_fence(text: str) -> list[tuple[float, float]]:
+    """`LAT,LON;LAT,LON;LAT,LON`: vertices of an inclusion polygon."""
+    vertices = [parse_latlon(part, option="--fence") for part in text.split(";") if part.strip()]
+    if len(vertices) < 3:
+        raise BadInput(f"--fence: a polygon needs 3 or more LAT,LON vertices, got {len(vertices)}")
+    return vertices
+
+
 def positive_float(option: str):
     def parse(text: str) -> float:
         try:
@@ -86,6 +94,8 @@ def build_parser() -> argparse.ArgumentParser:
     keys.add_argument("--signing-key-file", metavar="FILE", help="file whose first line is the key")
     p.add_argument("--mission-store", metavar="FILE",
                    help="keep mission, fence and rally in FILE across restarts")
+    p.add_argument("--fence", metavar="LAT,LON;LAT,LON;...",
+                   help="an inclusion polygon (3+ vertices): mission items outside it are refused")
     p.add_argument("--alt-limit", type=positive_float("alt-limit"), metavar="M",
                    help="refuse mission items higher than M metres above home")
     p.add_argument("--truncating-upload", action="store_true",
@@ -117,12 +127,13 @@ def run(args: argparse.Namespace) -> int:
     elif args.signing_key_file is not None:
         key = read_key_file(args.signing_key_file)
     links = args.link or ["udpout:127.0.0.1:14550"]
+    fence = parse_fence(args.fence) if args.fence else None
 
     def on_text(text: str) -> None:
         print(f"{PROG}: {text}", file=sys.stderr, flush=True)
 
     vehicle = MockVehicle(links=links, autopilot=args.autopilot, speedup=args.speedup, home=home,
-                          sysid=args.sysid, signing_key=key, alt_limit_m=args.alt_limit,
+                          sysid=args.sysid, signing_key=key, fence=fence, alt_limit_m=args.alt_limit,
                           mission_store=args.mission_store, truncating_upload=args.truncating_upload,
                           gcs_failsafe=not args.no_gcs_failsafe,
                           timing=Timing(max_stream_hz=args.max_stream_hz),

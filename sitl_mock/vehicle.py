@@ -15,7 +15,8 @@ import threading
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 
-from sitl_mock import commands, fence, signing
+from sitl_mock import commands, signing
+from sitl_mock import fence as geofence
 from sitl_mock.behaviour import AutopilotBehaviour
 from sitl_mock.clock import SimClock, Timer
 from sitl_mock.flavour import (
@@ -32,6 +33,7 @@ from sitl_mock.mission_runner import (
 from sitl_mock.mission_store import MissionStore
 from sitl_mock.param_server import ParamServer
 from sitl_mock.params import ParamTable
+from sitl_mock.signing import parse_key_hex
 from sitl_mock.telemetry import (
     StreamTable,
 )
@@ -66,7 +68,7 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
 
     def __init__(self, links: Sequence[str] = ("udpin:127.0.0.1:0",), autopilot: str = "px4",
                  speedup: float = 1.0, home: tuple[float, float, float] = DEFAULT_HOME, sysid: int = 1,
-                 signing_key: bytes | None = None, fence_polygon: Sequence[tuple[float, float]] | None = None,
+                 signing_key: bytes | str | None = None, fence: Sequence[tuple[float, float]] | None = None,
                  alt_limit_m: float | None = None, mission_store: str | None = None,
                  truncating_upload: bool = False, gcs_failsafe: bool = True,
                  prearm_s: float | None = None, timing: Timing = Timing(),
@@ -77,8 +79,12 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
             raise BadInput(f"--sysid: expected 1..255, got {sysid}")
         if not (speedup > 0 and math.isfinite(speedup)):
             raise BadInput(f"--speedup: expected a positive number, got {speedup}")
+        if isinstance(signing_key, str):
+            signing_key = parse_key_hex(signing_key)
         if signing_key is not None and len(signing_key) != 32:
             raise BadInput("--signing-key: a signing key is 32 bytes")
+        if fence is not None and len(fence) < 3:
+            raise BadInput(f"--fence: an inclusion polygon needs at least 3 vertices, got {len(fence)}")
         if not links:
             raise BadInput("--link: at least one link is needed")
         self.flavour: Flavour = FLAVOURS[autopilot]
@@ -105,9 +111,9 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
         self.auto_armed = False  # ArduCopter: the mission may leave the ground
         self.in_failsafe = False
         self._gcs_seen = False
-        self._fixed_zones = ([fence.Zone(True, polygon=tuple(self._en_of(*p) for p in fence_polygon))]
-                             if fence_polygon else [])
-        self._zones: list[fence.Zone] = list(self._fixed_zones)
+        self._fixed_zones = ([geofence.Zone(True, polygon=tuple(self._en_of(*p) for p in fence))]
+                             if fence else [])
+        self._zones: list[geofence.Zone] = list(self._fixed_zones)
         self._enu_cache: dict[tuple[int, int, int, float], Vec3] = {}
         self._reached_repeats: list[list[int]] = []  # PX4: [seq, repeats left]
         self._next_reached_repeat = math.inf

@@ -205,3 +205,16 @@ def test_fence_and_rally_lists_round_trip(flavour: str) -> None:
         ack = gcs.wait("MISSION_ACK")
         assert ack is not None and ack.type == ACCEPTED
         assert v.mission_items(2) == []
+
+
+def test_fence_given_at_start_refuses_items_outside_it() -> None:
+    home = (0.2930, 36.8990, 1800.0)
+    d = 0.0005
+    square = [(home[0] - d, home[1] - d), (home[0] - d, home[1] + d), (home[0] + d, home[1] + d),
+              (home[0] + d, home[1] - d)]
+    with MockVehicle(autopilot="px4", home=home, fence=square, timing=FAST) as v:
+        gcs = RawGcs(v.port())
+        assert gcs.upload(mission(v, 3, step_deg=0.0001)) == ACCEPTED
+        assert gcs.upload(mission(v, 6, step_deg=0.0002)) == DENIED  # item 3 is 0.0006 deg out
+        assert any("Mission item 3 outside the inclusion fence" in t for t in gcs.texts())
+        assert len(v.mission_items()) == 3
