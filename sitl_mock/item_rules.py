@@ -39,6 +39,15 @@ COMMANDS_BY_TYPE = {MissionType.MISSION: MISSION_COMMANDS, MissionType.FENCE: FE
                     MissionType.RALLY: RALLY_COMMANDS}
 PLAIN_FRAME = {5: 0, 6: 3, 11: 10}  # *_INT frame -> the frame ArduPilot reports back
 
+# PX4 (parse_mavlink_mission_item) takes a command in a global frame only if it has a position,
+# and in MAV_FRAME_MISSION only if it has none: RTL or DO_CHANGE_SPEED sent with frame 3 or 6,
+# or a waypoint with frame 2, is MAV_MISSION_UNSUPPORTED.
+PX4_GLOBAL_COMMANDS = frozenset({16, 17, 19, 21, 22, 31, 80, 84, 85, 195, 201, 212, 400, 4501,
+                                 5000, 5001, 5002, 5003, 5004, 5100})
+PX4_MISSION_FRAME_COMMANDS = frozenset({20, 80, 93, 112, 114, 177, 178, 179, 187, 189, 197, 198, 200,
+                                        201, 203, 204, 205, 206, 211, 212, 214, 260, 400, 530, 534,
+                                        1000, 1001, 2000, 2001, 2500, 2501, 3000, 42600})
+
 
 def check_item(item: MissionItem, flavour: Flavour, mission_type: int) -> int:
     """MAV_MISSION_RESULT for one uploaded item, judged as the flavour does."""
@@ -49,7 +58,8 @@ def check_item(item: MissionItem, flavour: Flavour, mission_type: int) -> int:
         # PX4 rejects the frame before the command (parse_mavlink_mission_item).
         if item.frame not in flavour.supported_frames:
             return MAV_MISSION_UNSUPPORTED_FRAME
-        if item.command not in commands:
+        by_frame = PX4_MISSION_FRAME_COMMANDS if item.frame == FRAME_MISSION else PX4_GLOBAL_COMMANDS
+        if item.command not in commands or item.command not in by_frame:
             return MAV_MISSION_UNSUPPORTED
         return MAV_MISSION_ACCEPTED
     if item.command not in commands:

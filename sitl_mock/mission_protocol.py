@@ -394,9 +394,7 @@ class MissionProtocol:
         if not self.flavour.partial_writes:
             return  # PX4 has no handler for MISSION_WRITE_PARTIAL_LIST
         count = len(self.store.items(mission_type))
-        start, end = msg.start_index, msg.end_index
-        if end == -1:
-            end = start  # MAVLink: -1 means "to the end"; ArduPilot compares unsigned
+        start, end = msg.start_index, msg.end_index  # ArduPilot compares them unsigned: -1 is huge
         if start > count or end > count or end < start or start < 0:
             self.host.statustext("Flight plan update rejected", SEV_WARNING)
             self._ack_to(peer, msg, MAV_MISSION_ERROR, mission_type)

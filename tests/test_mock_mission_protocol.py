@@ -218,3 +218,14 @@ def test_fence_given_at_start_refuses_items_outside_it() -> None:
         assert gcs.upload(mission(v, 6, step_deg=0.0002)) == DENIED  # item 3 is 0.0006 deg out
         assert any("Mission item 3 outside the inclusion fence" in t for t in gcs.texts())
         assert len(v.mission_items()) == 3
+
+
+def test_px4_takes_commands_only_in_their_frame_class() -> None:
+    with vehicle("px4") as v:
+        gcs = RawGcs(v.port())
+        items = mission(v, 3)
+        speed_in_global = items[2].__class__(2, 6, 178, param1=1.0, param2=8.0)
+        assert gcs.upload([*items[:2], speed_in_global]) == 3  # MAV_MISSION_UNSUPPORTED
+        speed_as_do = items[2].__class__(2, 2, 178, param1=1.0, param2=8.0)
+        rtl = items[2].__class__(3, 2, 20)
+        assert gcs.upload([*items[:2], speed_as_do, rtl]) == ACCEPTED
