@@ -153,7 +153,7 @@ class MissionRunner:
                 return
             if command != CMD_LAND or self.flavour.reached_for_final_land:
                 self.events.reached(seq, t_done)
-            self._execute(t_done, self._next_after(seq))
+            self._execute(t_done, seq + 1)
 
         flight = self.flight
         low = flight.landed or flight.position(t)[2] < 0.5
@@ -188,9 +188,6 @@ class MissionRunner:
         self.events.touched_down(t)
         self._complete(t)
 
-    def _next_after(self, seq: int) -> int:
-        return seq + 1
-
     def _complete(self, t: float) -> None:
         self.running = False
         self.executing = None
@@ -205,13 +202,10 @@ class MissionRunner:
             e, n = here[0], here[1]
         else:
             e, n, _ = self.to_enu(item)
-        up = self.to_enu(item)[2] if (item.x or item.y) else self._alt_only(item)
+        up = self.to_enu(item)[2]
         if up == 0.0 and item.command == CMD_WAYPOINT and self.flavour.name == "ardupilot":
             up = here[2]  # ArduPilot: altitude 0 means "keep the current altitude"
         return (e, n, up)
-
-    def _alt_only(self, item: MissionItem) -> float:
-        return self.to_enu(item)[2]
 
     def _radius(self, item: MissionItem) -> float:
         if self.flavour.item_acceptance_radius_used and item.param2 > 0:

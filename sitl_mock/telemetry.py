@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Protocol
 
 from sitl_mock.flavour import (
     ID_ATTITUDE,
@@ -123,12 +122,6 @@ class StreamTable:
                 token_wall = wall + (1.0 - s.tokens) / s.cap_hz
                 s.next_due = aligned(max(now + (token_wall - wall) * speedup, t + 1e-9), s.interval_s)
         return out
-
-
-class VehicleView(Protocol):
-    """What the message builders read."""
-
-    def snapshot(self) -> Snapshot: ...
 
 
 @dataclass(frozen=True)
