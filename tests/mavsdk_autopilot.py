@@ -1,0 +1,78 @@
+"""A real third-party vehicle for tests: MAVSDK (v4 native binding) as the *autopilot* side.
+
+MAVSDK's MissionRawServer implements the vehicle side of the MAVLink mission protocol;
+it reports every upload it accepts through `subscribe_incoming_mission`. The autopilot
+sends its heartbeats and answers to `udpout://127.0.0.1:PORT`, where our ground station
+listens (`udpin:127.0.0.1:PORT`).
+"""
+
+from __future__ import annotations
+
+import socket
+import threading
+import time
+
+from mavsdk import ComponentType, Configuration, Mavsdk
+from mavsdk.plugins.mission_raw_server import MissionRawServer
+
+
+def free_udp_port() -> int:
+    """A UDP port on 127.0.0.1 that was free a moment ago."""
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+class MavsdkAutopilot:
+    """A MAVSDK autopilot that sends to the ground station at 127.0.0.1:`gcs_port`."""
+
+    def __init__(self, gcs_port: int) -> None:
+        self.gcs_port = gcs_port
+        self._lock = threading.Lock()
+        self._incoming: list[tuple[object, list]] = []
+        self.clears = 0
+        self.mavsdk = Mavsdk(Configuration.create_with_component_type(ComponentType.AUTOPILOT))
+        self.mavsdk.add_any_connection(f"udpout://127.0.0.1:{gcs_port}")
+        self.server = MissionRawServer(self.mavsdk.server_component(0))
+        self.server.subscribe_incoming_mission(self._on_mission)
+        self.server.subscribe_clear_all(self._on_clear)
+
+    def _on_mission(self, result, plan, _user_data) -> None:
+        with self._lock:
+            self._incoming.append((result, list(plan.mission_items)))
+
+    def _on_clear(self, _data, _user_data) -> None:
+        with self._lock:
+            self.clears += 1
+
+    def incoming(self, count: int = 1, timeout_s: float = 5.0) -> list[tuple[object, list]]:
+        """The first `count` missions the server reported (waits for them)."""
+        end = time.monotonic() + timeout_s
+        while time.monotonic() < end:
+            with self._lock:
+                if len(self._incoming) >= count:
+                    return list(self._incoming)
+            time.sleep(0.01)
+        with self._lock:
+            return list(self._incoming)
+
+    def wait_clears(self, count: int, timeout_s: float = 5.0) -> int:
+        """How many MISSION_CLEAR_ALL the server reported, once `count` came (or timeout)."""
+        end = time.monotonic() + timeout_s
+        while self.clears < count and time.monotonic() < end:
+            time.sleep(0.01)
+        return self.clears
+
+    def reset(self) -> None:
+        with self._lock:
+            self._incoming.clear()
+            self.clears = 0
+
+    def close(self) -> None:
+        self.mavsdk.destroy()
+
+
+def as_tuple(item) -> tuple:
+    """The wire fields of a MAVSDK MissionItem or a uavmon MissionItem, comparable."""
+    return (item.seq, item.frame, item.command, item.current, item.autocontinue, item.param1,
+            item.param2, item.param3, item.param4, item.x, item.y, item.z, int(item.mission_type))

@@ -1,0 +1,127 @@
+"""MAVLink commands with acknowledgement: COMMAND_LONG / COMMAND_INT, ACK wait, retries.
+
+The command protocol (https://mavlink.io/en/services/command.html): send, wait for the
+COMMAND_ACK of that command addressed to us; with no ACK within `timeout_s` (wall time:
+latency) resend, COMMAND_LONG with its `confirmation` field incremented, at most `retries`
+times. IN_PROGRESS means the vehicle is working on it: we stop resending and wait for the
+final ACK on vehicle time (`in_progress_timeout_s`). Any result other than ACCEPTED raises
+`CommandRejected(command, result)` with the vehicle's STATUSTEXT of the moment as the
+reason (ArduPilot: "PreArm: ...", PX4: "Preflight Fail: ..."), so a user sees *why*.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from uavmon.mavlink.deadline import Deadline
+from uavmon.mavlink.errors import CommandRejected, LinkTimeout
+from uavmon.mavlink.link import Link
+from uavmon.mavlink.telemetry import Telemetry
+from uavmon.mavlink.wire import mavlink
+
+REASON_GRACE_S = 0.25  # how long to wait for the STATUSTEXT that explains a refusal
+ACCEPTED = mavlink.MAV_RESULT_ACCEPTED
+IN_PROGRESS = mavlink.MAV_RESULT_IN_PROGRESS
+
+
+def command_name(command: int) -> str:
+    entry = mavlink.enums["MAV_CMD"].get(command)
+    return entry.name if entry is not None else f"MAV_CMD {command}"
+
+
+def result_name(result: int) -> str:
+    entry = mavlink.enums["MAV_RESULT"].get(result)
+    return entry.name if entry is not None else f"MAV_RESULT {result}"
+
+
+@dataclass(frozen=True)
+class CommandSettings:
+    timeout_s: float = 1.0
+    retries: int = 5
+    in_progress_timeout_s: float = 30.0
+
+
+class Commands:
+    """Send commands to the link's vehicle and wait for their ACK."""
+
+    def __init__(self, link: Link, telemetry: Telemetry, settings: CommandSettings | None = None):
+        self.link = link
+        self.telemetry = telemetry
+        self.settings = settings or CommandSettings()
+
+    def long(self, command: int, params: Sequence[float] = (), *, retries: int | None = None,
+             timeout_s: float | None = None):
+        """COMMAND_LONG with up to 7 params (missing ones 0); returns the COMMAND_ACK."""
+        values = [float(p) for p in params] + [0.0] * (7 - len(params))
+        if len(values) != 7:
+            raise ValueError("COMMAND_LONG takes at most 7 parameters")
+        sysid, compid = self._target()
+
+        def build(attempt: int):
+            return self.link.mav.command_long_encode(sysid, compid, command, min(attempt, 255),
+                                                     *values)
+
+        return self._run(command, build, retries, timeout_s)
+
+    def int_(self, command: int, params: Sequence[float] = (), x: int = 0, y: int = 0,
+             z: float = 0.0, frame: int = mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, *,
+             retries: int | None = None, timeout_s: float | None = None):
+        """COMMAND_INT (positions as int 1e7 degrees); returns the COMMAND_ACK."""
+        values = [float(p) for p in params] + [0.0] * (4 - len(params))
+        sysid, compid = self._target()
+
+        def build(_attempt: int):
+            return self.link.mav.command_int_encode(sysid, compid, frame, command, 0, 0,
+                                                    *values[:4], int(x), int(y), float(z))
+
+        return self._run(command, build, retries, timeout_s)
+
+    def _target(self) -> tuple[int, int]:
+        v = self.link.vehicle
+        if v is None:
+            raise LinkTimeout("no vehicle connected")
+        return v.sysid, v.compid
+
+    def _run(self, command: int, build, retries: int | None, timeout_s: float | None):
+        settings = self.settings
+        retries = settings.retries if retries is None else retries
+        timeout_s = settings.timeout_s if timeout_s is None else timeout_s
+        link = self.link
+        name = command_name(command)
+
+        def ours(msg) -> bool:
+            return link.from_vehicle(msg) and msg.command == command and link.addressed_to_us(msg)
+
+        started = link.clock.now_s()
+        with link.subscribe(("COMMAND_ACK",), ours) as sub:
+            for attempt in range(retries + 1):
+                link.send(build(attempt))
+                deadline = Deadline(timeout_s)
+                while not deadline.expired():
+                    ack = sub.get(deadline.wall_remaining())
+                    if ack is None:
+                        continue
+                    if ack.result == IN_PROGRESS:
+                        deadline = Deadline(settings.in_progress_timeout_s, link.clock)
+                        continue
+                    if ack.result == ACCEPTED:
+                        return ack
+                    raise CommandRejected(name, result_name(ack.result),
+                                          self._reason_since(started))
+        raise LinkTimeout(f"no COMMAND_ACK for {name} after {retries + 1} sends "
+                          f"({timeout_s:g} s apart)")
+
+    def _reason_since(self, started_vehicle_s: float) -> str | None:
+        """The STATUSTEXTs that came with a refusal (waiting briefly if none came yet)."""
+        texts = self.telemetry.statustexts_since(started_vehicle_s)
+        if not texts:
+            deadline = Deadline(REASON_GRACE_S)
+            while not texts and not deadline.expired():
+                time.sleep(0.02)
+                texts = self.telemetry.statustexts_since(started_vehicle_s)
+        warnings = [t.text for t in texts if t.severity <= mavlink.MAV_SEVERITY_NOTICE] or \
+            [t.text for t in texts]
+        return "; ".join(dict.fromkeys(warnings)) or None
+

@@ -1,0 +1,269 @@
+"""Missions as callers see them, whatever the autopilot: upload, download, clear, append.
+
+Callers give and get items numbered 0..n-1 with no home item. For ArduPilot the mission
+list carries home at seq 0: uploads put one there (the vehicle's home if known) and
+downloads strip it (returned apart as `MissionDownload.home`).
+
+Never a half mission the caller believes is on board:
+
+* PX4 (and a conformant generic vehicle) applies an upload only once complete, so a failed
+  upload leaves its previous mission in place.
+* ArduPilot writes *mission* and *rally* items into storage as they arrive (fence uploads
+  are staged). So before an upload to ArduPilot we make sure we know its current list
+  (from this session's last transfer, checked against MISSION_CURRENT.total, or by
+  downloading it), and if the upload fails after the vehicle may have started writing, we
+  upload that previous list back. The error then says whether the restore worked.
+* If the final ACK is lost the outcome is unknown: a read-back settles it.
+* `verify=True` downloads what was uploaded and compares it item by item (frames that mean
+  the same, e.g. 3 and 6, are equal; floats compare at the wire's float32 precision).
+
+Appending: ArduPilot takes MISSION_WRITE_PARTIAL_LIST, one new item per write (it accepts
+end_index at most equal to its current count), without touching the items before; PX4 has
+no partial writes, so the whole mission is uploaded again with the `current` flag on the
+item it is flying, so it carries on from there.
+"""
+
+from __future__ import annotations
+
+import math
+import struct
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+
+from uavmon.mavlink.commands import Commands
+from uavmon.mavlink.errors import CommandRejected, LinkTimeout, MissionTransferFailed
+from uavmon.mavlink.flavour import Flavour
+from uavmon.mavlink.mission_protocol import MissionProtocol, Progress, type_name
+from uavmon.mavlink.telemetry import Telemetry
+from uavmon.mavlink.wire import mavlink
+from uavmon.mission.items import CMD_NAV_WAYPOINT, FRAME_GLOBAL, MissionItem, MissionType
+
+_SAME_FRAMES = {5: 0, 6: 3, 11: 10}  # the _INT frames mean the same as the plain ones
+
+
+@dataclass(frozen=True)
+class MissionDownload:
+    """A list read from the vehicle: `items` numbered from 0, and ArduPilot's home item."""
+
+    items: list[MissionItem]
+    home: MissionItem | None = None
+
+
+def _f32(value: float) -> float:
+    try:
+        return struct.unpack("<f", struct.pack("<f", value))[0]
+    except (OverflowError, struct.error):
+        return value
+
+
+def _same_float(a: float, b: float) -> bool:
+    a32, b32 = _f32(a), _f32(b)
+    return (math.isnan(a32) and math.isnan(b32)) or a32 == b32
+
+
+def item_difference(sent: MissionItem, got: MissionItem) -> str | None:
+    """The first field in which `got` differs from `sent` (None if the same on the wire)."""
+    if sent.command != got.command:
+        return f"command: sent {sent.command}, vehicle has {got.command}"
+    if _SAME_FRAMES.get(sent.frame, sent.frame) != _SAME_FRAMES.get(got.frame, got.frame):
+        return f"frame: sent {sent.frame}, vehicle has {got.frame}"
+    for name in ("x", "y"):
+        if getattr(sent, name) != getattr(got, name):
+            return f"{name}: sent {getattr(sent, name)}, vehicle has {getattr(got, name)}"
+    for name in ("param1", "param2", "param3", "param4", "z"):
+        if not _same_float(getattr(sent, name), getattr(got, name)):
+            return f"{name}: sent {getattr(sent, name)!r}, vehicle has {getattr(got, name)!r}"
+    return None
+
+
+def list_difference(sent: Sequence[MissionItem], got: Sequence[MissionItem]) -> tuple[int, str] | None:
+    """(index, what) of the first difference between two lists, or None if they match."""
+    for index, (a, b) in enumerate(zip(sent, got, strict=False)):
+        diff = item_difference(a, b)
+        if diff is not None:
+            return index, diff
+    if len(sent) != len(got):
+        return min(len(sent), len(got)), f"count: sent {len(sent)} items, vehicle has {len(got)}"
+    return None
+
+
+def _for_wire(items: Sequence[MissionItem], mission_type: int, start: int,
+              current: int | None = None) -> list[MissionItem]:
+    return [replace(item, seq=start + i, mission_type=mission_type,
+                    current=1 if current == i else 0) for i, item in enumerate(items)]
+
+
+class Missions:
+    """Flavour-neutral mission lists on one vehicle (see the module docstring)."""
+
+    def __init__(self, protocol: MissionProtocol, commands: Commands, telemetry: Telemetry,
+                 flavour: Flavour) -> None:
+        self.protocol = protocol
+        self.commands = commands
+        self.telemetry = telemetry
+        self.flavour = flavour
+        self._known: dict[int, list[MissionItem]] = {}
+
+    # ---- what is on board -------------------------------------------------------------
+
+    def known(self, mission_type: int = MissionType.MISSION) -> list[MissionItem] | None:
+        """What this session last put on / read from the vehicle, if still believed true."""
+        items = self._known.get(mission_type)
+        if items is None:
+            return None
+        total = self.telemetry.mission_total if mission_type == MissionType.MISSION else None
+        if total is not None and total != len(items):
+            del self._known[mission_type]  # someone else changed it
+            return None
+        return list(items)
+
+    def _known_or_download(self, mission_type: int) -> list[MissionItem]:
+        items = self.known(mission_type)
+        return items if items is not None else self.download(mission_type).items
+
+    def _home_item(self, home: MissionItem | None) -> MissionItem:
+        if home is not None:
+            return replace(home, seq=0, current=0, mission_type=MissionType.MISSION)
+        known = self.telemetry.home
+        if known is None and self.telemetry.position is not None:
+            p = self.telemetry.position
+            return MissionItem(0, FRAME_GLOBAL, CMD_NAV_WAYPOINT, x=round(p.lat_deg * 1e7),
+                               y=round(p.lon_deg * 1e7), z=p.alt_amsl_m - p.rel_alt_m)
+        if known is None:
+            return MissionItem(0, FRAME_GLOBAL, CMD_NAV_WAYPOINT)
+        return MissionItem(0, FRAME_GLOBAL, CMD_NAV_WAYPOINT, x=round(known.lat_deg * 1e7),
+                           y=round(known.lon_deg * 1e7), z=known.alt_amsl_m)
+
+    def _wire(self, items: Sequence[MissionItem], mission_type: int, home: MissionItem | None,
+              current: int | None = None) -> list[MissionItem]:
+        offset = self.flavour.home_offset(mission_type)
+        wire = _for_wire(items, mission_type, offset, current)
+        return [self._home_item(home), *wire] if offset else wire
+
+    # ---- transfers --------------------------------------------------------------------
+
+    def download(self, mission_type: int = MissionType.MISSION, *,
+                 progress: Progress | None = None) -> MissionDownload:
+        """Read the vehicle's list of `mission_type` (caller numbering, home apart)."""
+        offset = self.flavour.home_offset(mission_type)
+        wire = self.protocol.download(mission_type, seq_offset=offset, progress=progress)
+        home = wire[0] if offset and wire else None
+        items = [replace(item, seq=i) for i, item in enumerate(wire[offset:])]
+        self._known[mission_type] = items
+        return MissionDownload(items, home)
+
+    def upload(self, items: Sequence[MissionItem], mission_type: int = MissionType.MISSION, *,
+               verify: bool = False, home: MissionItem | None = None, current: int | None = None,
+               restore_on_failure: bool = True, progress: Progress | None = None) -> None:
+        """Replace the vehicle's list of `mission_type` with `items`.
+
+        `current` marks the item the vehicle should fly next (PX4 honours it on upload).
+        Raises `MissionTransferFailed` whose `vehicle_state` says what is on board.
+        """
+        offset = self.flavour.home_offset(mission_type)
+        wire = self._wire(items, mission_type, home, current)
+        in_place = self.flavour.writes_in_place(mission_type)
+        previous = None
+        if in_place and restore_on_failure:
+            previous = self._known_or_download(mission_type)
+        self._known.pop(mission_type, None)
+        try:
+            self.protocol.upload(wire, mission_type, seq_offset=offset, progress=progress)
+        except MissionTransferFailed as failure:
+            if failure.stage == "ack" and self._matches_on_board(items, mission_type):
+                return  # the ACK was lost, the mission arrived
+            raise self._after_failure(failure, mission_type, in_place, previous, home) from None
+        self._known[mission_type] = [replace(item, seq=i) for i, item in enumerate(wire[offset:])]
+        if verify:
+            self.verify(items, mission_type)
+
+    def _matches_on_board(self, items: Sequence[MissionItem], mission_type: int) -> bool:
+        try:
+            return list_difference(items, self.download(mission_type).items) is None
+        except MissionTransferFailed:
+            return False
+
+    def _after_failure(self, failure: MissionTransferFailed, mission_type: int, in_place: bool,
+                       previous: list[MissionItem] | None, home: MissionItem | None,
+                       ) -> MissionTransferFailed:
+        name = type_name(mission_type)
+        refused_up_front = failure.stage == "count" and failure.result is not None
+        if not in_place or refused_up_front:
+            state = f"the vehicle kept its previous {name}"
+            if not in_place and not refused_up_front:
+                state += f" ({self.flavour.name} applies an upload only once it is complete)"
+        elif previous is None:
+            state = (f"the vehicle's {name} may now be incomplete ({self.flavour.name} writes items "
+                     "as they arrive); clear it or upload again before flying")
+        else:
+            state = self._restore(previous, mission_type, home)
+        return MissionTransferFailed(failure.operation, str(failure).split(" failed: ", 1)[-1],
+                                     stage=failure.stage, seq=failure.seq, result=failure.result,
+                                     retries=failure.retries, vehicle_state=state)
+
+    def _restore(self, previous: list[MissionItem], mission_type: int,
+                 home: MissionItem | None) -> str:
+        name = type_name(mission_type)
+        offset = self.flavour.home_offset(mission_type)
+        try:
+            self.protocol.upload(self._wire(previous, mission_type, home), mission_type,
+                                 seq_offset=offset)
+        except MissionTransferFailed as again:
+            return (f"the vehicle's {name} is now INCOMPLETE ({self.flavour.name} writes items as "
+                    f"they arrive) and restoring the previous {len(previous)} items failed too "
+                    f"({again}); clear it or upload again before flying")
+        self._known[mission_type] = list(previous)
+        return f"the previous {name} ({len(previous)} items) was restored on the vehicle"
+
+    def verify(self, items: Sequence[MissionItem], mission_type: int = MissionType.MISSION) -> None:
+        """Read back and compare with `items`; `MissionTransferFailed(stage='verify')` if not."""
+        got = self.download(mission_type).items
+        diff = list_difference(items, got)
+        if diff is not None:
+            index, what = diff
+            raise MissionTransferFailed(f"verification of the {type_name(mission_type)}",
+                                        f"read-back differs at item {index}: {what}",
+                                        stage="verify", seq=index,
+                                        vehicle_state="the vehicle holds what it sent back")
+
+    def clear(self, mission_type: int = MissionType.MISSION) -> None:
+        self.protocol.clear(mission_type)
+        self._known[mission_type] = []
+
+    def set_current(self, seq: int) -> None:
+        """Make mission item `seq` (caller numbering) the one the vehicle flies next."""
+        wire_seq = seq + self.flavour.home_offset(MissionType.MISSION)
+        offset = wire_seq - seq
+        try:
+            self.commands.long(mavlink.MAV_CMD_DO_SET_MISSION_CURRENT, [wire_seq], retries=2)
+            return
+        except CommandRejected as rejected:
+            if rejected.result != "MAV_RESULT_UNSUPPORTED":
+                raise MissionTransferFailed("set current item", str(rejected), stage="set-current",
+                                            seq=seq, result=rejected.result) from None
+        except LinkTimeout:
+            pass  # older firmware: fall back to the MISSION_SET_CURRENT message
+        self.protocol.set_current_message(wire_seq, seq_offset=offset)
+
+    def append(self, items: Sequence[MissionItem], mission_type: int = MissionType.MISSION, *,
+               progress: Progress | None = None) -> list[MissionItem]:
+        """Add `items` after the vehicle's current list; returns the whole list on board."""
+        on_board = self._known_or_download(mission_type)
+        if not items:
+            return on_board
+        offset = self.flavour.home_offset(mission_type)
+        if self.flavour.partial_writes:
+            for i, item in enumerate(items):
+                wire_seq = offset + len(on_board)
+                self.protocol.write_partial(wire_seq, _for_wire([item], mission_type, wire_seq),
+                                            mission_type, seq_offset=offset)
+                on_board.append(replace(item, seq=len(on_board), mission_type=mission_type))
+                self._known[mission_type] = list(on_board)
+                if progress is not None:
+                    progress(i + 1, len(items))
+            return on_board
+        current = self.telemetry.mission_current if mission_type == MissionType.MISSION else None
+        combined = [*on_board, *items]
+        self.upload(combined, mission_type, current=current, restore_on_failure=False,
+                    progress=progress)
+        return [replace(item, seq=i) for i, item in enumerate(combined)]
