@@ -8,6 +8,7 @@ listens (`udpin:127.0.0.1:PORT`).
 
 from __future__ import annotations
 
+import math
 import socket
 import threading
 import time
@@ -73,6 +74,7 @@ class MavsdkAutopilot:
 
 
 def as_tuple(item) -> tuple:
-    """The wire fields of a MAVSDK MissionItem or a uavmon MissionItem, comparable."""
-    return (item.seq, item.frame, item.command, item.current, item.autocontinue, item.param1,
-            item.param2, item.param3, item.param4, item.x, item.y, item.z, int(item.mission_type))
+    """The wire fields of a MAVSDK MissionItem or a uavmon MissionItem, comparable (NaN = NaN)."""
+    fields = (item.seq, item.frame, item.command, item.current, item.autocontinue, item.param1,
+              item.param2, item.param3, item.param4, item.x, item.y, item.z, int(item.mission_type))
+    return tuple("NaN" if isinstance(v, float) and math.isnan(v) else v for v in fields)

@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 import importlib
 
-MISSION_ACTIONS: list[str] = ["mission_show", "mission_convert"]
+MISSION_ACTIONS: list[str] = ["mission_show", "mission_convert", "mission_upload", "mission_download"]
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:

@@ -36,7 +36,7 @@ from uavmon.mavlink.flavour import Flavour
 from uavmon.mavlink.mission_protocol import MissionProtocol, Progress, type_name
 from uavmon.mavlink.telemetry import Telemetry
 from uavmon.mavlink.wire import mavlink
-from uavmon.mission.items import CMD_NAV_WAYPOINT, FRAME_GLOBAL, MissionItem, MissionType
+from uavmon.mission.items import CMD_NAV_WAYPOINT, FRAME_GLOBAL, MissionItem, MissionType, wire_float
 
 _SAME_FRAMES = {5: 0, 6: 3, 11: 10}  # the _INT frames mean the same as the plain ones
 
@@ -51,7 +51,7 @@ class MissionDownload:
 
 def _f32(value: float) -> float:
     try:
-        return struct.unpack("<f", struct.pack("<f", value))[0]
+        return wire_float(value)
     except (OverflowError, struct.error):
         return value
 
@@ -121,18 +121,20 @@ class Missions:
         items = self.known(mission_type)
         return items if items is not None else self.download(mission_type).items
 
-    def _home_item(self, home: MissionItem | None) -> MissionItem:
-        if home is not None:
-            return replace(home, seq=0, current=0, mission_type=MissionType.MISSION)
+    def _home_item(self, fallback: MissionItem | None) -> MissionItem:
+        """ArduPilot's seq-0 item: the vehicle's own home if it reported one, else `fallback`
+        (e.g. a file's home), else where it is now, else zeros (ArduPilot keeps its own)."""
         known = self.telemetry.home
-        if known is None and self.telemetry.position is not None:
-            p = self.telemetry.position
+        if known is not None:
+            return MissionItem(0, FRAME_GLOBAL, CMD_NAV_WAYPOINT, x=round(known.lat_deg * 1e7),
+                               y=round(known.lon_deg * 1e7), z=known.alt_amsl_m)
+        if fallback is not None:
+            return replace(fallback, seq=0, current=0, mission_type=MissionType.MISSION)
+        p = self.telemetry.position
+        if p is not None:
             return MissionItem(0, FRAME_GLOBAL, CMD_NAV_WAYPOINT, x=round(p.lat_deg * 1e7),
                                y=round(p.lon_deg * 1e7), z=p.alt_amsl_m - p.rel_alt_m)
-        if known is None:
-            return MissionItem(0, FRAME_GLOBAL, CMD_NAV_WAYPOINT)
-        return MissionItem(0, FRAME_GLOBAL, CMD_NAV_WAYPOINT, x=round(known.lat_deg * 1e7),
-                           y=round(known.lon_deg * 1e7), z=known.alt_amsl_m)
+        return MissionItem(0, FRAME_GLOBAL, CMD_NAV_WAYPOINT)
 
     def _wire(self, items: Sequence[MissionItem], mission_type: int, home: MissionItem | None,
               current: int | None = None) -> list[MissionItem]:
@@ -157,7 +159,8 @@ class Missions:
                restore_on_failure: bool = True, progress: Progress | None = None) -> None:
         """Replace the vehicle's list of `mission_type` with `items`.
 
-        `current` marks the item the vehicle should fly next (PX4 honours it on upload).
+        `current` marks the item the vehicle should fly next (PX4 honours it on upload);
+        `home` is ArduPilot's seq-0 item if the vehicle has not reported its home.
         Raises `MissionTransferFailed` whose `vehicle_state` says what is on board.
         """
         offset = self.flavour.home_offset(mission_type)

@@ -1,0 +1,106 @@
+"""`uavmon mission upload/download` as a user runs them (subprocesses), against MAVSDK's
+MissionRawServer as the vehicle, plus the errors a user meets before and without a vehicle."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from mavsdk.plugins.mission_raw_server import MissionRawServerResult
+from mavsdk_autopilot import MavsdkAutopilot, as_tuple, free_udp_port
+
+from uavmon.mission.files import read_mission
+
+pytestmark = pytest.mark.timeout(60)
+REPO_ROOT = Path(__file__).resolve().parents[1]
+TSP_WAYPOINTS = REPO_ROOT / "missions" / "tsp_4x4_nanyuki.waypoints"
+
+
+def uavmon(*args: str, timeout: float = 30) -> subprocess.CompletedProcess:
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO_ROOT), os.environ.get("PYTHONPATH", "")])}
+    return subprocess.run([sys.executable, "-m", "uavmon", *args], cwd=REPO_ROOT, env=env,
+                          capture_output=True, text=True, timeout=timeout)
+
+
+@pytest.fixture(scope="module")
+def autopilot():
+    port = free_udp_port()
+    server = MavsdkAutopilot(port)
+    yield server
+    server.close()
+
+
+def test_upload_a_waypoints_file_to_mavsdk_and_record_a_tlog(autopilot, tmp_path):
+    autopilot.reset()
+    tlog = tmp_path / "upload.tlog"
+    run = uavmon("mission", "upload", str(TSP_WAYPOINTS), "--connect",
+                 f"udpin:127.0.0.1:{autopilot.gcs_port}", "--tlog", str(tlog))
+    assert run.returncode == 0, run.stderr
+    assert "uploaded 20 mission items" in run.stdout and "verified by read-back" in run.stdout
+    assert "connected to generic (system 1, component 1)" in run.stderr
+    [(result, received)] = autopilot.incoming(1)
+    assert result == MissionRawServerResult.SUCCESS
+    expected = read_mission(TSP_WAYPOINTS).items
+    assert [as_tuple(i) for i in received] == [as_tuple(i) for i in expected]
+    dump = subprocess.run([sys.executable, "-m", "pymavlink.tools.mavlogdump", "--types",
+                           "MISSION_COUNT,MISSION_ITEM_INT,MISSION_ACK,HEARTBEAT", str(tlog)],
+                          capture_output=True, text=True, timeout=30)
+    assert dump.returncode == 0, dump.stderr
+    assert "MISSION_COUNT" in dump.stdout and "count : 20" in dump.stdout  # sent by us
+    assert dump.stdout.count("MISSION_ITEM_INT") >= 40  # ours out, the read-back in
+    assert "MISSION_ACK" in dump.stdout and "autopilot : 0" in dump.stdout  # the vehicle's
+
+
+def test_download_to_a_plan_file_round_trips(autopilot, tmp_path):
+    autopilot.reset()
+    connect = f"udpin:127.0.0.1:{autopilot.gcs_port}"
+    assert uavmon("mission", "upload", str(TSP_WAYPOINTS), "--connect", connect).returncode == 0
+    out = tmp_path / "back.plan"
+    run = uavmon("mission", "download", "--connect", connect, "-o", str(out), "--home",
+                 "0.6321352,36.5621095")
+    assert run.returncode == 0, run.stderr
+    assert f"wrote {out} (plan): 20 mission items" in run.stdout
+    assert read_mission(out).items == read_mission(TSP_WAYPOINTS).items
+
+
+def test_malformed_connection_string_is_one_line_and_exit_2():
+    run = uavmon("mission", "upload", str(TSP_WAYPOINTS), "--connect", "udpin:14550")
+    assert run.returncode == 2
+    assert run.stderr.strip().count("\n") == 0 and "Traceback" not in run.stderr
+    assert "bad connection string 'udpin:14550'" in run.stderr
+
+
+def test_unreachable_vehicle_is_exit_1_with_a_timeout_message(tmp_path):
+    port = free_udp_port()
+    out = tmp_path / "never.waypoints"
+    run = uavmon("mission", "download", "--connect", f"udpin:127.0.0.1:{port}", "--timeout",
+                 "0.5", "-o", str(out))
+    assert run.returncode == 1
+    last = run.stderr.strip().splitlines()[-1]
+    assert last == f"uavmon: error: no heartbeat from a vehicle on udpin:127.0.0.1:{port} within 0.5 s"
+    assert "Traceback" not in run.stderr and not out.exists()
+
+
+def test_bad_inputs_are_refused_before_any_connection(tmp_path):
+    bad = tmp_path / "bad.waypoints"
+    bad.write_text("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t95.0\t36.5\t0\t1\n")
+    checks = [
+        (("mission", "upload", str(bad), "--connect", "udpin:127.0.0.1:9"), "bad.waypoints:2"),
+        (("mission", "download", "--connect", "udpin:127.0.0.1:9", "-o", str(tmp_path / "x.txt")),
+         "unknown mission file extension '.txt'"),
+        (("mission", "upload", str(TSP_WAYPOINTS), "--connect", "udpin:127.0.0.1:9", "--type",
+          "geofence"), "--type: expected one of mission, fence, rally"),
+        (("mission", "upload", str(TSP_WAYPOINTS), "--connect", "udpin:127.0.0.1:9", "--type",
+          "rally"), "--type rally needs rally points"),
+        (("mission", "upload", str(TSP_WAYPOINTS), "--connect", "udpin:127.0.0.1:9",
+          "--signing-key", "abc"), "--signing-key: expected 64 hex digits"),
+        (("mission", "upload", str(TSP_WAYPOINTS), "--connect", "udpin:127.0.0.1:9", "--sysid",
+          "300"), "--sysid: '300' is out of range 1..255"),
+    ]
+    for args, expected in checks:
+        run = uavmon(*args)
+        assert run.returncode == 2, (args, run.stderr)
+        assert expected in run.stderr and run.stderr.strip().count("\n") == 0, run.stderr
