@@ -14,8 +14,10 @@ Never a half mission the caller believes is on board:
   downloading it), and if the upload fails after the vehicle may have started writing, we
   upload that previous list back. The error then says whether the restore worked.
 * If the final ACK is lost the outcome is unknown: a read-back settles it.
-* `verify=True` downloads what was uploaded and compares it item by item (frames that mean
-  the same, e.g. 3 and 6, are equal; floats compare at the wire's float32 precision).
+* `verify=True` downloads what was uploaded and compares it item by item: frames that mean
+  the same (3 and 6) are equal, floats compare at the wire's float32 precision, and what the
+  flavour does not store (ArduPilot: a copter waypoint's radius, altitudes below 1 cm) is
+  not a difference (`Flavour.unkept_fields`, `kept_value`).
 
 Appending: ArduPilot takes MISSION_WRITE_PARTIAL_LIST, one new item per write (it accepts
 end_index at most equal to its current count), without touching the items before; PX4 has
@@ -56,30 +58,42 @@ def _f32(value: float) -> float:
         return value
 
 
-def _same_float(a: float, b: float) -> bool:
+def _same_float(a: float, b: float, tolerance: float = 0.0) -> bool:
     a32, b32 = _f32(a), _f32(b)
-    return (math.isnan(a32) and math.isnan(b32)) or a32 == b32
+    if math.isnan(a32) or math.isnan(b32):
+        return math.isnan(a32) and math.isnan(b32)
+    return abs(a32 - b32) <= tolerance if tolerance else a32 == b32
 
 
-def item_difference(sent: MissionItem, got: MissionItem) -> str | None:
-    """The first field in which `got` differs from `sent` (None if the same on the wire)."""
+def item_difference(sent: MissionItem, got: MissionItem, flavour: Flavour | None = None) -> str | None:
+    """The first field in which `got` differs from `sent` (None if the same on the wire).
+
+    With a `flavour`, what that autopilot does not store or stores at a coarser resolution
+    (ArduPilot: a waypoint's radius, altitudes in centimetres) is not a difference.
+    """
+    flavour = flavour or Flavour()
+    unkept = flavour.unkept_fields(sent)
     if sent.command != got.command:
         return f"command: sent {sent.command}, vehicle has {got.command}"
     if _SAME_FRAMES.get(sent.frame, sent.frame) != _SAME_FRAMES.get(got.frame, got.frame):
         return f"frame: sent {sent.frame}, vehicle has {got.frame}"
     for name in ("x", "y"):
-        if getattr(sent, name) != getattr(got, name):
+        if name not in unkept and flavour.kept_value(sent, name) != getattr(got, name):
             return f"{name}: sent {getattr(sent, name)}, vehicle has {getattr(got, name)}"
     for name in ("param1", "param2", "param3", "param4", "z"):
-        if not _same_float(getattr(sent, name), getattr(got, name)):
+        if name in unkept:
+            continue
+        tolerance = flavour.alt_tolerance_m if name == "z" else 0.0
+        if not _same_float(flavour.kept_value(sent, name), getattr(got, name), tolerance):
             return f"{name}: sent {getattr(sent, name)!r}, vehicle has {getattr(got, name)!r}"
     return None
 
 
-def list_difference(sent: Sequence[MissionItem], got: Sequence[MissionItem]) -> tuple[int, str] | None:
+def list_difference(sent: Sequence[MissionItem], got: Sequence[MissionItem],
+                    flavour: Flavour | None = None) -> tuple[int, str] | None:
     """(index, what) of the first difference between two lists, or None if they match."""
     for index, (a, b) in enumerate(zip(sent, got, strict=False)):
-        diff = item_difference(a, b)
+        diff = item_difference(a, b, flavour)
         if diff is not None:
             return index, diff
     if len(sent) != len(got):
@@ -182,7 +196,7 @@ class Missions:
 
     def _matches_on_board(self, items: Sequence[MissionItem], mission_type: int) -> bool:
         try:
-            return list_difference(items, self.download(mission_type).items) is None
+            return list_difference(items, self.download(mission_type).items, self.flavour) is None
         except MissionTransferFailed:
             return False
 
@@ -221,7 +235,7 @@ class Missions:
     def verify(self, items: Sequence[MissionItem], mission_type: int = MissionType.MISSION) -> None:
         """Read back and compare with `items`; `MissionTransferFailed(stage='verify')` if not."""
         got = self.download(mission_type).items
-        diff = list_difference(items, got)
+        diff = list_difference(items, got, self.flavour)
         if diff is not None:
             index, what = diff
             raise MissionTransferFailed(f"verification of the {type_name(mission_type)}",

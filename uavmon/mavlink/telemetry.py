@@ -13,7 +13,7 @@ from __future__ import annotations
 import collections
 import threading
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 from uavmon.mavlink.deadline import Deadline, wall_now
 from uavmon.mavlink.errors import LinkTimeout, VehicleLost
@@ -67,10 +67,12 @@ class StatusText:
 
 @dataclass(frozen=True)
 class Reached:
-    """A MISSION_ITEM_REACHED, in caller numbering, with when it came (vehicle time)."""
+    """A MISSION_ITEM_REACHED, in caller numbering, with when it came: our monotonic
+    vehicle time and the vehicle's own time_boot_ms at that moment."""
 
     seq: int
     vehicle_time_s: float
+    time_boot_ms: int | None = None
 
 
 @dataclass
@@ -94,7 +96,7 @@ class TelemetryState:
     mission_current: int | None = None  # caller numbering; None before start / at home
     mission_total: int | None = None
     mission_state: int | None = None  # MISSION_STATE
-    reached: list[Reached] = field(default_factory=list)
+    reached: tuple[Reached, ...] = ()  # immutable, so snapshots share it
     vehicle_time_s: float = 0.0
     time_boot_ms: int | None = None
 
@@ -128,7 +130,6 @@ class Telemetry:
         """A consistent copy of the current state."""
         with self._cond:
             state = TelemetryState(**self._state.__dict__)
-            state.reached = list(self._state.reached)
         state.vehicle_time_s = self.link.clock.now_s()
         state.time_boot_ms = self.link.clock.time_boot_ms
         return state
@@ -232,10 +233,13 @@ class Telemetry:
         seq = msg.seq - self._offset
         if seq < 0:
             return
-        reached = Reached(seq, self.link.clock.now_s())
-        self._state.reached.append(reached)
+        reached = self._state.reached
+        if reached and reached[-1].seq == seq:
+            return  # PX4 repeats MISSION_ITEM_REACHED for a while; a revisit has others between
+        entry = Reached(seq, self.link.clock.now_s(), self.link.clock.time_boot_ms)
+        self._state.reached = (*reached, entry)
         for callback in self._reached_callbacks:
-            callback(reached)
+            callback(entry)
 
     def _statustext(self, msg) -> None:
         text = msg.text if isinstance(msg.text, str) else msg.text.decode("utf-8", "replace")
