@@ -12,6 +12,10 @@ import pytest
 from mavsdk.plugins.mission_raw_server import MissionRawServerResult
 from mavsdk_autopilot import MavsdkAutopilot, as_tuple, free_udp_port
 
+from sitl_mock import MockVehicle
+from uavmon.mavlink.flavour import flavour_for
+from uavmon.mavlink.missions import list_difference
+from uavmon.mavlink.wire import mavlink
 from uavmon.mission.files import read_mission
 
 pytestmark = pytest.mark.timeout(60)
@@ -104,3 +108,25 @@ def test_bad_inputs_are_refused_before_any_connection(tmp_path):
         run = uavmon(*args)
         assert run.returncode == 2, (args, run.stderr)
         assert expected in run.stderr and run.stderr.strip().count("\n") == 0, run.stderr
+
+
+@pytest.mark.parametrize("flavour, name", [("ardupilot", "tsp_4x4_nanyuki.waypoints"),
+                                           ("px4", "tsp_4x4_nanyuki.plan")])
+def test_round_trip_with_the_mock(flavour, name, tmp_path):
+    source = REPO_ROOT / "missions" / name
+    out = tmp_path / f"back{source.suffix}"
+    with MockVehicle(links=["udpin:127.0.0.1:0"], autopilot=flavour, speedup=20) as mock:
+        connect = f"udpout:127.0.0.1:{mock.port()}"
+        up = uavmon("mission", "upload", str(source), "--connect", connect)
+        assert up.returncode == 0, up.stderr
+        assert "verified by read-back" in up.stdout
+        down = uavmon("mission", "download", "--connect", connect, "-o", str(out))
+        assert down.returncode == 0, down.stderr
+    sent, got = read_mission(source), read_mission(out)
+    if flavour == "ardupilot":  # it keeps only what a copter uses; home comes from the vehicle
+        ardupilot = flavour_for(mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA, mavlink.MAV_TYPE_QUADROTOR)
+        assert list_difference(sent.items, got.items, ardupilot) is None
+        assert (round(got.home.lat_deg, 6), round(got.home.lon_deg, 6)) == \
+            (round(mock.home[0], 6), round(mock.home[1], 6))
+    else:
+        assert got.items == sent.items and got.firmware == "px4"

@@ -118,7 +118,7 @@ def test_signing_keys_never_echo_the_secret(tmp_path):
     raw_file.write_bytes(bytes(range(32)))
     assert read_key_file(raw_file).secret == bytes(range(32))
     (tmp_path / "short").write_bytes(b"12345")
-    with pytest.raises(BadInput, match="neither 64 hex digits nor 32 raw bytes"):
+    with pytest.raises(BadInput, match="neither 64 hex digits on its first line nor 32 raw bytes"):
         read_key_file(tmp_path / "short")
     with pytest.raises(BadInput, match="give one, not both"):
         key_from_options(secret, str(hex_file))

@@ -11,7 +11,6 @@ reason (ArduPilot: "PreArm: ...", PX4: "Preflight Fail: ..."), so a user sees *w
 
 from __future__ import annotations
 
-import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -109,19 +108,7 @@ class Commands:
                     if ack.result == ACCEPTED:
                         return ack
                     raise CommandRejected(name, result_name(ack.result),
-                                          self._reason_since(started))
+                                          self.telemetry.reason_since(started, REASON_GRACE_S))
+        said = self.telemetry.reason_since(started)
         raise LinkTimeout(f"no COMMAND_ACK for {name} after {retries + 1} sends "
-                          f"({timeout_s:g} s apart)")
-
-    def _reason_since(self, started_vehicle_s: float) -> str | None:
-        """The STATUSTEXTs that came with a refusal (waiting briefly if none came yet)."""
-        texts = self.telemetry.statustexts_since(started_vehicle_s)
-        if not texts:
-            deadline = Deadline(REASON_GRACE_S)
-            while not texts and not deadline.expired():
-                time.sleep(0.02)
-                texts = self.telemetry.statustexts_since(started_vehicle_s)
-        warnings = [t.text for t in texts if t.severity <= mavlink.MAV_SEVERITY_NOTICE] or \
-            [t.text for t in texts]
-        return "; ".join(dict.fromkeys(warnings)) or None
-
+                          f"({timeout_s:g} s apart)" + (f"; the vehicle said: {said}" if said else ""))

@@ -15,8 +15,10 @@ there are two clocks and two kinds of timeout:
 
 `VehicleClock` turns the stream of ``time_boot_ms`` values into a monotonic vehicle time:
 small backwards steps (messages from different streams arriving out of order) are
-ignored, a large one is a reboot, counted in `reboots`, and vehicle time keeps counting on
-from where it was.
+ignored; a large one is a reboot, counted in `reboots`, and vehicle time keeps counting on
+from where it was. After a silence (`mark_loss`) a vehicle that kept running has advanced
+by about its measured speedup times the gap; much less than that, or any step back, means
+it rebooted (a restarted mock or SITL may even be ahead of its old time_boot_ms).
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ import time
 
 WALL_FLOOR_S = 0.2  # the least wall time any vehicle-time deadline takes
 REBOOT_STEP_MS = 2000  # time_boot_ms going back by more than this is a reboot
+RATE_MIN_SPAN_S = 0.3  # wall time needed before the vehicle's speedup counts as measured
 
 
 def wall_now() -> float:
@@ -41,21 +44,60 @@ class VehicleClock:
         self._elapsed_s = 0.0
         self._last_boot_ms: int | None = None
         self._last_update_wall: float | None = None
+        self._after_loss = False
+        self._rate_ref: tuple[float, int] | None = None
         self.reboots = 0
+
+    def mark_loss(self) -> None:
+        """The vehicle went silent: the next time_boot_ms below the last one is a reboot,
+        however small the step (at a high speedup, reordering alone can step back seconds)."""
+        with self._lock:
+            self._after_loss = True
 
     def update(self, time_boot_ms: int) -> None:
         """Record one time_boot_ms seen from the vehicle."""
         with self._lock:
+            now = wall_now()
             last = self._last_boot_ms
             if last is None:
-                self._last_boot_ms = time_boot_ms
+                self._rate_ref = (now, time_boot_ms)
+            elif self._rebooted(last, time_boot_ms, now):
+                self.reboots += 1
+                self._rate_ref = (now, time_boot_ms)
             elif time_boot_ms >= last:
                 self._elapsed_s += (time_boot_ms - last) / 1000.0
-                self._last_boot_ms = time_boot_ms
-            elif last - time_boot_ms > REBOOT_STEP_MS:
-                self.reboots += 1
-                self._last_boot_ms = time_boot_ms
-            self._last_update_wall = wall_now()
+            else:
+                time_boot_ms = last  # a little out of order: keep the latest
+            self._last_boot_ms = time_boot_ms
+            self._after_loss = False
+            self._last_update_wall = now
+
+    def _rebooted(self, last: int, time_boot_ms: int, now: float) -> bool:
+        if last - time_boot_ms > REBOOT_STEP_MS:
+            return True
+        if not self._after_loss:
+            return False
+        if time_boot_ms < last:
+            return True
+        # Back after a silence: a vehicle that kept running advanced about rate x gap; one
+        # that rebooted started again from zero (and may still be ahead of where it was).
+        rate = self._rate_locked() or 1.0  # unmeasured: assume no slower than real time
+        gap = now - (self._last_update_wall or now)
+        return (time_boot_ms - last) < 0.5 * rate * gap * 1000.0
+
+    def _rate_locked(self) -> float | None:
+        if self._rate_ref is None or self._last_update_wall is None or self._last_boot_ms is None:
+            return None
+        ref_wall, ref_ms = self._rate_ref
+        span = self._last_update_wall - ref_wall
+        if span < RATE_MIN_SPAN_S:
+            return None
+        return (self._last_boot_ms - ref_ms) / 1000.0 / span
+
+    def rate(self) -> float | None:
+        """Vehicle seconds per wall second so far (its speedup), None until measurable."""
+        with self._lock:
+            return self._rate_locked()
 
     def now_s(self) -> float:
         """Vehicle seconds elapsed since the first time_boot_ms we saw (monotonic)."""

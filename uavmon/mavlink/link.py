@@ -43,6 +43,7 @@ GCS_SYSID = 255
 GCS_COMPID = mavlink.MAV_COMP_ID_MISSIONPLANNER  # 190
 HEARTBEAT_TIMEOUT_S = 3.0
 HEARTBEAT_LOSS_WALL_FLOOR_S = 1.5  # a vehicle's heartbeats may come at 1 Hz wall whatever its speedup
+REGAIN_TIME_WAIT_S = 1.0  # how long to wait for a time_boot_ms to tell a reboot after a loss
 _NOT_VEHICLES = frozenset({mavlink.MAV_TYPE_GCS, mavlink.MAV_TYPE_GIMBAL, mavlink.MAV_TYPE_ADSB,
                            mavlink.MAV_TYPE_ONBOARD_CONTROLLER, mavlink.MAV_TYPE_CAMERA})
 
@@ -136,6 +137,7 @@ class Link:
         self._stop = threading.Event()
         self._hb_deadline: Deadline | None = None
         self._reboots_at_loss = 0
+        self._regained_at: float | None = None
         self._tlog = TlogWriter(tlog) if tlog else None
         try:
             self.conn = self._connect(spec)
@@ -298,6 +300,8 @@ class Link:
             boot_ms = getattr(msg, "time_boot_ms", None)
             if boot_ms is not None:
                 self.clock.update(int(boot_ms))
+                if self._regained_at is not None:
+                    self._announce_regained()
         for types, callback in self._listeners:
             if types is None or mtype in types:
                 try:
@@ -322,15 +326,24 @@ class Link:
         if not self.from_vehicle(msg):
             return
         self.last_heartbeat = msg
-        regained = not self.vehicle_connected and self._vehicle_seen.is_set()
+        if not self.vehicle_connected and self._vehicle_seen.is_set():
+            # Back after a loss. Whether it rebooted shows in its next time_boot_ms, which a
+            # HEARTBEAT does not carry (and a rebooted ArduPilot streams nothing until asked):
+            # ask for SYSTEM_TIME, and tell the callbacks once it came (or soon anyway).
+            self._regained_at = wall_now()
+            self.send(self.mav.command_long_encode(
+                self.vehicle.sysid, self.vehicle.compid, mavlink.MAV_CMD_REQUEST_MESSAGE, 0,
+                float(mavlink.MAVLINK_MSG_ID_SYSTEM_TIME), 0, 0, 0, 0, 0, 0))
         self._hb_deadline = Deadline(self.heartbeat_timeout_s, self.clock,
                                      wall_floor_s=HEARTBEAT_LOSS_WALL_FLOOR_S)
         self.vehicle_connected = True
         self._vehicle_seen.set()
-        if regained:
-            rebooted = self.clock.reboots != self._reboots_at_loss
-            for callback in self._regained_callbacks:
-                self._safely(callback, rebooted)
+
+    def _announce_regained(self) -> None:
+        self._regained_at = None
+        rebooted = self.clock.reboots != self._reboots_at_loss
+        for callback in self._regained_callbacks:
+            self._safely(callback, rebooted)
 
     def _heartbeat_loop(self) -> None:
         last_wall = -1e9
@@ -347,9 +360,12 @@ class Link:
             if self.vehicle_connected and deadline is not None and deadline.expired():
                 self.vehicle_connected = False
                 self._reboots_at_loss = self.clock.reboots
+                self.clock.mark_loss()
                 log.warning("vehicle heartbeat lost for %s", deadline.describe())
                 for callback in self._lost_callbacks:
                     self._safely(callback)
+            if self._regained_at is not None and now - self._regained_at > REGAIN_TIME_WAIT_S:
+                self._announce_regained()  # a vehicle that sends no time_boot_ms at all
             for callback in self._periodic:
                 self._safely(callback)
             if self._tlog is not None:

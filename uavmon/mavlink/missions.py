@@ -184,12 +184,14 @@ class Missions:
         if in_place and restore_on_failure:
             previous = self._known_or_download(mission_type)
         self._known.pop(mission_type, None)
+        started = self.telemetry.link.clock.now_s()
         try:
             self.protocol.upload(wire, mission_type, seq_offset=offset, progress=progress)
         except MissionTransferFailed as failure:
             if failure.stage == "ack" and self._matches_on_board(items, mission_type):
                 return  # the ACK was lost, the mission arrived
-            raise self._after_failure(failure, mission_type, in_place, previous, home) from None
+            said = self.telemetry.reason_since(started)
+            raise self._after_failure(failure, mission_type, in_place, previous, home, said) from None
         self._known[mission_type] = [replace(item, seq=i) for i, item in enumerate(wire[offset:])]
         if verify:
             self.verify(items, mission_type)
@@ -202,21 +204,26 @@ class Missions:
 
     def _after_failure(self, failure: MissionTransferFailed, mission_type: int, in_place: bool,
                        previous: list[MissionItem] | None, home: MissionItem | None,
-                       ) -> MissionTransferFailed:
+                       said: str | None) -> MissionTransferFailed:
         name = type_name(mission_type)
-        refused_up_front = failure.stage == "count" and failure.result is not None
-        if not in_place or refused_up_front:
+        untouched = failure.stage == "count"  # refused, or never asked for an item
+        if not in_place or untouched:
             state = f"the vehicle kept its previous {name}"
-            if not in_place and not refused_up_front:
+            if not in_place and not untouched:
                 state += f" ({self.flavour.name} applies an upload only once it is complete)"
+            elif untouched and failure.result is None:
+                state += " (it never asked for an item)"
         elif previous is None:
             state = (f"the vehicle's {name} may now be incomplete ({self.flavour.name} writes items "
                      "as they arrive); clear it or upload again before flying")
         else:
             state = self._restore(previous, mission_type, home)
-        return MissionTransferFailed(failure.operation, str(failure).split(" failed: ", 1)[-1],
-                                     stage=failure.stage, seq=failure.seq, result=failure.result,
-                                     retries=failure.retries, vehicle_state=state)
+        detail = str(failure).split(" failed: ", 1)[-1]
+        if said:
+            detail += f" (the vehicle said: {said})"
+        return MissionTransferFailed(failure.operation, detail, stage=failure.stage, seq=failure.seq,
+                                     result=failure.result, retries=failure.retries,
+                                     vehicle_state=state)
 
     def _restore(self, previous: list[MissionItem], mission_type: int,
                  home: MissionItem | None) -> str:

@@ -1,8 +1,8 @@
 """MAVLink 2 message signing: read the secret key, and set a connection up to use it.
 
 The key is 32 bytes, given as 64 hex digits on the command line (``--signing-key HEX``) or in
-a file (``--signing-key-file F``: 64 hex digits, surrounding whitespace ignored, or exactly
-32 raw bytes). The key itself never appears in an error message, a log line or a tlog:
+a file (``--signing-key-file F``: 64 hex digits on its first non-empty line, as the mock
+reads it, or exactly 32 raw bytes). The key itself never appears in an error message, a log line or a tlog:
 messages about a bad key say only how long it was or which character was wrong.
 
 With a key, every frame we send is signed, and frames from the vehicle must be signed with
@@ -59,22 +59,22 @@ def parse_key_hex(text: str, option: str = "--signing-key") -> SigningKey:
 
 
 def read_key_file(path: str | os.PathLike[str], option: str = "--signing-key-file") -> SigningKey:
-    """A key file: 64 hex digits (whitespace around them ignored) or 32 raw bytes."""
+    """A key file: 64 hex digits on its first non-empty line, or exactly 32 raw bytes."""
     file = Path(path)
     try:
         data = file.read_bytes()
     except OSError as exc:
         raise BadInput(f"{option}: cannot read {str(file)!r}: {exc.strerror}") from exc
     try:
-        text = data.decode("ascii").strip()
+        lines = [line.strip() for line in data.decode("ascii").splitlines() if line.strip()]
     except UnicodeDecodeError:
-        text = None
-    if text is not None and len(text) == 2 * KEY_BYTES and set(text) <= _HEX:
-        return SigningKey(bytes.fromhex(text))
+        lines = []
+    if lines and len(lines[0]) == 2 * KEY_BYTES and set(lines[0]) <= _HEX:
+        return SigningKey(bytes.fromhex(lines[0]))
     if len(data) == KEY_BYTES:
         return SigningKey(data)
-    raise BadInput(f"{option}: {str(file)!r} holds neither 64 hex digits nor 32 raw bytes "
-                   f"({len(data)} bytes)")
+    raise BadInput(f"{option}: {str(file)!r} holds neither 64 hex digits on its first line nor "
+                   f"32 raw bytes ({len(data)} bytes)")
 
 
 def key_from_options(hex_key: str | None, key_file: str | None) -> SigningKey | None:

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import collections
 import threading
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -150,6 +151,19 @@ class Telemetry:
     def statustexts_since(self, vehicle_time_s: float) -> list[StatusText]:
         with self._cond:
             return [s for s in self.statustexts if s.vehicle_time_s >= vehicle_time_s]
+
+    def reason_since(self, vehicle_time_s: float, wait_s: float = 0.0) -> str | None:
+        """What the vehicle said since then, for an error message: its warnings (or, if
+        none, anything), deduplicated; waits up to `wait_s` wall seconds if it said nothing
+        yet (the STATUSTEXT explaining a refusal may trail the refusal)."""
+        deadline = Deadline(wait_s)
+        texts = self.statustexts_since(vehicle_time_s)
+        while not texts and not deadline.expired():
+            time.sleep(0.02)
+            texts = self.statustexts_since(vehicle_time_s)
+        warnings = [t.text for t in texts if t.severity <= mavlink.MAV_SEVERITY_NOTICE] or \
+            [t.text for t in texts]
+        return "; ".join(dict.fromkeys(warnings)) or None
 
     def wait_until(self, predicate: Callable[[TelemetryState], bool], timeout_s: float,
                    what: str, *, fail_on_loss: bool = True) -> TelemetryState:
