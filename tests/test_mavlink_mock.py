@@ -131,6 +131,12 @@ def test_takeoff_modes_and_mission_progress(fly, flavour):
     for mode in (FlightMode.HOLD, FlightMode.GUIDED):
         vehicle.set_mode(mode)
     assert vehicle.telemetry.mode in (FlightMode.HOLD, FlightMode.GUIDED)
+    target = (mock.home[0] + 0.0003, mock.home[1] - 0.0002)
+    # COMMAND_INT DO_REPOSITION. (The mock's PX4 stops at its 10 m acceptance radius rather
+    # than converging on the point, hence the radius here.)
+    vehicle.goto(*target, 15.0, wait=True, radius_m=11.0, timeout_s=120)
+    lat, lon, up = mock.position()
+    assert abs(lat - target[0]) < 1e-4 and abs(lon - target[1]) < 1e-4 and abs(up - 15.0) < 1.0
     items = survey(mock.home, 4)
     vehicle.upload_mission(items)
     vehicle.start_mission(from_seq=2)

@@ -4,7 +4,7 @@ Public API (import from here; pymavlink itself only through `uavmon.mavlink.wire
 
 - `Vehicle.connect(conn, ...)` -> `Vehicle`: missions (`upload_mission`, `download_mission`,
   `clear_mission`, `set_current`, `append_mission`), flight (`arm`, `disarm`, `set_mode`,
-  `takeoff`, `start_mission`, `return_to_launch`, `land`), waits (`wait_altitude`,
+  `takeoff`, `start_mission`, `goto`, `return_to_launch`, `land`), waits (`wait_altitude`,
   `wait_reached`, `wait_current`, `wait_until`) and live `telemetry`.
 - `FlightMode`: the flavour-neutral modes. `TransferSettings`, `CommandSettings`: timeouts.
 - Errors (all `uavmon.errors.OperationFailed`): `LinkTimeout`, `VehicleLost`,

@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
+from uavmon.geo.frame import LocalFrame
 from uavmon.mavlink.commands import Commands, CommandSettings
 from uavmon.mavlink.connstr import ConnectionSpec
 from uavmon.mavlink.deadline import Deadline, wall_now
@@ -255,7 +256,14 @@ class Vehicle:
             [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, target]
         self.commands.long(mavlink.MAV_CMD_NAV_TAKEOFF, params)
         if wait:
-            self.wait_altitude(altitude_m, timeout_s=timeout_s or 30.0 + 2.0 * altitude_m)
+            # Done when high enough and out of any takeoff mode (PX4 leaves AUTO.TAKEOFF for
+            # AUTO.LOITER when it considers the takeoff complete; a command sent before that
+            # would be overridden by the switch).
+            tol = max(0.5, 0.05 * altitude_m)
+            self.telemetry.wait_until(
+                lambda s: s.position is not None and s.position.rel_alt_m >= altitude_m - tol
+                and s.mode is not FlightMode.TAKEOFF,
+                timeout_s or 30.0 + 2.0 * altitude_m, f"takeoff to {altitude_m:g} m")
 
     def _home_amsl(self) -> float:
         s = self.telemetry.snapshot()
@@ -280,6 +288,32 @@ class Vehicle:
                 self.telemetry.wait_until(lambda s: s.custom_mode == wanted, CONFIRM_S, "mode AUTO")
         else:
             self.set_mode(FlightMode.MISSION)
+
+    def goto(self, lat_deg: float, lon_deg: float, altitude_m: float, *,
+             speed_mps: float | None = None, wait: bool = False, radius_m: float = 2.0,
+             timeout_s: float = 600.0) -> None:
+        """Fly to a point (altitude above home) outside any mission: MAV_CMD_DO_REPOSITION as
+        COMMAND_INT (exact int 1e7 position, AMSL frame so no autopilot has to guess), in
+        GUIDED on ArduPilot (PX4 switches to hold by itself). Waits for arrival if `wait`."""
+        if isinstance(self.flavour, ArduPilot):
+            self.set_mode(FlightMode.GUIDED)
+        amsl = self._home_amsl() + altitude_m
+        speed = -1.0 if speed_mps is None else float(speed_mps)
+        self.commands.int_(mavlink.MAV_CMD_DO_REPOSITION,
+                           [speed, float(mavlink.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE), 0.0, math.nan],
+                           x=round(lat_deg * 1e7), y=round(lon_deg * 1e7), z=amsl,
+                           frame=mavlink.MAV_FRAME_GLOBAL_INT)
+        if wait:
+            target = LocalFrame(lat_deg, lon_deg)
+
+            def arrived(s: TelemetryState) -> bool:
+                if s.position is None:
+                    return False
+                east, north = target.to_en(s.position.lat_deg, s.position.lon_deg)
+                return math.hypot(float(east), float(north)) <= radius_m and \
+                    abs(s.position.rel_alt_m - altitude_m) <= max(radius_m, 0.05 * altitude_m)
+
+            self.telemetry.wait_until(arrived, timeout_s, f"arrival at {lat_deg:.7f}, {lon_deg:.7f}")
 
     def return_to_launch(self) -> None:
         self._mode_or_command(FlightMode.RTL, mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH)
