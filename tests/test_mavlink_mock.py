@@ -150,3 +150,28 @@ def test_takeoff_modes_and_mission_progress(fly, flavour):
     assert vehicle.telemetry.mode is FlightMode.RTL
     vehicle.land()
     assert vehicle.telemetry.mode is FlightMode.LAND
+
+
+@pytest.mark.parametrize("flavour", FLAVOURS)
+def test_fence_upload_then_an_item_outside_it_is_refused_and_named(fly, flavour):
+    from uavmon.mavlink import MissionTransferFailed
+    from uavmon.mission.items import MissionType
+    from uavmon.mission.mission import Mission
+
+    mock, vehicle = fly(flavour)
+    lat, lon, _ = mock.home
+    square = tuple((encode_deg(lat + dy), encode_deg(lon + dx))
+                   for dy, dx in ((-0.01, -0.01), (-0.01, 0.01), (0.01, 0.01), (0.01, -0.01)))
+    fence = Mission(items=(), fence=square).fence_items()
+    vehicle.upload_mission(fence, MissionType.FENCE, verify=True)
+    assert len(mock.mission_items(MissionType.FENCE)) == 4  # no home item in a fence list
+    inside = survey(mock.home, 3)
+    vehicle.upload_mission(inside)
+    outside = [*inside[:3], MissionItem(3, FRAME_GLOBAL_RELATIVE_ALT_INT, CMD_NAV_WAYPOINT,
+                                        x=encode_deg(lat + 0.05), y=encode_deg(lon), z=20.0)]
+    with pytest.raises(MissionTransferFailed) as err:
+        vehicle.upload_mission(outside)
+    failure = err.value
+    assert failure.seq == 3 and failure.result is not None and failure.result.startswith("MAV_MISSION_")
+    assert "the vehicle said:" in str(failure) and "fence" in str(failure).lower()
+    assert list_difference(inside, vehicle.download_mission().items, vehicle.flavour) is None

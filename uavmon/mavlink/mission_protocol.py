@@ -118,7 +118,7 @@ class MissionProtocol:
         def open_transfer() -> None:
             self.link.send(self.link.mav.mission_count_encode(sysid, compid, count, mission_type))
 
-        self._serve(f"upload of {count} {type_name(mission_type)} items", open_transfer,
+        self._serve(f"upload of {count - seq_offset} {type_name(mission_type)} items", open_transfer,
                     items, 0, mission_type, seq_offset, progress)
 
     def write_partial(self, start: int, items: Sequence[MissionItem], mission_type: int, *,

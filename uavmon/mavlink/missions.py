@@ -33,6 +33,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 from uavmon.mavlink.commands import Commands
+from uavmon.mavlink.deadline import wall_now
 from uavmon.mavlink.errors import CommandRejected, LinkTimeout, MissionTransferFailed
 from uavmon.mavlink.flavour import Flavour
 from uavmon.mavlink.mission_protocol import MissionProtocol, Progress, type_name
@@ -41,6 +42,7 @@ from uavmon.mavlink.wire import mavlink
 from uavmon.mission.items import CMD_NAV_WAYPOINT, FRAME_GLOBAL, MissionItem, MissionType, wire_float
 
 _SAME_FRAMES = {5: 0, 6: 3, 11: 10}  # the _INT frames mean the same as the plain ones
+STALE_MARGIN_S = 0.5  # a MISSION_CURRENT this long after our transfer reflects it
 
 
 @dataclass(frozen=True)
@@ -116,20 +118,35 @@ class Missions:
         self.commands = commands
         self.telemetry = telemetry
         self.flavour = flavour
-        self._known: dict[int, list[MissionItem]] = {}
+        self._known: dict[int, tuple[list[MissionItem], float]] = {}
 
     # ---- what is on board -------------------------------------------------------------
 
     def known(self, mission_type: int = MissionType.MISSION) -> list[MissionItem] | None:
-        """What this session last put on / read from the vehicle, if still believed true."""
-        items = self._known.get(mission_type)
-        if items is None:
+        """What this session last put on / read from the vehicle, if still believed true.
+
+        A MISSION_CURRENT that arrived well after that (so not one already on its way) and
+        reports another total means someone else changed the mission: forget it.
+        """
+        entry = self._known.get(mission_type)
+        if entry is None:
             return None
-        total = self.telemetry.mission_total if mission_type == MissionType.MISSION else None
-        if total is not None and total != len(items):
-            del self._known[mission_type]  # someone else changed it
-            return None
+        items, since = entry
+        if mission_type == MissionType.MISSION:
+            total = self.telemetry.mission_total
+            seen = self.telemetry.last_message_wall.get("MISSION_CURRENT")
+            if (total is not None and seen is not None and seen - since > STALE_MARGIN_S
+                    and total != len(items)):
+                del self._known[mission_type]
+                return None
         return list(items)
+
+    def _remember(self, mission_type: int, items: Sequence[MissionItem]) -> None:
+        self._known[mission_type] = (list(items), wall_now())
+
+    def forget(self) -> None:
+        """Drop what we believed was on board (the vehicle rebooted, for one)."""
+        self._known.clear()
 
     def _known_or_download(self, mission_type: int) -> list[MissionItem]:
         items = self.known(mission_type)
@@ -165,7 +182,7 @@ class Missions:
         wire = self.protocol.download(mission_type, seq_offset=offset, progress=progress)
         home = wire[0] if offset and wire else None
         items = [replace(item, seq=i) for i, item in enumerate(wire[offset:])]
-        self._known[mission_type] = items
+        self._remember(mission_type, items)
         return MissionDownload(items, home)
 
     def upload(self, items: Sequence[MissionItem], mission_type: int = MissionType.MISSION, *,
@@ -192,7 +209,7 @@ class Missions:
                 return  # the ACK was lost, the mission arrived
             said = self.telemetry.reason_since(started)
             raise self._after_failure(failure, mission_type, in_place, previous, home, said) from None
-        self._known[mission_type] = [replace(item, seq=i) for i, item in enumerate(wire[offset:])]
+        self._remember(mission_type, [replace(item, seq=i) for i, item in enumerate(wire[offset:])])
         if verify:
             self.verify(items, mission_type)
 
@@ -236,7 +253,7 @@ class Missions:
             return (f"the vehicle's {name} is now INCOMPLETE ({self.flavour.name} writes items as "
                     f"they arrive) and restoring the previous {len(previous)} items failed too "
                     f"({again}); clear it or upload again before flying")
-        self._known[mission_type] = list(previous)
+        self._remember(mission_type, previous)
         return f"the previous {name} ({len(previous)} items) was restored on the vehicle"
 
     def verify(self, items: Sequence[MissionItem], mission_type: int = MissionType.MISSION) -> None:
@@ -252,7 +269,7 @@ class Missions:
 
     def clear(self, mission_type: int = MissionType.MISSION) -> None:
         self.protocol.clear(mission_type)
-        self._known[mission_type] = []
+        self._remember(mission_type, [])
 
     def set_current(self, seq: int) -> None:
         """Make mission item `seq` (caller numbering) the one the vehicle flies next."""
@@ -282,7 +299,7 @@ class Missions:
                 self.protocol.write_partial(wire_seq, _for_wire([item], mission_type, wire_seq),
                                             mission_type, seq_offset=offset)
                 on_board.append(replace(item, seq=len(on_board), mission_type=mission_type))
-                self._known[mission_type] = list(on_board)
+                self._remember(mission_type, on_board)
                 if progress is not None:
                     progress(i + 1, len(items))
             return on_board

@@ -110,7 +110,7 @@ class Vehicle:
         request_streams(self.link, self.flavour, self.telemetry_rate_hz)
         self._streams_asked_wall = wall_now()
         if rebooted:
-            self.missions._known.clear()
+            self.missions.forget()
 
     def _watch_streams(self) -> None:
         """Ask again for telemetry when positions stop while heartbeats go on."""
