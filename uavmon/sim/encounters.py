@@ -37,13 +37,19 @@ class Encounters:
 class EncounterIndex:
     """Per (animal, block of samples) boxes of where the animal can be; tracks-only."""
 
-    def __init__(self, tracks: Tracks, sample_t_s: np.ndarray) -> None:
+    def __init__(self, tracks: Tracks, sample_t_s: np.ndarray, block: int | None = None) -> None:
+        """`block`: samples per block, a power of two (default: 8, doubled until the index
+        holds at most MAX_ENTRIES boxes)."""
         self.tracks = tracks
         self.samples = np.asarray(sample_t_s, dtype=float)
         n, n_animals = len(self.samples), tracks.n_animals
-        self.block = 8
-        while n_animals * n / self.block > MAX_ENTRIES:
-            self.block *= 2
+        if block is None:
+            block = 8
+            while n_animals * n / block > MAX_ENTRIES:
+                block *= 2
+        if block < 1 or block & (block - 1):
+            raise ValueError(f"block must be a power of two, got {block}")
+        self.block = block
         self._slices = tracks.animal_slices()
         entries = [self._animal_entries(a, sl) for a, sl in enumerate(self._slices)]
         kept = [e for e in entries if e is not None]
@@ -112,9 +118,12 @@ class EncounterIndex:
         near = np.flatnonzero((self.x0 <= bx1[b] + radius_m) & (self.x1 >= bx0[b] - radius_m)
                               & (self.y0 <= by1[b] + radius_m) & (self.y1 >= by0[b] - radius_m))
         found_animal, found_k = [], []
-        for a in np.unique(self.animal[near]):
-            cand = near[self.animal[near] == a]
-            k = self._samples_of(int(a), self.block_id[cand])
+        # Entries are grouped by animal, so each animal's candidates are one run of `near`.
+        near_animal = self.animal[near]
+        bounds = np.flatnonzero(np.diff(near_animal)) + 1
+        for cand in np.split(near, bounds) if len(near) else []:
+            a = int(self.animal[cand[0]])
+            k = self._samples_of(a, self.block_id[cand])
             sl = self._slices[a]
             t = self.tracks.t_s[sl]
             ax = np.interp(self.samples[k], t, self.tracks.x_m[sl])
