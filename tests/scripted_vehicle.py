@@ -11,6 +11,9 @@ goes over a pymavlink connection on 127.0.0.1, as a real autopilot's would.
   end the transfer), "nack_then_rerequest" (NACK ERROR, then ask for it again);
   event "request" (about to ask for seq): "duplicate" (ask twice);
   event "ack" (all items in): "lose" (send no ACK).
+
+`command_replies(msg)` decides the answers to a COMMAND_LONG: a list of MAV_RESULTs sent
+0.05 s apart (empty: as if the command was lost), plus optional STATUSTEXT in `say`.
 """
 
 from __future__ import annotations
@@ -28,7 +31,8 @@ Faults = Callable[[str, int], str | None]
 
 class ScriptedVehicle:
     def __init__(self, gcs_port: int, *, autopilot: int = mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA,
-                 mission: list[MissionItem] | None = None, faults: Faults | None = None) -> None:
+                 mission: list[MissionItem] | None = None, faults: Faults | None = None,
+                 command_replies: Callable[[object], list[int]] | None = None) -> None:
         self.conn = mavutil.mavlink_connection(f"udpout:127.0.0.1:{gcs_port}", source_system=1,
                                                source_component=1)
         self.autopilot = autopilot
@@ -36,6 +40,9 @@ class ScriptedVehicle:
         self.mission: list[MissionItem] = list(mission or [])
         self.faults = faults or (lambda _event, _seq: None)
         self.completed_uploads = 0
+        self.command_replies = command_replies or (lambda _msg: [mavlink.MAV_RESULT_ACCEPTED])
+        self.commands_seen: list[tuple[int, int]] = []  # (command, confirmation)
+        self.say: str | None = None
         self.received_items: list[tuple[int, str]] = []  # (seq, message type) as they came
         self._rx: dict | None = None
         self._lock = threading.Lock()
@@ -135,6 +142,19 @@ class ScriptedVehicle:
         self.completed_uploads += 1
         if self.faults("ack", rx["count"]) != "lose":
             self._ack(mavlink.MAV_MISSION_ACCEPTED)
+
+    # ---- commands -------------------------------------------------------------------
+
+    def _on_command_long(self, msg) -> None:
+        self.commands_seen.append((msg.command, msg.confirmation))
+        replies = self.command_replies(msg)
+        if replies and self.say:
+            self._send(self.conn.mav.statustext_encode(mavlink.MAV_SEVERITY_CRITICAL,
+                                                       self.say.encode()))
+        for i, result in enumerate(replies):
+            if i:
+                time.sleep(0.05)
+            self._send(self.conn.mav.command_ack_encode(msg.command, result, 0, 0, 255, 190))
 
     # ---- download and clear -----------------------------------------------------------
 

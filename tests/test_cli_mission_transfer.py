@@ -15,7 +15,7 @@ from mavsdk_autopilot import MavsdkAutopilot, as_tuple, free_udp_port
 from sitl_mock import MockVehicle
 from uavmon.mavlink.flavour import flavour_for
 from uavmon.mavlink.missions import list_difference
-from uavmon.mavlink.wire import mavlink
+from uavmon.mavlink.wire import mavlink, mavutil
 from uavmon.mission.files import read_mission
 
 pytestmark = pytest.mark.timeout(60)
@@ -130,3 +130,36 @@ def test_round_trip_with_the_mock(flavour, name, tmp_path):
             (round(mock.home[0], 6), round(mock.home[1], 6))
     else:
         assert got.items == sent.items and got.firmware == "px4"
+
+
+def heartbeat_sources(tlog: Path) -> set[int]:
+    if not tlog.exists():
+        return set()
+    log = mavutil.mavlink_connection(str(tlog))
+    return {msg.get_srcSystem() for msg in iter(lambda: log.recv_match(type="HEARTBEAT"), None)}
+
+
+def test_a_killed_session_still_leaves_a_valid_tlog(tmp_path):
+    import signal
+    import time
+
+    tlog = tmp_path / "killed.tlog"
+    with MockVehicle(links=["udpin:127.0.0.1:0"], autopilot="ardupilot", speedup=5) as mock:
+        env = {**os.environ, "PYTHONPATH": str(REPO_ROOT)}
+        # Waits for a system 7 that never comes, recording both directions meanwhile.
+        proc = subprocess.Popen([sys.executable, "-m", "uavmon", "mission", "download", "--connect",
+                                 f"udpout:127.0.0.1:{mock.port()}", "--target-system", "7",
+                                 "--timeout", "30", "-o", str(tmp_path / "x.plan"), "--tlog", str(tlog)],
+                                cwd=REPO_ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        try:
+            end = time.monotonic() + 20
+            while time.monotonic() < end and heartbeat_sources(tlog) != {1, 255}:
+                time.sleep(0.1)
+        finally:
+            proc.send_signal(signal.SIGKILL)
+            proc.wait(timeout=10)
+    assert heartbeat_sources(tlog) == {1, 255}  # the vehicle's and ours, recorded before the kill
+    dump = subprocess.run([sys.executable, "-m", "pymavlink.tools.mavlogdump", str(tlog)],
+                          capture_output=True, text=True, timeout=30)
+    assert dump.returncode == 0 and "BAD_DATA" not in dump.stdout
+    assert not (tmp_path / "x.plan").exists()

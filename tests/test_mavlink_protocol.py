@@ -7,7 +7,7 @@ from __future__ import annotations
 import pytest
 from scripted_vehicle import ScriptedVehicle
 
-from uavmon.mavlink import MissionTransferFailed, Vehicle
+from uavmon.mavlink import CommandRejected, CommandSettings, LinkTimeout, MissionTransferFailed, Vehicle
 from uavmon.mavlink.link import Link
 from uavmon.mavlink.mission_protocol import TransferSettings
 from uavmon.mavlink.missions import list_difference
@@ -126,3 +126,36 @@ def test_empty_upload_and_download_strip_ardupilots_home(rig):
     vehicle.upload_mission([])  # ArduPilot still gets its home item: count 1
     assert peer.completed_uploads == 1 and len(peer.mission) == 1
     assert vehicle.download_mission().items == []
+
+
+def test_commands_are_resent_with_the_confirmation_counted_and_wait_through_in_progress(rig):
+    def replies(msg):
+        if msg.command != mavlink.MAV_CMD_DO_SET_HOME:
+            return [mavlink.MAV_RESULT_ACCEPTED]
+        if msg.confirmation == 0:
+            return []  # the first send is "lost"
+        return [mavlink.MAV_RESULT_IN_PROGRESS, mavlink.MAV_RESULT_IN_PROGRESS,
+                mavlink.MAV_RESULT_ACCEPTED]
+
+    vehicle, peer = rig(PX4)
+    peer.command_replies = replies
+    vehicle.commands.settings = CommandSettings(timeout_s=0.2, retries=5)
+    ack = vehicle.commands.long(mavlink.MAV_CMD_DO_SET_HOME, [1.0])
+    assert ack.result == mavlink.MAV_RESULT_ACCEPTED
+    sent = [conf for cmd, conf in peer.commands_seen if cmd == mavlink.MAV_CMD_DO_SET_HOME]
+    assert sent == [0, 1]  # resent once, confirmation incremented; IN_PROGRESS stopped resends
+
+
+def test_a_refused_command_says_why_and_a_silent_one_times_out(rig):
+    vehicle, peer = rig(ARDUPILOT)
+    peer.say = "PreArm: Need 3D Fix"
+    peer.command_replies = lambda msg: ([mavlink.MAV_RESULT_FAILED]
+                                        if msg.command == mavlink.MAV_CMD_COMPONENT_ARM_DISARM else [])
+    with pytest.raises(CommandRejected) as err:
+        vehicle.commands.long(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, [1.0])
+    assert err.value.result == "MAV_RESULT_FAILED" and err.value.reason == "PreArm: Need 3D Fix"
+    assert str(err.value) == ("MAV_CMD_COMPONENT_ARM_DISARM rejected by the vehicle: "
+                              "MAV_RESULT_FAILED (PreArm: Need 3D Fix)")
+    vehicle.commands.settings = CommandSettings(timeout_s=0.05, retries=2)
+    with pytest.raises(LinkTimeout, match=r"no COMMAND_ACK for MAV_CMD_DO_SET_HOME after 3 sends"):
+        vehicle.commands.long(mavlink.MAV_CMD_DO_SET_HOME, [1.0])
