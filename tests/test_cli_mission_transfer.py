@@ -163,3 +163,38 @@ def test_a_killed_session_still_leaves_a_valid_tlog(tmp_path):
                           capture_output=True, text=True, timeout=30)
     assert dump.returncode == 0 and "BAD_DATA" not in dump.stdout
     assert not (tmp_path / "x.plan").exists()
+
+
+def test_ctrl_c_during_an_ardupilot_upload_puts_the_previous_mission_back(tmp_path):
+    import signal
+    import time
+
+    from scripted_vehicle import ScriptedVehicle
+
+    from uavmon.mission.items import CMD_NAV_WAYPOINT, FRAME_GLOBAL, MissionItem, encode_deg
+
+    home = MissionItem(0, FRAME_GLOBAL, CMD_NAV_WAYPOINT, x=encode_deg(0.63), y=encode_deg(36.56), z=1800.0)
+    previous = [MissionItem(i + 1, 6, CMD_NAV_WAYPOINT, x=encode_deg(0.63 + 0.001 * i),
+                            y=encode_deg(36.56), z=50.0) for i in range(3)]
+    port = free_udp_port()
+    # Item 5 never gets through while the new mission goes up, so the upload stalls there.
+    peer = ScriptedVehicle(port, mission=[home, *previous],
+                           faults=lambda event, seq: "drop" if (event, seq) == ("item", 5) else None)
+    env = {**os.environ, "PYTHONPATH": str(REPO_ROOT)}
+    try:
+        proc = subprocess.Popen([sys.executable, "-m", "uavmon", "mission", "upload", str(TSP_WAYPOINTS),
+                                 "--connect", f"udpin:127.0.0.1:{port}", "--item-timeout", "1"],
+                                cwd=REPO_ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                text=True)
+        end = time.monotonic() + 20
+        while time.monotonic() < end and (5, "MISSION_ITEM_INT") not in peer.received_items:
+            time.sleep(0.02)
+        proc.send_signal(signal.SIGINT)
+        _, stderr = proc.communicate(timeout=20)
+    finally:
+        peer.close()
+    assert proc.returncode == 1
+    assert stderr.strip().splitlines()[-1] == (
+        "uavmon: error: upload of 20 mission items failed: interrupted; "
+        "the previous mission (3 items) was restored on the vehicle")
+    assert [(i.x, i.y, i.z) for i in peer.mission[1:]] == [(i.x, i.y, i.z) for i in previous]

@@ -82,7 +82,9 @@ def run(args: argparse.Namespace) -> int:
         download = vehicle.download_mission(mission_type, progress=progress)
         progress.finish()
         home = vehicle_home(vehicle, download, wait=fallback_home is None) or fallback_home
-        firmware = {"ArduPilot": "ardupilot", "PX4": "px4"}.get(vehicle.flavour.name)
+        firmware = None
+        if "firmware" in fmt.carries:
+            firmware = {"ArduPilot": "ardupilot", "PX4": "px4"}.get(vehicle.flavour.name)
         mission = as_mission(download.items, mission_type, home, firmware, fmt)
     write_mission(args.output, mission, fmt.name)
     for part in lost_parts(mission, fmt):

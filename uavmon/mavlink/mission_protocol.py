@@ -321,6 +321,12 @@ class MissionProtocol:
                                         seq=seq - seq_offset, retries=self.settings.retries)
         return item
 
+    def cancel(self, mission_type: int) -> None:
+        """Tell the vehicle we abandon a transfer (MISSION_ACK OPERATION_CANCELLED)."""
+        sysid, compid = self._target()
+        self.link.send(self.link.mav.mission_ack_encode(
+            sysid, compid, mavlink.MAV_MISSION_OPERATION_CANCELLED, mission_type))
+
     def _send_ack(self, mission_type: int) -> None:
         sysid, compid = self._target()
         self.link.send(self.link.mav.mission_ack_encode(sysid, compid, ACCEPTED, mission_type))

@@ -109,6 +109,13 @@ def _for_wire(items: Sequence[MissionItem], mission_type: int, start: int,
                     current=1 if current == i else 0) for i, item in enumerate(items)]
 
 
+def _without_home(progress: Progress | None, offset: int) -> Progress | None:
+    """Progress in caller items: the home item in front is not counted."""
+    if progress is None or not offset:
+        return progress
+    return lambda done, total: progress(max(0, done - offset), max(0, total - offset))
+
+
 class Missions:
     """Flavour-neutral mission lists on one vehicle (see the module docstring)."""
 
@@ -179,7 +186,8 @@ class Missions:
                  progress: Progress | None = None) -> MissionDownload:
         """Read the vehicle's list of `mission_type` (caller numbering, home apart)."""
         offset = self.flavour.home_offset(mission_type)
-        wire = self.protocol.download(mission_type, seq_offset=offset, progress=progress)
+        wire = self.protocol.download(mission_type, seq_offset=offset,
+                                      progress=_without_home(progress, offset))
         home = wire[0] if offset and wire else None
         items = [replace(item, seq=i) for i, item in enumerate(wire[offset:])]
         self._remember(mission_type, items)
@@ -203,12 +211,20 @@ class Missions:
         self._known.pop(mission_type, None)
         started = self.telemetry.link.clock.now_s()
         try:
-            self.protocol.upload(wire, mission_type, seq_offset=offset, progress=progress)
+            self.protocol.upload(wire, mission_type, seq_offset=offset,
+                                 progress=_without_home(progress, offset))
         except MissionTransferFailed as failure:
             if failure.stage == "ack" and self._matches_on_board(items, mission_type):
                 return  # the ACK was lost, the mission arrived
             said = self.telemetry.reason_since(started)
             raise self._after_failure(failure, mission_type, in_place, previous, home, said) from None
+        except KeyboardInterrupt:
+            # Ctrl-C half-way: end the vehicle's side of the transfer, put back what was
+            # there if the vehicle wrote items in place, and say what it now holds.
+            self.protocol.cancel(mission_type)
+            interrupted = MissionTransferFailed(f"upload of {len(items)} {type_name(mission_type)} items",
+                                                "interrupted", stage="item")
+            raise self._after_failure(interrupted, mission_type, in_place, previous, home, None) from None
         self._remember(mission_type, [replace(item, seq=i) for i, item in enumerate(wire[offset:])])
         if verify:
             self.verify(items, mission_type)
