@@ -22,6 +22,7 @@ stations and components on the same link are ignored.
 from __future__ import annotations
 
 import contextlib
+import io
 import logging
 import queue
 import threading
@@ -166,8 +167,10 @@ class Link:
                 return mavutil.mavlink_connection(spec.device, baud=spec.baud, autoreconnect=True,
                                                   **kwargs)
             if spec.scheme == "tcp":
-                return mavutil.mavlink_connection(spec.pymavlink_device, autoreconnect=True,
-                                                  retries=3, **kwargs)
+                # pymavlink prints each refused attempt on stdout; stdout is for results.
+                with contextlib.redirect_stdout(io.StringIO()):
+                    return mavutil.mavlink_connection(spec.pymavlink_device, autoreconnect=True,
+                                                      retries=3, **kwargs)
             return mavutil.mavlink_connection(spec.pymavlink_device, **kwargs)
         except (OSError, ValueError) as exc:
             reason = getattr(exc, "strerror", None) or str(exc)
