@@ -76,8 +76,9 @@ def test_signed_link_works_and_the_key_stays_out_of_the_tlog(tmp_path):
         ours = [m for m in iter(log.recv_msg, None) if m.get_srcSystem() == 255]
         signed = [bytes(m.get_msgbuf())[0] == 0xFD and bytes(m.get_msgbuf())[2] & 0x01 for m in ours]
         assert ours and all(signed)  # MAVLink 2 frames with the SIGNED incompat flag
-        # Without the key, the vehicle still talks but refuses the mission write, and says so.
-        with Vehicle.connect(connect, timeout_s=10, transfer=TransferSettings(0.1, 5)) as stranger:
+        # Without the key, the vehicle still talks but refuses the mission write, and says so
+        # (the mock says it at most once a second, hence a transfer that lasts longer).
+        with Vehicle.connect(connect, timeout_s=10, transfer=TransferSettings(0.25, 5)) as stranger:
             with pytest.raises(MissionTransferFailed) as err:
                 stranger.upload_mission(one_waypoint(mock.home) * 2)
             message = str(err.value)
