@@ -196,5 +196,5 @@ def test_ctrl_c_during_an_ardupilot_upload_puts_the_previous_mission_back(tmp_pa
     assert proc.returncode == 1
     assert stderr.strip().splitlines()[-1] == (
         "uavmon: error: upload of 20 mission items failed: interrupted; "
-        "the previous mission (3 items) was restored on the vehicle")
+        "the previous mission (3 items) was restored on the vehicle and read back")
     assert [(i.x, i.y, i.z) for i in peer.mission[1:]] == [(i.x, i.y, i.z) for i in previous]

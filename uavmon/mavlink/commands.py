@@ -3,10 +3,11 @@
 The command protocol (https://mavlink.io/en/services/command.html): send, wait for the
 COMMAND_ACK of that command addressed to us; with no ACK within `timeout_s` (wall time:
 latency) resend, COMMAND_LONG with its `confirmation` field incremented, at most `retries`
-times. IN_PROGRESS means the vehicle is working on it: we stop resending and wait for the
-final ACK on vehicle time (`in_progress_timeout_s`). Any result other than ACCEPTED raises
-`CommandRejected(command, result)` with the vehicle's STATUSTEXT of the moment as the
-reason (ArduPilot: "PreArm: ...", PX4: "Preflight Fail: ..."), so a user sees *why*.
+times (more on a link measured to lose packets). IN_PROGRESS means the vehicle is working
+on it: we stop resending and wait for the final ACK on vehicle time
+(`in_progress_timeout_s`). Any result other than ACCEPTED raises
+`CommandRejected(command, result)` with the vehicle's STATUSTEXT of the moment as the reason
+(ArduPilot: "PreArm: ...", PX4: "Preflight Fail: ..."), so a user sees *why*.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from dataclasses import dataclass
 from uavmon.mavlink.deadline import Deadline
 from uavmon.mavlink.errors import CommandRejected, LinkTimeout
 from uavmon.mavlink.link import Link
+from uavmon.mavlink.link_quality import resend_budget
 from uavmon.mavlink.telemetry import Telemetry
 from uavmon.mavlink.wire import mavlink
 
@@ -37,9 +39,14 @@ def result_name(result: int) -> str:
 
 @dataclass(frozen=True)
 class CommandSettings:
+    """ACK timeout (wall seconds) and resends: `retries` on a clean link, up to `max_retries`
+    on a lossy one (`uavmon.mavlink.link_quality`), unless a call names its own `retries`."""
+
     timeout_s: float = 1.0
     retries: int = 5
     in_progress_timeout_s: float = 30.0
+    max_retries: int = 30
+    step_failure: float = 1e-6
 
 
 class Commands:
@@ -85,7 +92,9 @@ class Commands:
 
     def _run(self, command: int, build, retries: int | None, timeout_s: float | None):
         settings = self.settings
-        retries = settings.retries if retries is None else retries
+        if retries is None:
+            retries = resend_budget(settings.retries, max(settings.retries, settings.max_retries),
+                                    self.link.downlink.loss(), settings.step_failure)
         timeout_s = settings.timeout_s if timeout_s is None else timeout_s
         link = self.link
         name = command_name(command)

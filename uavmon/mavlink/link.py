@@ -34,6 +34,7 @@ from uavmon.errors import OperationFailed
 from uavmon.mavlink.connstr import ConnectionSpec, parse_connection
 from uavmon.mavlink.deadline import Deadline, VehicleClock, wall_now
 from uavmon.mavlink.errors import LinkTimeout
+from uavmon.mavlink.link_quality import LossMeter
 from uavmon.mavlink.signing import SigningKey, setup_signing, signing_rejections
 from uavmon.mavlink.tlog import TlogWriter
 from uavmon.mavlink.wire import mavlink, mavutil
@@ -124,6 +125,7 @@ class Link:
         self.heartbeat_timeout_s = heartbeat_timeout_s
         self.clock = VehicleClock()
         self.stats = LinkStats()
+        self.downlink = LossMeter()  # the vehicle's frames lost on the way to us
         self.vehicle: VehicleIdentity | None = None
         self.vehicle_connected = False
         self.last_heartbeat = None
@@ -300,6 +302,7 @@ class Link:
         if mtype == "HEARTBEAT":
             self._on_heartbeat(msg)
         if self.from_vehicle(msg):
+            self.downlink.update(msg.get_seq())
             boot_ms = getattr(msg, "time_boot_ms", None)
             if boot_ms is not None:
                 self.clock.update(int(boot_ms))
@@ -364,6 +367,7 @@ class Link:
                 self.vehicle_connected = False
                 self._reboots_at_loss = self.clock.reboots
                 self.clock.mark_loss()
+                self.downlink.restart()
                 log.warning("vehicle heartbeat lost for %s", deadline.describe())
                 for callback in self._lost_callbacks:
                     self._safely(callback)

@@ -7,7 +7,9 @@ mission, fence and rally lists, as https://mavlink.io/en/services/mission.html d
 * Every step has a wall-clock timeout (`item_timeout_s`, latency is real, see `deadline`)
   and at most `retries` (5) resends of *our* last message when nothing new arrives; a
   request for an item we already sent (the vehicle lost it, or a duplicate) is answered
-  again at once, without waiting.
+  again at once, without waiting. On a link that loses packets (measured, see
+  `link_quality`) the budget grows up to `max_retries`, so that bad luck alone fails a step
+  less than once in a million; a vehicle whose heartbeat is lost fails the step at once.
 * The vehicle may ask with MISSION_REQUEST_INT or with the legacy MISSION_REQUEST
   (ArduPilot does); both get a MISSION_ITEM_INT, which keeps lat/lon exact.
 * A NACK is not always the end: ArduPilot answers an out-of-order item with
@@ -24,19 +26,25 @@ Errors number items as the caller does: `seq_offset` is subtracted (ArduPilot's 
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from uavmon.mavlink.deadline import Deadline
 from uavmon.mavlink.errors import MissionTransferFailed
 from uavmon.mavlink.link import Link
+from uavmon.mavlink.link_quality import resend_budget
 from uavmon.mavlink.wire import mavlink
 from uavmon.mission.items import MissionItem, MissionType
 
 Progress = Callable[[int, int], None]
+log = logging.getLogger("uavmon.mavlink")
+DOWNLOAD_RESTARTS = 3
 
 ACCEPTED = mavlink.MAV_MISSION_ACCEPTED
 INVALID_SEQUENCE = mavlink.MAV_MISSION_INVALID_SEQUENCE
+# NACKs a vehicle may send to a stray (duplicated, late) frame while the transfer goes on.
+AMBIGUOUS_NACKS = frozenset({mavlink.MAV_MISSION_INVALID_SEQUENCE, mavlink.MAV_MISSION_ERROR})
 FINAL_NACKS = frozenset({mavlink.MAV_MISSION_NO_SPACE, mavlink.MAV_MISSION_DENIED,
                          mavlink.MAV_MISSION_UNSUPPORTED, mavlink.MAV_MISSION_OPERATION_CANCELLED})
 _REQUESTS = ("MISSION_REQUEST", "MISSION_REQUEST_INT")
@@ -57,10 +65,13 @@ def type_name(mission_type: int) -> str:
 
 @dataclass(frozen=True)
 class TransferSettings:
-    """Per-step timeout (wall seconds) and the resend budget of each step."""
+    """Per-step timeout (wall seconds) and the resend budget of each step: `retries` on a
+    clean link, up to `max_retries` on a lossy one (see `uavmon.mavlink.link_quality`)."""
 
     item_timeout_s: float = 0.5
     retries: int = 5
+    max_retries: int = 30
+    step_failure: float = 1e-6
 
 
 def item_from_message(msg) -> MissionItem:
@@ -81,8 +92,27 @@ class MissionProtocol:
     def __init__(self, link: Link, settings: TransferSettings | None = None) -> None:
         self.link = link
         self.settings = settings or TransferSettings()
+        self.resends = 0  # every resend after a timeout, over the protocol's life
+        self.restarts = 0  # downloads started again after the vehicle abandoned them
 
     # ---- helpers ----------------------------------------------------------------------
+
+    def budget(self) -> int:
+        """Resends one step may take now, given the loss measured on the link."""
+        s = self.settings
+        return resend_budget(s.retries, max(s.retries, s.max_retries), self.link.downlink.loss(),
+                             s.step_failure)
+
+    def loss_note(self) -> str:
+        """', with N % of the vehicle's frames lost' when the link is measurably lossy."""
+        loss = self.link.downlink.loss()
+        return f", with {100 * loss:.0f} % of the vehicle's frames lost" if loss and loss >= 0.005 else ""
+
+    def _check_vehicle(self, operation: str, stage: str, seq: int | None, retries: int) -> None:
+        """A lost vehicle ends the step now: resending into silence only delays the news."""
+        if not self.link.vehicle_connected:
+            raise MissionTransferFailed(operation, "the vehicle's heartbeat was lost during the "
+                                        "transfer", stage=stage, seq=seq, retries=retries)
 
     def _target(self) -> tuple[int, int]:
         v = self.link.vehicle
@@ -153,82 +183,82 @@ class MissionProtocol:
             open_transfer()
             deadline = Deadline(settings.item_timeout_s)
             retries = 0
-            highest_requested = first - 1  # highest seq the vehicle asked for so far
-            last_sent: int | None = None
+            newest = first - 1  # the newest seq the vehicle asked for (and we answered)
             pending_nack: int | None = None
             while True:
                 msg = sub.get(deadline.wall_remaining())
                 if msg is None:
                     if not deadline.expired():
                         continue
-                    waiting_for = ("count" if last_sent is None else
-                                   "ack" if last_sent == last and highest_requested == last
-                                   else "item")
-                    if pending_nack is not None and pending_nack != INVALID_SEQUENCE:
-                        raise fail(f"the vehicle refused item {last_sent - seq_offset} with "
-                                   f"{result_name(pending_nack)}", "item", last_sent,
+                    started = newest >= first
+                    waiting_for = "count" if not started else "ack" if newest == last else "item"
+                    if pending_nack not in (None, *AMBIGUOUS_NACKS):
+                        raise fail(f"the vehicle refused item {newest - seq_offset} with "
+                                   f"{result_name(pending_nack)}", "item", newest,
                                    pending_nack, retries)
-                    if retries >= settings.retries:
-                        raise self._timeout_error(fail, waiting_for, last_sent, highest_requested,
-                                                  seq_offset, retries)
+                    self._check_vehicle(operation, waiting_for,
+                                        newest - seq_offset if started else None, retries)
+                    if retries >= self.budget():
+                        raise self._timeout_error(fail, waiting_for, newest, seq_offset, retries,
+                                                  pending_nack)
                     retries += 1
-                    if last_sent is None:
-                        open_transfer()
+                    self.resends += 1
+                    if started:
+                        self._send_item(items[newest - first], newest, mission_type)
                     else:
-                        self._send_item(items[last_sent - first], last_sent, mission_type)
+                        open_transfer()
                     deadline.restart()
                     continue
                 if msg.get_type() in _REQUESTS:
                     seq = msg.seq
                     if seq < first or seq > last:
-                        if last_sent is None and first <= last:
+                        if newest < first and first <= last:
                             continue  # a request left over from another transfer
                         raise fail(f"the vehicle asked for item {seq - seq_offset}, outside "
                                    f"{first - seq_offset}..{last - seq_offset}", "item", seq)
-                    if seq > highest_requested + 1:
+                    if seq > newest + 1:
                         continue  # cannot skip ahead: stale or out of order
-                    pending_nack = None
-                    if seq > highest_requested:
-                        highest_requested = seq
+                    if seq > newest:
+                        newest = seq
+                        pending_nack = None
                         retries = 0
                         deadline.restart()
                         if progress is not None:
                             progress(seq - first, len(items))
+                    elif seq == newest:
+                        pending_nack = None  # asked again after a NACK: the transfer goes on
+                    # An older seq is a late duplicate; answering it costs one frame.
                     self._send_item(items[seq - first], seq, mission_type)
-                    last_sent = seq
                     continue
                 # MISSION_ACK
                 if msg.type == ACCEPTED:
-                    if first > last or (last_sent == last and highest_requested == last):
+                    if first > last or newest == last:
                         if progress is not None:
                             progress(len(items), len(items))
                         return
                     continue  # stale: not every item was sent yet
-                if last_sent == last and highest_requested == last and retries > 0:
-                    # We resent the last item because its ACK did not come; a vehicle that
-                    # already finished answers that with a NACK (ArduPilot: ERROR).
-                    raise fail(f"no MISSION_ACK for the last item, and the vehicle answered its "
-                               f"resend with {result_name(msg.type)}: the ACK may have been lost",
-                               "ack", last_sent, msg.type, retries)
-                if last_sent is None or msg.type in FINAL_NACKS:
-                    stage = "count" if last_sent is None else "item"
-                    where = "" if last_sent is None else f" at item {last_sent - seq_offset}"
+                if newest < first or msg.type in FINAL_NACKS:
+                    stage = "count" if newest < first else "item"
+                    where = "" if newest < first else f" at item {newest - seq_offset}"
                     raise fail(f"the vehicle answered {result_name(msg.type)}{where}", stage,
-                               last_sent, msg.type, retries)
+                               newest if newest >= first else None, msg.type, retries)
                 pending_nack = msg.type
 
-    @staticmethod
-    def _timeout_error(fail, waiting_for: str, last_sent: int | None, highest: int,
-                       seq_offset: int, retries: int) -> MissionTransferFailed:
+    def _timeout_error(self, fail, waiting_for: str, newest: int, seq_offset: int, retries: int,
+                       pending_nack: int | None) -> MissionTransferFailed:
+        note = self.loss_note()
         if waiting_for == "count":
-            return fail(f"no request for the first item after {retries + 1} MISSION_COUNT sends",
-                        "count", retries=retries)
+            return fail(f"no request for the first item after {retries + 1} MISSION_COUNT sends"
+                        f"{note}", "count", retries=retries)
+        answered = ("" if pending_nack is None else
+                    f", the vehicle answered a resend or a stray duplicate with "
+                    f"{result_name(pending_nack)}")
         if waiting_for == "ack":
-            return fail(f"no MISSION_ACK after the last item (sent {retries + 1} times); whether "
-                        "the vehicle took the mission is unknown", "ack", last_sent,
-                        retries=retries)
-        return fail(f"no request for item {highest + 1 - seq_offset} after item "
-                    f"{last_sent - seq_offset} was sent {retries + 1} times", "item", last_sent,
+            return fail(f"no MISSION_ACK after the last item (sent {retries + 1} times{note}"
+                        f"{answered}); whether the vehicle took the mission is unknown", "ack",
+                        newest, retries=retries)
+        return fail(f"no request for item {newest + 1 - seq_offset} after item "
+                    f"{newest - seq_offset} was sent {retries + 1} times{note}{answered}", "item", newest,
                     retries=retries)
 
     # ---- download ---------------------------------------------------------------------
@@ -241,23 +271,28 @@ class MissionProtocol:
         self._send_ack(mission_type)
         return count
 
-    def _exchange(self, sub, send: Callable[[], None], answer: Callable[[object, int], object]):
+    def _exchange(self, sub, send: Callable[[], None], answer: Callable[[object, int], object],
+                  operation: str, stage: str, seq: int | None = None):
         """Send, wait for `answer(msg, attempt)` to return non-None; resend on timeout.
 
-        Returns that value, or None once `retries` resends brought nothing. `answer` may
-        raise to end the exchange (a NACK).
+        Returns (that value, resends), or (None, resends) once the budget brought nothing.
+        `answer` may raise to end the exchange (a NACK).
         """
-        settings = self.settings
-        for attempt in range(settings.retries + 1):
+        attempt = 0
+        while True:
             send()
-            deadline = Deadline(settings.item_timeout_s)
+            deadline = Deadline(self.settings.item_timeout_s)
             while not deadline.expired():
                 msg = sub.get(deadline.wall_remaining())
                 if msg is not None:
                     value = answer(msg, attempt)
                     if value is not None:
-                        return value
-        return None
+                        return value, attempt
+            self._check_vehicle(operation, stage, seq, attempt)
+            if attempt >= self.budget():
+                return None, attempt
+            attempt += 1
+            self.resends += 1
 
     def _request_list(self, sub, sysid: int, compid: int, mission_type: int, operation: str) -> int:
         def send() -> None:
@@ -266,23 +301,45 @@ class MissionProtocol:
         def answer(msg, attempt: int) -> int | None:
             if msg.get_type() == "MISSION_COUNT":
                 return int(msg.count)
-            if msg.type != ACCEPTED:
+            if msg.get_type() == "MISSION_ACK" and msg.type not in (ACCEPTED, *AMBIGUOUS_NACKS):
                 raise MissionTransferFailed(operation, f"the vehicle answered "
                                             f"{result_name(msg.type)} to the list request",
                                             stage="list", result=result_name(msg.type),
                                             retries=attempt)
             return None
 
-        count = self._exchange(sub, send, answer)
+        count, resends = self._exchange(sub, send, answer, operation, "list")
         if count is None:
             raise MissionTransferFailed(operation, f"no MISSION_COUNT after "
-                                        f"{self.settings.retries + 1} MISSION_REQUEST_LIST sends",
-                                        stage="list", retries=self.settings.retries)
+                                        f"{resends + 1} MISSION_REQUEST_LIST sends{self.loss_note()}",
+                                        stage="list", retries=resends)
         return count
 
     def download(self, mission_type: int, *, seq_offset: int = 0,
                  progress: Progress | None = None) -> list[MissionItem]:
-        """The vehicle's whole list of `mission_type`, in wire numbering."""
+        """The vehicle's whole list of `mission_type`, in wire numbering.
+
+        A vehicle may abandon a download half-way (PX4 NACKs a request that is neither the
+        next item nor the last one again, which a late duplicate on the link can be; the
+        NACK itself may be lost): if it NACKs or stops answering while its heartbeat goes
+        on, the download starts again from a fresh MISSION_REQUEST_LIST, at most
+        `DOWNLOAD_RESTARTS` times.
+        """
+        for restart in range(DOWNLOAD_RESTARTS + 1):
+            try:
+                return self._download_once(mission_type, seq_offset, progress)
+            except MissionTransferFailed as failure:
+                if (failure.stage != "item" or restart == DOWNLOAD_RESTARTS
+                        or not self.link.vehicle_connected):
+                    if restart:
+                        failure.args = (f"{failure.args[0]} (after {restart} restarts)",)
+                    raise
+                log.info("%s: restarting the download", failure)
+                self.restarts += 1
+        raise AssertionError("unreachable")
+
+    def _download_once(self, mission_type: int, seq_offset: int,
+                       progress: Progress | None) -> list[MissionItem]:
         sysid, compid = self._target()
         operation = f"download of the {type_name(mission_type)}"
         types = ("MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ITEM", "MISSION_ACK")
@@ -314,11 +371,11 @@ class MissionProtocol:
                     seq=seq - seq_offset, result=result_name(msg.type), retries=attempt)
             return None
 
-        item = self._exchange(sub, send, answer)
+        item, resends = self._exchange(sub, send, answer, operation, "item", seq - seq_offset)
         if item is None:
             raise MissionTransferFailed(operation, f"no item {seq - seq_offset} after "
-                                        f"{self.settings.retries + 1} requests", stage="item",
-                                        seq=seq - seq_offset, retries=self.settings.retries)
+                                        f"{resends + 1} requests{self.loss_note()}", stage="item",
+                                        seq=seq - seq_offset, retries=resends)
         return item
 
     def cancel(self, mission_type: int) -> None:
@@ -349,10 +406,11 @@ class MissionProtocol:
             return True
 
         with self._subscribe(("MISSION_ACK",), mission_type) as sub:
-            if self._exchange(sub, send, answer) is None:
+            done, resends = self._exchange(sub, send, answer, operation, "clear")
+            if done is None:
                 raise MissionTransferFailed(operation, f"no MISSION_ACK after "
-                                            f"{self.settings.retries + 1} MISSION_CLEAR_ALL sends",
-                                            stage="clear", retries=self.settings.retries)
+                                            f"{resends + 1} MISSION_CLEAR_ALL sends{self.loss_note()}",
+                                            stage="clear", retries=resends)
 
     def set_current_message(self, wire_seq: int, *, seq_offset: int = 0) -> None:
         """MISSION_SET_CURRENT, retried until MISSION_CURRENT reports `wire_seq`."""
@@ -362,11 +420,14 @@ class MissionProtocol:
         def send() -> None:
             link.send(link.mav.mission_set_current_encode(sysid, compid, wire_seq))
 
+        operation = "set current item"
         with link.subscribe(("MISSION_CURRENT",), link.from_vehicle) as sub:
-            if self._exchange(sub, send, lambda msg, _a: True if msg.seq == wire_seq else None):
+            done, resends = self._exchange(sub, send, lambda msg, _a: True if msg.seq == wire_seq
+                                           else None, operation, "set-current", wire_seq - seq_offset)
+            if done:
                 return
-        raise MissionTransferFailed("set current item", f"the vehicle did not report item "
+        raise MissionTransferFailed(operation, f"the vehicle did not report item "
                                     f"{wire_seq - seq_offset} as current after "
-                                    f"{self.settings.retries + 1} MISSION_SET_CURRENT sends",
+                                    f"{resends + 1} MISSION_SET_CURRENT sends{self.loss_note()}",
                                     stage="set-current", seq=wire_seq - seq_offset,
-                                    retries=self.settings.retries)
+                                    retries=resends)

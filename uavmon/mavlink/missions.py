@@ -207,7 +207,14 @@ class Missions:
         in_place = self.flavour.writes_in_place(mission_type)
         previous = None
         if in_place and restore_on_failure:
-            previous = self._known_or_download(mission_type)
+            try:
+                previous = self._known_or_download(mission_type)
+            except MissionTransferFailed as failure:
+                raise MissionTransferFailed(
+                    f"upload of {len(items)} {type_name(mission_type)} items",
+                    f"reading the vehicle's {type_name(mission_type)} first, to put it back if the "
+                    f"upload fails, did not work ({failure})", stage="count",
+                    vehicle_state=f"the vehicle kept its previous {type_name(mission_type)}") from None
         self._known.pop(mission_type, None)
         started = self.telemetry.link.clock.now_s()
         try:
@@ -262,15 +269,21 @@ class Missions:
                  home: MissionItem | None) -> str:
         name = type_name(mission_type)
         offset = self.flavour.home_offset(mission_type)
+        incomplete = (f"the vehicle's {name} is now INCOMPLETE ({self.flavour.name} writes items as "
+                      f"they arrive) and restoring the previous {len(previous)} items")
         try:
             self.protocol.upload(self._wire(previous, mission_type, home), mission_type,
                                  seq_offset=offset)
         except MissionTransferFailed as again:
-            return (f"the vehicle's {name} is now INCOMPLETE ({self.flavour.name} writes items as "
-                    f"they arrive) and restoring the previous {len(previous)} items failed too "
-                    f"({again}); clear it or upload again before flying")
+            if again.stage != "ack" or not self._matches_on_board(previous, mission_type):
+                return f"{incomplete} failed too ({again}); clear it or upload again before flying"
+        else:
+            # A late frame of the failed upload may have slipped into the restore: read it back.
+            if not self._matches_on_board(previous, mission_type):
+                return (f"{incomplete} could not be confirmed by reading it back; clear it or "
+                        "upload again before flying")
         self._remember(mission_type, previous)
-        return f"the previous {name} ({len(previous)} items) was restored on the vehicle"
+        return f"the previous {name} ({len(previous)} items) was restored on the vehicle and read back"
 
     def verify(self, items: Sequence[MissionItem], mission_type: int = MissionType.MISSION) -> None:
         """Read back and compare with `items`; `MissionTransferFailed(stage='verify')` if not."""
