@@ -14,20 +14,13 @@ import threading
 from collections.abc import Sequence
 
 from sitl_mock.flavour import FLAVOURS
-from sitl_mock.signing import parse_key_hex, read_key_file
 from sitl_mock.vehicle import DEFAULT_HOME, MockVehicle, Timing
-from uavmon.errors import EXIT_BAD_INPUT, BadInput, UavmonError
+from uavmon.cli.parser import OneLineParser
+from uavmon.errors import BadInput, UavmonError
 from uavmon.geo.frame import parse_latlon
+from uavmon.mavlink.signing import key_from_options
 
 PROG = "sitl_mock"
-
-
-class OneLineParser(argparse.ArgumentParser):
-    """argparse, but a usage error is one line (what and which value), exit status 2."""
-
-    def error(self, message: str) -> None:  # type: ignore[override]
-        print(f"{PROG}: error: {message}", file=sys.stderr)
-        raise SystemExit(EXIT_BAD_INPUT)
 
 
 def parse_home(text: str) -> tuple[float, float, float]:
@@ -91,7 +84,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--sysid", type=sysid_type, default=1)
     keys = p.add_mutually_exclusive_group()
     keys.add_argument("--signing-key", metavar="HEX", help="MAVLink 2 signing key, 64 hex digits")
-    keys.add_argument("--signing-key-file", metavar="FILE", help="file whose first line is the key")
+    keys.add_argument("--signing-key-file", metavar="FILE",
+                      help="file holding the key: 64 hex digits on its first line, or 32 raw bytes")
     p.add_argument("--mission-store", metavar="FILE",
                    help="keep mission, fence and rally in FILE across restarts")
     p.add_argument("--fence", metavar="LAT,LON;LAT,LON;...",
@@ -121,11 +115,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def run(args: argparse.Namespace) -> int:
     home = parse_home(args.home) if args.home else DEFAULT_HOME
-    key = None
-    if args.signing_key is not None:
-        key = parse_key_hex(args.signing_key)
-    elif args.signing_key_file is not None:
-        key = read_key_file(args.signing_key_file)
+    key = key_from_options(args.signing_key, args.signing_key_file)
     links = args.link or ["udpout:127.0.0.1:14550"]
     fence = parse_fence(args.fence) if args.fence else None
 

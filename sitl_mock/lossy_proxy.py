@@ -33,9 +33,10 @@ from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 
 from sitl_mock.link_faults import FaultModel, Faults, parse_duration, parse_faults, parse_rate
-from uavmon.errors import EXIT_BAD_INPUT, BadInput, UavmonError
+from uavmon.cli.parser import OneLineParser
+from uavmon.errors import BadInput, UavmonError
 
-PROG = "lossy_proxy"
+PROG = "sitl_mock.lossy_proxy"
 MAX_PEERS = 64
 MAX_DATAGRAM = 65535
 FORWARD, REVERSE = "forward", "reverse"
@@ -261,14 +262,8 @@ class LossyProxy:
 # ---- command line ---------------------------------------------------------------------
 
 
-class _OneLineParser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # type: ignore[override]
-        print(f"{PROG}: error: {message}", file=sys.stderr)
-        raise SystemExit(EXIT_BAD_INPUT)
-
-
 def build_parser() -> argparse.ArgumentParser:
-    p = _OneLineParser(prog=f"python -m sitl_mock.{PROG}",
+    p = OneLineParser(prog=PROG,
                        description="Relay UDP between ground stations and a vehicle, dropping, "
                                    "duplicating, delaying and reordering datagrams (seeded).")
     p.add_argument("--listen", default="127.0.0.1:14550", metavar="HOST:PORT",

@@ -11,13 +11,20 @@ import json
 from dataclasses import asdict, fields
 from pathlib import Path
 
-from uavmon.atomic import write_text
+from uavmon.atomic import check_output_file, write_text
 from uavmon.errors import BadInput
 from uavmon.mission.items import MissionItem, MissionType
 
 STORE_FORMAT = "sitl_mock-mission-store"
 STORE_VERSION = 1
 _ITEM_FIELDS = [f.name for f in fields(MissionItem)]
+
+
+def _number(value: object) -> int | float:
+    """An item field as the file holds it: a JSON number (not a string, a bool or null)."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ValueError(f"expected a number, got {value!r}")
+    return value
 
 
 class MissionStore:
@@ -28,8 +35,10 @@ class MissionStore:
         self.autopilot = autopilot
         self.lists: dict[int, list[MissionItem]] = {t: [] for t in MissionType}
         self.current_seq = 0
-        if self.path is not None and self.path.exists():
-            self._load()
+        if self.path is not None:
+            check_output_file(str(self.path), "--mission-store")
+            if self.path.exists():
+                self._load()
 
     def items(self, mission_type: int) -> list[MissionItem]:
         return self.lists[mission_type]
@@ -69,8 +78,8 @@ class MissionStore:
         for t in MissionType:
             raw = lists.get(t.name.lower(), [])
             try:
-                self.lists[t] = [MissionItem(**{k: item[k] for k in _ITEM_FIELDS}) for item in raw]
-            except (KeyError, TypeError) as exc:
+                self.lists[t] = [MissionItem(**{k: _number(item[k]) for k in _ITEM_FIELDS}) for item in raw]
+            except (KeyError, TypeError, ValueError) as exc:
                 raise BadInput(f"--mission-store {where}: malformed {t.name.lower()} item ({exc})") from None
         current = doc.get("current_seq", 0)
         self.current_seq = current if isinstance(current, int) else 0

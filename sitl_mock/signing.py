@@ -4,20 +4,17 @@ Each peer's codec verifies signatures itself (pymavlink); the vehicle then asks
 `is_authorised` before acting on a message. With a key, only read-only traffic is tolerated
 unsigned (a GCS without the key still sees the vehicle and may read its mission); every
 command, mode change and mission/parameter write needs a valid signature. The key itself is
-never printed, logged or returned.
+never printed, logged or returned; it is read by `uavmon.mavlink.signing`, as the ground
+station reads it (hex on the command line, or a key file).
 """
 
 from __future__ import annotations
 
-import re
 import time
-from pathlib import Path
 
-from uavmon.errors import BadInput
 from uavmon.mavlink.wire import mavlink
 
 SIGNING_EPOCH = 1420070400  # signing timestamps count 10 us units since 2015-01-01
-_HEX_KEY = re.compile(r"^[0-9a-fA-F]{64}$")
 
 # Messages a signing vehicle still accepts unsigned: nothing here changes the vehicle.
 # (Unsigned heartbeats are seen, but do not keep the GCS-loss failsafe at bay.)
@@ -32,29 +29,6 @@ UNSIGNED_TOLERATED = frozenset({
     mavlink.MAVLINK_MSG_ID_PARAM_REQUEST_LIST,
     mavlink.MAVLINK_MSG_ID_PARAM_REQUEST_READ,
 })
-
-
-def parse_key_hex(text: str, option: str = "--signing-key") -> bytes:
-    """A 32-byte key written as 64 hex digits; the error never echoes the key."""
-    cleaned = text.strip()
-    if not _HEX_KEY.match(cleaned):
-        raise BadInput(f"{option}: expected 64 hexadecimal digits (a 32-byte key), "
-                       f"got {len(cleaned)} characters")
-    return bytes.fromhex(cleaned)
-
-
-def read_key_file(path: str) -> bytes:
-    """A key file holds the 64 hex digits on its first non-empty line."""
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except OSError as exc:
-        raise BadInput(f"--signing-key-file {path}: cannot read: {exc.strerror or exc}") from None
-    except UnicodeDecodeError:
-        raise BadInput(f"--signing-key-file {path}: not a text file") from None
-    lines = [line.strip() for line in text.splitlines() if line.strip()]
-    if not lines:
-        raise BadInput(f"--signing-key-file {path}: the file is empty")
-    return parse_key_hex(lines[0], option=f"--signing-key-file {path}:1")
 
 
 def signing_timestamp_now() -> int:

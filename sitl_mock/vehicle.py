@@ -33,7 +33,6 @@ from sitl_mock.mission_runner import (
 from sitl_mock.mission_store import MissionStore
 from sitl_mock.param_server import ParamServer
 from sitl_mock.params import ParamTable
-from sitl_mock.signing import parse_key_hex
 from sitl_mock.telemetry import (
     StreamTable,
 )
@@ -41,6 +40,7 @@ from sitl_mock.telemetry_out import TelemetryOut
 from sitl_mock.transport import Endpoint, Link, Peer, open_link, parse_connection
 from uavmon.errors import BadInput
 from uavmon.geo.frame import DEFAULT_ORIGIN, LocalFrame
+from uavmon.mavlink.signing import SigningKey, parse_key_hex
 from uavmon.mavlink.wire import mavlink
 from uavmon.mission.items import MissionItem, MissionType
 
@@ -68,7 +68,8 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
 
     def __init__(self, links: Sequence[str] = ("udpin:127.0.0.1:0",), autopilot: str = "px4",
                  speedup: float = 1.0, home: tuple[float, float, float] = DEFAULT_HOME, sysid: int = 1,
-                 signing_key: bytes | str | None = None, fence: Sequence[tuple[float, float]] | None = None,
+                 signing_key: SigningKey | bytes | str | None = None,
+                 fence: Sequence[tuple[float, float]] | None = None,
                  alt_limit_m: float | None = None, mission_store: str | None = None,
                  truncating_upload: bool = False, gcs_failsafe: bool = True,
                  prearm_s: float | None = None, timing: Timing = Timing(),
@@ -81,6 +82,8 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
             raise BadInput(f"--speedup: expected a positive number, got {speedup}")
         if isinstance(signing_key, str):
             signing_key = parse_key_hex(signing_key)
+        if isinstance(signing_key, SigningKey):
+            signing_key = signing_key.secret
         if signing_key is not None and len(signing_key) != 32:
             raise BadInput("--signing-key: a signing key is 32 bytes")
         if fence is not None and len(fence) < 3:

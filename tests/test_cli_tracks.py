@@ -60,7 +60,7 @@ def test_unknown_dataset_and_failed_export(tmp_path):
     assert result.stderr.startswith("uavmon: error: unknown dataset 'zebras'")
     (tmp_path / "notes.txt").write_text("a file, not a folder")
     result = uavmon("tracks", "tortoise:days=1", "--export", str(tmp_path / "notes.txt" / "t.csv"))
-    assert result.returncode == 1 and "Traceback" not in result.stderr
-    assert result.stderr.startswith(f"uavmon: error: cannot write {tmp_path / 'notes.txt' / 't.csv'}")
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    assert result.stderr.startswith(f"uavmon: error: --export: cannot write '{tmp_path / 'notes.txt' / 't.csv'}'")
     assert len(result.stderr.splitlines()) == 1
     assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt"]

@@ -82,6 +82,7 @@ def _count(option: str, text: str | None) -> int | None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from uavmon.atomic import check_output_file
     from uavmon.cli.mission_convert import conversion_notes
     from uavmon.cli.scenario import (
         ScenarioOptions,
@@ -99,6 +100,7 @@ def run(args: argparse.Namespace) -> int:
     from uavmon.model.grid import Grid, parse_grid
 
     target = format_of(args.output, args.format)
+    check_output_file(args.output, "--output")
     planner = args.planner.strip()
     rows, cols = parse_grid(args.grid)
     width_km, height_km = parse_area(args.area_km)

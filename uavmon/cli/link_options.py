@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -66,11 +67,19 @@ def _number(option: str, text: str, kind: type, low: float, high: float):
 
 def link_options_from(args: argparse.Namespace) -> LinkOptions:
     """Validate the link options (no network yet)."""
+    from uavmon.atomic import check_output_file
     from uavmon.mavlink.connstr import parse_connection
     from uavmon.mavlink.signing import key_from_options
 
+    if args.tlog is not None:
+        check_output_file(args.tlog, "--tlog")
+    connection = parse_connection(args.connect)
+    if connection.scheme == "serial" and connection.device.startswith("/dev/") and \
+            not os.path.exists(connection.device):
+        raise BadInput(f"--connect: there is no serial device {connection.device!r} "
+                       "(is the radio plugged in?)")
     return LinkOptions(
-        connection=parse_connection(args.connect),
+        connection=connection,
         timeout_s=_number("--timeout", args.timeout, float, 0.1, 3600),
         sysid=_number("--sysid", args.sysid, int, 1, 255),
         target_system=None if args.target_system is None else

@@ -13,6 +13,7 @@ import sys
 from collections.abc import Callable, Sequence
 
 from uavmon import __version__
+from uavmon.cli.parser import OneLineParser
 from uavmon.errors import EXIT_FAILED, UavmonError
 
 # Subcommand modules, in the order `uavmon --help` lists them.
@@ -20,7 +21,7 @@ SUBCOMMAND_MODULES: tuple[str, ...] = ("simulate", "tracks", "export", "mission"
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog="uavmon",
         description="Plan UAV data collection over a wildlife sensor network (Xu et al.) and "
         "turn it into MAVLink missions.",

@@ -50,6 +50,7 @@ def conversion_notes(mission: Mission, target: MissionFormat, source: str) -> li
 
 
 def run(args: argparse.Namespace) -> int:
+    from uavmon.atomic import check_output_file
     from uavmon.geo.frame import parse_latlon
     from uavmon.mission.files import format_of, read_mission, write_mission
     from uavmon.mission.mission import Home
@@ -57,6 +58,7 @@ def run(args: argparse.Namespace) -> int:
 
     source = format_of(args.input, args.from_format)
     target = format_of(args.output, args.to_format)
+    check_output_file(args.output, "OUT")
     home_alt = parse_metres("--home-alt", args.home_alt)
     mission = read_mission(args.input, source.name)
     if args.home is not None:

@@ -65,6 +65,7 @@ def as_mission(items, mission_type: int, home, firmware: str | None, fmt):
 
 
 def run(args: argparse.Namespace) -> int:
+    from uavmon.atomic import check_output_file
     from uavmon.geo.frame import parse_latlon
     from uavmon.mission.files import format_of, lost_parts, write_mission
     from uavmon.mission.items import MissionType
@@ -72,6 +73,7 @@ def run(args: argparse.Namespace) -> int:
 
     mission_type = mission_type_from(args.mission_type)
     fmt = format_of(args.output, args.format)
+    check_output_file(args.output, "--output")
     fallback_home = None
     if args.home is not None:
         fallback_home = Home.from_deg(*parse_latlon(args.home, "--home"))

@@ -18,7 +18,6 @@ from uavmon.cli.scenario import (
     scenario_options,
     scenario_parameters,
 )
-from uavmon.errors import BadInput
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -36,6 +35,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from uavmon.atomic import check_output_dir, check_output_file
     from uavmon.planners import parse_planner_list
     from uavmon.sim.batch import run_planner
     from uavmon.sim.summary import pooled_delays, summarise
@@ -43,8 +43,8 @@ def run(args: argparse.Namespace) -> int:
     options = scenario_options(args)
     planners = parse_planner_list(args.planner)
     runs = positive_int("--runs", args.runs, maximum=100_000)
-    json_path = _output_file("--json", args.json)
-    plots_dir = _output_dir("--plots", args.plots)
+    json_path = None if args.json is None else check_output_file(args.json, "--json")
+    plots_dir = None if args.plots is None else check_output_dir(args.plots, "--plots")
 
     scenario = build_scenario(options)
     parameters = scenario_parameters(options, scenario) | {"runs": runs, "planners": planners}
@@ -101,21 +101,3 @@ def _dataset_label(dataset: str) -> str:
 
 def _pm(stat: dict[str, float], digits: int) -> str:
     return f"{stat['mean']:.{digits}f} ± {stat['std']:.{digits}f}"
-
-
-def _output_file(option: str, text: str | None) -> Path | None:
-    if text is None:
-        return None
-    path = Path(text)
-    if not text.strip() or path.is_dir():
-        raise BadInput(f"{option}: {text!r} is a directory, not a file")
-    return path
-
-
-def _output_dir(option: str, text: str | None) -> Path | None:
-    if text is None:
-        return None
-    path = Path(text)
-    if not text.strip() or (path.exists() and not path.is_dir()):
-        raise BadInput(f"{option}: {text!r} exists and is not a directory")
-    return path

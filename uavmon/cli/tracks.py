@@ -28,10 +28,13 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from uavmon.atomic import check_output_file
     from uavmon.errors import OperationFailed
     from uavmon.traces import load_raw, write_movebank
     from uavmon.traces.stats import animal_summaries, step_stats
 
+    if args.export:
+        check_output_file(args.export, "--export")
     raw = load_raw(args.dataset, seed=args.seed)
     summary = {
         "dataset": args.dataset,
