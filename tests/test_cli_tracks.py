@@ -61,6 +61,7 @@ def test_unknown_dataset_and_failed_export(tmp_path):
     (tmp_path / "notes.txt").write_text("a file, not a folder")
     result = uavmon("tracks", "tortoise:days=1", "--export", str(tmp_path / "notes.txt" / "t.csv"))
     assert result.returncode == 2 and "Traceback" not in result.stderr
-    assert result.stderr.startswith(f"uavmon: error: --export: cannot write '{tmp_path / 'notes.txt' / 't.csv'}'")
+    target = tmp_path / "notes.txt" / "t.csv"
+    assert result.stderr.startswith(f"uavmon: error: --export: cannot write '{target}'")
     assert len(result.stderr.splitlines()) == 1
     assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt"]

@@ -237,6 +237,17 @@ class MissionProtocol:
                             progress(len(items), len(items))
                         return
                     continue  # stale: not every item was sent yet
+                if newest < first and msg.type == mavlink.MAV_MISSION_ERROR and \
+                        retries < self.budget():
+                    # Busy: a download of ours may still be open on the vehicle because our
+                    # closing ACK was lost (PX4 then refuses a MISSION_COUNT until its own
+                    # timeout). Close it and ask again.
+                    retries += 1
+                    self.resends += 1
+                    self._send_ack(mission_type)
+                    open_transfer()
+                    deadline.restart()
+                    continue
                 if newest < first or msg.type in FINAL_NACKS:
                     stage = "count" if newest < first else "item"
                     where = "" if newest < first else f" at item {newest - seq_offset}"

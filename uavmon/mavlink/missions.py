@@ -43,6 +43,7 @@ from uavmon.mission.items import CMD_NAV_WAYPOINT, FRAME_GLOBAL, MissionItem, Mi
 
 _SAME_FRAMES = {5: 0, 6: 3, 11: 10}  # the _INT frames mean the same as the plain ones
 STALE_MARGIN_S = 0.5  # a MISSION_CURRENT this long after our transfer reflects it
+REASON_GRACE_S = 0.3  # how long a refusal's explanation may trail the refusal
 
 
 @dataclass(frozen=True)
@@ -223,7 +224,8 @@ class Missions:
         except MissionTransferFailed as failure:
             if failure.stage == "ack" and self._matches_on_board(items, mission_type):
                 return  # the ACK was lost, the mission arrived
-            said = self.telemetry.reason_since(started)
+            # A refusal's STATUSTEXT ("Only 650 items are supported") may trail its NACK.
+            said = self.telemetry.reason_since(started, REASON_GRACE_S if failure.result else 0.0)
             raise self._after_failure(failure, mission_type, in_place, previous, home, said) from None
         except KeyboardInterrupt:
             # Ctrl-C half-way: end the vehicle's side of the transfer, put back what was
