@@ -1,0 +1,205 @@
+"""Mission transfers (and the closed loop) through the lossy proxy: success, time, resends.
+
+    python tools/bench_loss.py                      # 5 % and 20 % loss, 20 and 200 items, 5 attempts
+    python tools/bench_loss.py --attempts 3 --markdown
+    python tools/bench_loss.py --faults loss=0.2,duplicate=0.05,reorder=0.05,delay=10ms,jitter=5ms
+
+For each autopilot flavour a mock vehicle runs in its own process (`python -m sitl_mock`,
+speedup 10, its default timers) with two links: one behind an in-process `LossyProxy` that
+drops (and optionally duplicates, delays, reorders) datagrams in both directions, ACKs
+included, for `uavmon.mavlink` with its default transfer settings (0.5 s per step, resend
+budget from the measured loss); one direct, for a loss-free read-back by a bare pymavlink
+ground station after every transfer. An upload counts as a success when it returned and the
+vehicle holds exactly that mission; a failed upload must leave what the error says (the
+previous mission, or a mission it calls incomplete); anything else is *wrong* (must be 0).
+A download is a success when it returned exactly what the direct read-back sees.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO_ROOT))
+
+from sitl_mock import DEFAULT_HOME  # noqa: E402
+from sitl_mock.link_faults import Faults, parse_faults  # noqa: E402
+from sitl_mock.lossy_proxy import LossyProxy  # noqa: E402
+from sitl_mock.raw_gcs import RawGcs, waypoints  # noqa: E402
+from uavmon.mavlink import MissionTransferFailed, Vehicle  # noqa: E402
+from uavmon.mavlink.missions import list_difference  # noqa: E402
+from uavmon.mission.items import MissionItem  # noqa: E402
+
+
+@dataclass
+class Cell:
+    """One row of the table: a flavour, a fault setting, a size, an operation."""
+
+    flavour: str
+    faults: str
+    items: int
+    operation: str
+    attempts: int = 0
+    successes: int = 0
+    wrong: int = 0
+    seconds: list[float] = field(default_factory=list)
+    resends: list[int] = field(default_factory=list)
+    errors: list[str] = field(default_factory=list)
+
+    def row(self) -> dict[str, object]:
+        return {"flavour": self.flavour, "faults": self.faults, "items": self.items,
+                "operation": self.operation, "successes": self.successes, "attempts": self.attempts,
+                "median_s": round(statistics.median(self.seconds), 2) if self.seconds else None,
+                "median_resends": statistics.median(self.resends) if self.resends else None,
+                "wrong": self.wrong, "errors": self.errors}
+
+
+class MockProcess:
+    """`python -m sitl_mock` with two udpin links; reads back where they listen."""
+
+    def __init__(self, flavour: str, speedup: float) -> None:
+        env = {**os.environ, "PYTHONPATH": str(REPO_ROOT)}
+        self.proc = subprocess.Popen([sys.executable, "-m", "sitl_mock", "--autopilot", flavour,
+                                      "--speedup", str(speedup), "--link", "udpin:127.0.0.1:0",
+                                      "--link", "udpin:127.0.0.1:0"], cwd=REPO_ROOT, env=env,
+                                     stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+        banner = self.proc.stdout.readline()
+        self.ports = [int(part.split(":")[2].rstrip(",")) for part in banner.split()
+                      if part.startswith("udpin:")]
+
+    def close(self) -> None:
+        self.proc.terminate()
+        self.proc.wait(timeout=10)
+
+
+def on_board(port: int, home_offset: int) -> list[MissionItem]:
+    gcs = RawGcs(port, sysid=250)
+    try:
+        for _ in range(5):
+            got = gcs.download(timeout=3.0)
+            if got is not None:
+                return [MissionItem(seq=m.seq, frame=m.frame, command=m.command, param1=m.param1,
+                                    param2=m.param2, param3=m.param3, param4=m.param4, x=m.x, y=m.y,
+                                    z=m.z) for m in got][home_offset:]
+        raise RuntimeError("the direct link could not read the mission")
+    finally:
+        gcs.close()
+
+
+def measure_flavour(flavour: str, fault_settings: list[Faults], sizes: list[int], attempts: int,
+                    speedup: float, seed: int) -> list[Cell]:
+    mock = MockProcess(flavour, speedup)
+    cells: list[Cell] = []
+    home_offset = 1 if flavour == "ardupilot" else 0
+    try:
+        with LossyProxy(("127.0.0.1", mock.ports[0]), seed=seed) as proxy, \
+                Vehicle.connect(f"udpout:127.0.0.1:{proxy.port}", timeout_s=20) as vehicle:
+            for faults in fault_settings:
+                proxy.set_faults(forward=faults, reverse=faults)
+                time.sleep(2.0)  # let the loss meter see the new link
+                for size in sizes:
+                    up = Cell(flavour, faults.describe(), size, "upload")
+                    down = Cell(flavour, faults.describe(), size, "download")
+                    cells += [up, down]
+                    for attempt in range(attempts):
+                        items = waypoints(DEFAULT_HOME, size, alt=20.0 + attempt % 2)  # each a change
+                        previous = on_board(mock.ports[1], home_offset)
+                        upload_once(vehicle, up, items, previous, mock.ports[1], home_offset)
+                        download_once(vehicle, down, mock.ports[1], home_offset)
+                    print(f"{flavour} {faults.describe()} {size}: upload {up.successes}/{up.attempts}, "
+                          f"download {down.successes}/{down.attempts}", file=sys.stderr, flush=True)
+    finally:
+        mock.close()
+    return cells
+
+
+def upload_once(vehicle: Vehicle, cell: Cell, items: list[MissionItem], previous: list[MissionItem],
+                port: int, home_offset: int) -> None:
+    flavour = vehicle.flavour
+    resends = vehicle.protocol.resends
+    cell.attempts += 1
+    start = time.monotonic()
+    try:
+        vehicle.upload_mission(items)
+    except MissionTransferFailed as failure:
+        cell.errors.append(str(failure))
+        got = on_board(port, home_offset)
+        kept = list_difference(previous, got, flavour) is None
+        if not (kept or "INCOMPLETE" in failure.vehicle_state):
+            cell.wrong += 1
+        return
+    cell.seconds.append(time.monotonic() - start)
+    cell.resends.append(vehicle.protocol.resends - resends)
+    if list_difference(items, on_board(port, home_offset), flavour) is None:
+        cell.successes += 1
+    else:
+        cell.wrong += 1
+
+
+def download_once(vehicle: Vehicle, cell: Cell, port: int, home_offset: int) -> None:
+    resends = vehicle.protocol.resends
+    cell.attempts += 1
+    start = time.monotonic()
+    try:
+        got = vehicle.download_mission().items
+    except MissionTransferFailed as failure:
+        cell.errors.append(str(failure))
+        return
+    cell.seconds.append(time.monotonic() - start)
+    cell.resends.append(vehicle.protocol.resends - resends)
+    if list_difference(on_board(port, home_offset), got, vehicle.flavour) is None:
+        cell.successes += 1
+    else:
+        cell.wrong += 1
+
+
+def markdown(rows: list[dict[str, object]]) -> str:
+    lines = ["| autopilot | link (each way) | items | transfer | successes / attempts | median time | "
+             "median resends | wrong missions |", "|---|---|---:|---|---:|---:|---:|---:|"]
+    for r in rows:
+        median = "–" if r["median_s"] is None else f"{r['median_s']:.1f} s"
+        resends = "–" if r["median_resends"] is None else f"{r['median_resends']:g}"
+        lines.append(f"| {r['flavour']} | {r['faults']} | {r['items']} | {r['operation']} | "
+                     f"{r['successes']} / {r['attempts']} | {median} | {resends} | {r['wrong']} |")
+    return "\n".join(lines)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--attempts", type=int, default=5)
+    parser.add_argument("--sizes", default="20,200")
+    parser.add_argument("--faults", action="append", default=None,
+                        help="a fault spec per setting (default: loss=0.05 and loss=0.2)")
+    parser.add_argument("--flavours", default="ardupilot,px4")
+    parser.add_argument("--speedup", type=float, default=10.0)
+    parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--markdown", action="store_true", help="print the README table")
+    parser.add_argument("--json", metavar="OUT", help="write every row (with its errors) as JSON")
+    args = parser.parse_args()
+    settings = [parse_faults(spec) for spec in (args.faults or ["loss=0.05", "loss=0.2"])]
+    sizes = [int(s) for s in args.sizes.split(",")]
+    started = time.monotonic()
+    cells = []
+    for flavour in args.flavours.split(","):
+        cells += measure_flavour(flavour, settings, sizes, args.attempts, args.speedup, args.seed)
+    rows = [cell.row() for cell in cells]
+    if args.json:
+        from uavmon.atomic import write_text
+
+        write_text(args.json, json.dumps(rows, indent=1) + "\n")
+    print(markdown(rows) if args.markdown else json.dumps([{k: v for k, v in r.items() if k != "errors"}
+                                                           for r in rows], indent=1))
+    print(f"({time.monotonic() - started:.0f} s)", file=sys.stderr)
+    return 0 if all(r["wrong"] == 0 for r in rows) else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
