@@ -172,3 +172,21 @@ def test_a_mission_count_nack_is_reported_with_its_reason():
             rig.vehicle.upload_mission(mission(rig.mock.home, 700))
         assert caught.value.result == mavlink.enums["MAV_MISSION_RESULT"][mavlink.MAV_MISSION_NO_SPACE].name
         assert "Only 650 items are supported" in str(caught.value)
+
+
+def test_appends_under_loss_leave_exactly_what_the_ground_station_believes():
+    """ArduPilot's one-item partial writes, as the loop appends waypoints: a lost ACK is settled
+    by reading back the count and that item; a failed write leaves the list as it was."""
+    with ExitStack() as stack:
+        rig = Rig(stack, "ardupilot", Faults(loss=0.2), seed=8)
+        believed = mission(rig.mock.home, 3)
+        rig.vehicle.upload_mission(believed)
+        failures = 0
+        for k in range(25):
+            extra = mission(rig.mock.home, 5 + k, alt=40.0)[-1]
+            try:
+                believed = rig.vehicle.append_mission([extra])
+            except MissionTransferFailed:
+                failures += 1
+            assert list_difference(believed, rig.vehicle.missions.known(), rig.vehicle.flavour) is None
+        assert rig.holds(believed) and len(believed) >= 3 + 25 - failures

@@ -152,8 +152,12 @@ class MissionProtocol:
                     items, 0, mission_type, seq_offset, progress)
 
     def write_partial(self, start: int, items: Sequence[MissionItem], mission_type: int, *,
-                      seq_offset: int = 0, progress: Progress | None = None) -> None:
-        """Write `items` at wire seq start.. (MISSION_WRITE_PARTIAL_LIST; ArduPilot)."""
+                      seq_offset: int = 0, progress: Progress | None = None,
+                      ack_resends: int | None = None) -> None:
+        """Write `items` at wire seq start.. (MISSION_WRITE_PARTIAL_LIST; ArduPilot).
+
+        `ack_resends` caps the resends of the last item while its ACK does not come: a caller
+        that can read the written items back cheaply settles a lost ACK sooner that way."""
         sysid, compid = self._target()
         end = start + len(items) - 1
 
@@ -163,11 +167,11 @@ class MissionProtocol:
 
         self._serve(f"partial write of {type_name(mission_type)} items "
                     f"{start - seq_offset}..{end - seq_offset}", open_transfer, items, start,
-                    mission_type, seq_offset, progress)
+                    mission_type, seq_offset, progress, ack_resends)
 
     def _serve(self, operation: str, open_transfer: Callable[[], None],
                items: Sequence[MissionItem], first: int, mission_type: int, seq_offset: int,
-               progress: Progress | None) -> None:
+               progress: Progress | None, ack_resends: int | None = None) -> None:
         """Answer the vehicle's requests for wire seqs first..first+len-1 until its ACK."""
         last = first + len(items) - 1
         settings = self.settings
@@ -198,7 +202,10 @@ class MissionProtocol:
                                    pending_nack, retries)
                     self._check_vehicle(operation, waiting_for,
                                         newest - seq_offset if started else None, retries)
-                    if retries >= self.budget():
+                    budget = self.budget()
+                    if waiting_for == "ack" and ack_resends is not None:
+                        budget = min(budget, ack_resends)
+                    if retries >= budget:
                         raise self._timeout_error(fail, waiting_for, newest, seq_offset, retries,
                                                   pending_nack)
                     retries += 1
@@ -364,6 +371,21 @@ class MissionProtocol:
                     progress(seq + 1, count)
         self._send_ack(mission_type)
         return items
+
+    def read_items(self, mission_type: int, seqs: Sequence[int], *,
+                   seq_offset: int = 0) -> tuple[int, list[MissionItem]]:
+        """The list's count and its items at wire `seqs` (those below the count), without
+        reading the rest: for a vehicle that answers item requests in any order (ArduPilot;
+        PX4 answers only in order from 0, so use `download` there)."""
+        sysid, compid = self._target()
+        operation = f"read-back of {type_name(mission_type)} items"
+        types = ("MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ITEM", "MISSION_ACK")
+        with self._subscribe(types, mission_type) as sub:
+            count = self._request_list(sub, sysid, compid, mission_type, operation)
+            items = [self._fetch(sub, sysid, compid, seq, count, mission_type, operation, seq_offset)
+                     for seq in seqs if seq < count]
+        self._send_ack(mission_type)
+        return count, items
 
     def _fetch(self, sub, sysid: int, compid: int, seq: int, count: int, mission_type: int,
                operation: str, seq_offset: int) -> MissionItem:

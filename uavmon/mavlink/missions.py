@@ -20,9 +20,10 @@ Never a half mission the caller believes is on board:
   not a difference (`Flavour.unkept_fields`, `kept_value`).
 
 Appending: ArduPilot takes MISSION_WRITE_PARTIAL_LIST, one new item per write (it accepts
-end_index at most equal to its current count), without touching the items before; PX4 has
-no partial writes, so the whole mission is uploaded again with the `current` flag on the
-item it is flying, so it carries on from there.
+end_index at most equal to its current count), without touching the items before (a write
+whose ACK was lost is settled by reading the count and that one item back); PX4 has no
+partial writes, so the whole mission is uploaded again with the `current` flag on the item it
+is flying, so it carries on from there.
 """
 
 from __future__ import annotations
@@ -43,6 +44,7 @@ from uavmon.mission.items import CMD_NAV_WAYPOINT, FRAME_GLOBAL, MissionItem, Mi
 
 _SAME_FRAMES = {5: 0, 6: 3, 11: 10}  # the _INT frames mean the same as the plain ones
 STALE_MARGIN_S = 0.5  # a MISSION_CURRENT this long after our transfer reflects it
+PARTIAL_WRITE_ATTEMPTS = 3  # a timed-out append is tried this often in all
 REASON_GRACE_S = 0.3  # how long a refusal's explanation may trail the refusal
 
 
@@ -244,6 +246,32 @@ class Missions:
         except MissionTransferFailed:
             return False
 
+    def _write_one(self, wire_item: MissionItem, mission_type: int, offset: int) -> None:
+        """One partial write, settled and retried: a lost ACK is settled by reading the item
+        back; a write that timed out (no NACK) is sent again, which is harmless since it
+        writes the same item at the same index."""
+        for attempt in range(PARTIAL_WRITE_ATTEMPTS):
+            try:
+                self.protocol.write_partial(wire_item.seq, [wire_item], mission_type,
+                                            seq_offset=offset, ack_resends=1)
+                return
+            except MissionTransferFailed as failure:
+                if failure.stage == "ack" and self._landed(wire_item, mission_type, offset):
+                    return
+                if failure.result is not None or attempt == PARTIAL_WRITE_ATTEMPTS - 1 or \
+                        not self.telemetry.link.vehicle_connected:
+                    raise
+
+    def _landed(self, wire_item: MissionItem, mission_type: int, offset: int) -> bool:
+        """After a partial write whose ACK was lost: is the item there, and nothing after it?
+        (Reads the count and that one item, not the whole list.)"""
+        try:
+            count, got = self.protocol.read_items(mission_type, [wire_item.seq], seq_offset=offset)
+        except MissionTransferFailed:
+            return False  # e.g. DENIED: the vehicle is still waiting for the item
+        return (count == wire_item.seq + 1 and len(got) == 1
+                and item_difference(wire_item, got[0], self.flavour) is None)
+
     def _after_failure(self, failure: MissionTransferFailed, mission_type: int, in_place: bool,
                        previous: list[MissionItem] | None, home: MissionItem | None,
                        said: str | None) -> MissionTransferFailed:
@@ -327,8 +355,7 @@ class Missions:
         if self.flavour.partial_writes:
             for i, item in enumerate(items):
                 wire_seq = offset + len(on_board)
-                self.protocol.write_partial(wire_seq, _for_wire([item], mission_type, wire_seq),
-                                            mission_type, seq_offset=offset)
+                self._write_one(_for_wire([item], mission_type, wire_seq)[0], mission_type, offset)
                 on_board.append(replace(item, seq=len(on_board), mission_type=mission_type))
                 self._remember(mission_type, on_board)
                 if progress is not None:
