@@ -104,6 +104,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-gcs-failsafe", action="store_true", help="do not RTL/hold when the GCS goes quiet")
     p.add_argument("--max-stream-hz", type=positive_float("max-stream-hz"), default=Timing.max_stream_hz,
                    help="wall-clock cap per telemetry stream (default %(default)g)")
+    p.add_argument("--companion-link", action="append", metavar="CONN", default=[],
+                   help="a link for an onboard companion computer (or the simulated cluster heads) "
+                        "whose streams are capped at --companion-stream-hz instead (repeatable)")
+    p.add_argument("--companion-stream-hz", type=positive_float("companion-stream-hz"), default=1000.0,
+                   help="wall-clock cap per stream on companion links (default %(default)g)")
     p.add_argument("--verbose", action="store_true", help="print the vehicle's STATUSTEXT lines")
     return p
 
@@ -138,6 +143,8 @@ def run(args: argparse.Namespace) -> int:
                           gcs_failsafe=not args.no_gcs_failsafe,
                           timing=Timing(max_stream_hz=args.max_stream_hz),
                           on_text=on_text if args.verbose else None)
+    for companion in args.companion_link:
+        vehicle.add_link(companion, max_stream_hz=args.companion_stream_hz)
     stop = threading.Event()
 
     def on_signal(signum: int, _frame: object) -> None:

@@ -152,21 +152,27 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
             self._close_links()
             raise
 
-    def _open(self, endpoint: Endpoint) -> Link:
+    def _open(self, endpoint: Endpoint, max_stream_hz: float | None = None) -> Link:
         index = len(self.links)
         link = open_link(endpoint, index, self._codec_factory(index))
-        table = StreamTable(self.timing.max_stream_hz, self.timing.max_heartbeat_hz)
+        cap = self.timing.max_stream_hz if max_stream_hz is None else max_stream_hz
+        table = StreamTable(cap, self.timing.max_heartbeat_hz)
         for msg_id, hz in self.flavour.streams_at_boot.items():
             table.set_rate(msg_id, hz, self.clock.now())
         self.streams[index] = table
         self.links.append(link)
         return link
 
-    def add_link(self, connection: str) -> str:
-        """Serve one more link while running (a second radio, a GCS that reconnects elsewhere)."""
+    def add_link(self, connection: str, max_stream_hz: float | None = None) -> str:
+        """Serve one more link while running (a second radio, a GCS that reconnects elsewhere).
+
+        `max_stream_hz` caps this link's streams instead of `Timing.max_stream_hz` (a link that
+        needs dense positions at a high speedup, such as the simulated cluster heads')."""
         endpoint = parse_connection(connection)
+        if max_stream_hz is not None and not (math.isfinite(max_stream_hz) and max_stream_hz > 0):
+            raise BadInput(f"max_stream_hz: expected a positive number, got {max_stream_hz}")
         with self._lock:
-            return self._open(endpoint).describe()
+            return self._open(endpoint, max_stream_hz).describe()
 
     # ================================================================== lifecycle
     def start(self) -> MockVehicle:

@@ -6,6 +6,9 @@ The flavour comes from HEARTBEAT.autopilot: 3 ArduPilot, 12 PX4, anything else *
 * mission numbering: ArduPilot keeps home at seq 0 of the *mission* (not fence/rally) list,
   so uploads put a home item there and downloads strip it; PX4 has no home item;
 * partial writes (MISSION_WRITE_PARTIAL_LIST): ArduPilot only; others re-upload the lot;
+* what a change of the mission does to the item being flown: ArduPilot flies its copy to
+  its end and then goes on in the new list; PX4 (and, not knowing better, a generic
+  vehicle) starts again at the upload's `current` item, its hold time included;
 * whether an upload is staged (PX4) or written item by item as it arrives (ArduPilot's
   mission and rally lists), which decides what a failed upload leaves on board;
 * flight modes: callers ask for a `FlightMode`; the flavour turns it into DO_SET_MODE
@@ -53,6 +56,7 @@ class Flavour:
 
     name = "generic"
     partial_writes = False
+    keeps_current_item_on_upload = False
     takeoff_altitude_is_amsl = False
     start_mission_with_command = True
 
@@ -132,6 +136,7 @@ class ArduPilot(Flavour):
 
     name = "ArduPilot"
     partial_writes = True
+    keeps_current_item_on_upload = True
 
     def __init__(self, mav_type: int = 0) -> None:
         super().__init__(mav_type)

@@ -81,6 +81,7 @@ class MissionProtocol:
     def __init__(self, link: Link, settings: TransferSettings | None = None) -> None:
         self.link = link
         self.settings = settings or TransferSettings()
+        self.resends = 0  # messages sent again because no answer came in time (all transfers)
 
     # ---- helpers ----------------------------------------------------------------------
 
@@ -172,6 +173,7 @@ class MissionProtocol:
                         raise self._timeout_error(fail, waiting_for, last_sent, highest_requested,
                                                   seq_offset, retries)
                     retries += 1
+                    self.resends += 1
                     if last_sent is None:
                         open_transfer()
                     else:
@@ -249,6 +251,8 @@ class MissionProtocol:
         """
         settings = self.settings
         for attempt in range(settings.retries + 1):
+            if attempt:
+                self.resends += 1
             send()
             deadline = Deadline(settings.item_timeout_s)
             while not deadline.expired():

@@ -100,6 +100,13 @@ class Vehicle:
         return self.link.vehicle_connected
 
     @property
+    def keeps_current_item_on_upload(self) -> bool:
+        """True if a mission change lets the item being flown run to its end (hold included)
+        before the new list takes over; False if the vehicle starts again at the upload's
+        `current` item (see `flavour`)."""
+        return self.flavour.keeps_current_item_on_upload
+
+    @property
     def vehicle_time_s(self) -> float:
         return self.link.clock.now_s()
 

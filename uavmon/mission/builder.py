@@ -97,11 +97,18 @@ def _visits(cells: Sequence[int], n_cells: int, hold_s: float, stay_s: float) ->
     return visits
 
 
-def _positioned(command: int, frame: int, lat: float, lon: float, alt: float,
-                p1: float = 0.0, p2: float = 0.0, p3: float = 0.0, p4: float = 0.0) -> MissionItem:
+def positioned_item(command: int, frame: int, lat: float, lon: float, alt: float,
+                    p1: float = 0.0, p2: float = 0.0, p3: float = 0.0, p4: float = 0.0) -> MissionItem:
+    """An item at a position (degrees, altitude in `frame`), every field as the wire keeps it."""
     return MissionItem(seq=0, frame=frame, command=command, param1=wire_float(p1), param2=wire_float(p2),
                        param3=wire_float(p3), param4=wire_float(p4), x=encode_deg(lat), y=encode_deg(lon),
                        z=wire_float(alt))
+
+
+def change_speed_item(speed_mps: float) -> MissionItem:
+    """DO_CHANGE_SPEED to a ground speed, throttle unchanged."""
+    return MissionItem(seq=0, frame=FRAME_MISSION, command=CMD_DO_CHANGE_SPEED,
+                       param1=SPEED_TYPE_GROUND, param2=wire_float(speed_mps), param3=-1.0)
 
 
 def build_mission(cells: Sequence[int], area: NetworkArea, options: MissionOptions = MissionOptions(),
@@ -115,20 +122,20 @@ def build_mission(cells: Sequence[int], area: NetworkArea, options: MissionOptio
     home_lat, home_lon = options.home_latlon or area.home_latlon(start)
     if not area.contains_latlon(home_lat, home_lon):
         raise BadInput(f"--home: {home_lat:.7f}, {home_lon:.7f} is outside the network area")
-    items = [_positioned(CMD_NAV_TAKEOFF, frame, home_lat, home_lon, options.alt_m, p4=options.yaw_deg)]
+    items = [positioned_item(CMD_NAV_TAKEOFF, frame, home_lat, home_lon, options.alt_m, p4=options.yaw_deg)]
     if options.speed_mps is not None:
-        items.append(MissionItem(seq=0, frame=FRAME_MISSION, command=CMD_DO_CHANGE_SPEED,
-                                 param1=SPEED_TYPE_GROUND, param2=wire_float(options.speed_mps), param3=-1.0))
+        items.append(change_speed_item(options.speed_mps))
     visits = _visits(cells, area.grid.n_cells, options.hold_s, options.stay_s)
     for cell, hold in visits:
         lat, lon = area.centre_latlon(cell)
-        items.append(_positioned(CMD_NAV_WAYPOINT, frame, lat, lon, options.alt_m,
+        items.append(positioned_item(CMD_NAV_WAYPOINT, frame, lat, lon, options.alt_m,
                                  p1=hold, p2=options.accept_radius_m, p4=options.yaw_deg))
     if options.end == "rtl":
         items.append(MissionItem(seq=0, frame=FRAME_MISSION, command=CMD_NAV_RETURN_TO_LAUNCH))
     else:
         lat, lon = area.centre_latlon(visits[-1][0])
-        items.append(_positioned(CMD_NAV_LOITER_UNLIM, frame, lat, lon, options.alt_m, p4=options.yaw_deg))
+        items.append(positioned_item(CMD_NAV_LOITER_UNLIM, frame, lat, lon, options.alt_m,
+                                     p4=options.yaw_deg))
     speed = None if options.speed_mps is None else wire_float(options.speed_mps)
     mission = Mission(
         items=tuple(renumber(items)),

@@ -1,0 +1,417 @@
+"""The closed loop: the planner decides, the vehicle flies, the heads hand over, the planner learns.
+
+One flight, exactly the offline run of `uavmon.sim.engine` (same visits, same clock, same
+seeds), on a real vehicle:
+
+1. Upload [takeoff, cruise speed, the start cell] and start the mission (arming when the
+   vehicle is ready). Once it holds over the start cell, the flight's epoch t = 0 is set a
+   moment ahead and the cluster heads start their trace there.
+2. Visit k ends at its round's end V_k. The head's offer from a position report at or after
+   V_k completes it: the visit takes the events up to V_k (acknowledged, so the head drops
+   them), the planner learns, decides the next cell, and that waypoint goes on board while
+   the vehicle still holds, before the margin h after V_k runs out (`schedule`).
+   ArduPilot's waypoints get the hold that ends at V + h, computed from the vehicle's
+   observed arrival; PX4 leaves when the upload is complete (`rolling`).
+3. A leg whose arrival would fall after the horizon is flown (it is in the path) but collects
+   nothing; at the horizon the vehicle returns to launch and lands.
+
+What can go wrong is measured, not hidden: *idle* time (vehicle seconds the vehicle waited at
+a waypoint beyond its hold because the next one was not on board), *short* visits (the
+vehicle left before a report at or after V_k reached the heads: the visit takes what was
+offered until then, the rest stays in the head), a late arrival (the visit moves to the end
+of the round the vehicle really got there in, as offline it would have taken more rounds).
+
+The loop runs in the caller's thread; offers come from the heads' thread through a
+condition variable. It stops cleanly between steps when `should_stop()` turns true, and
+raises `VehicleLost` when the heartbeat goes; everything done so far stays in the record.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from uavmon.errors import OperationFailed
+from uavmon.fly.handover import Handover, HandoverSource
+from uavmon.fly.path import FlightClock, PathRecorder
+from uavmon.fly.rolling import LONG_HOLD_S, RollingMission
+from uavmon.fly.schedule import FlightTiming, plan_timing
+from uavmon.geo.network import NetworkArea
+from uavmon.mavlink.errors import LinkTimeout, VehicleLost
+from uavmon.mission.builder import change_speed_item, positioned_item
+from uavmon.mission.items import CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT, FRAME_GLOBAL_RELATIVE_ALT_INT
+from uavmon.model.voi import voi
+from uavmon.planners.base import Planner, Visit
+from uavmon.sim.scenario import START_CELL, Scenario
+
+START_INDEX = 2  # [takeoff, speed, start cell]
+MISSION_STATE_COMPLETE = 5
+WAKE_WALL_S = 0.01  # the loop looks at the clock at least this often
+EPOCH_LEAD_MARGINS = 0.25  # t = 0 is set this many margins after the vehicle holds at the start
+LATE_TOLERANCE_S = 1.0  # an arrival this little after V is not late (whole-second holds)
+SHORT_VISIT_FRACTION = 0.8  # of the margin: when a visit without a report after V closes
+TAKEOFF_TIMEOUT_S = 1800.0  # vehicle seconds from mission start to holding at the start cell
+LANDING_TIMEOUT_S = 4 * 3600.0
+POSITION_TIMEOUT_S = 30.0
+
+
+class FlightStopped(Exception):
+    """`should_stop()` said so (Ctrl-C): the flight ended early on purpose."""
+
+
+@dataclass(frozen=True)
+class FlyOptions:
+    """How the loop flies (the scenario says what)."""
+
+    alt_m: float = 100.0
+    accept_radius_m: float = 2.0  # waypoint acceptance radius (param2; ArduPilot keeps its own)
+    margin_s: float | None = None  # the decision margin h; None: from the speedup
+    speedup_hint: float | None = None  # the vehicle's speedup if known (the mock's)
+    max_items: int = 649
+    return_home: bool = True
+
+
+@dataclass
+class FlightProgress:
+    flight_s: float
+    horizon_s: float
+    visits: int
+    events: int
+    voi: float
+    idle_s: float
+    decisions: int
+
+
+@dataclass
+class FlightRecord:
+    """What one flight did, complete or not."""
+
+    planner: str
+    visits: list[Visit] = field(default_factory=list)
+    decisions: int = 0
+    idle_s: list[float] = field(default_factory=list)  # one per waypoint written after a visit
+    short_visits: int = 0
+    late_arrivals: int = 0
+    restarts: int = 0
+    offers: int = 0
+    timing: FlightTiming | None = None
+    flight_s: float = 0.0  # how far the flight got on its own clock
+    complete: bool = False
+    ended_by: str = ""  # "", "interrupted", "vehicle lost"
+    wall_s: float = 0.0
+    writes: int = 0
+    resends: int = 0
+    path_t_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    path_x_m: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    path_y_m: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+
+class FlightLoop:
+    """One flight of `planner` over `scenario` on `vehicle` (see the module docstring)."""
+
+    def __init__(self, vehicle, scenario: Scenario, area: NetworkArea, planner: Planner,
+                 rng: np.random.Generator, source: HandoverSource, options: FlyOptions = FlyOptions(),
+                 on_progress: Callable[[FlightProgress], None] | None = None,
+                 should_stop: Callable[[], bool] | None = None) -> None:
+        self.vehicle = vehicle
+        self.scenario = scenario
+        self.area = area
+        self.planner = planner
+        self.rng = rng
+        self.source = source
+        self.options = options
+        self.on_progress = on_progress
+        self.should_stop = should_stop or (lambda: False)
+        self.clock = FlightClock(vehicle.link, options.speedup_hint)
+        self.path = PathRecorder(vehicle.link, area.frame)
+        self.record = FlightRecord(planner.name)
+        self._offers: dict[int, Handover] = {}
+        self._offer_cond = threading.Condition()
+        self._voi = 0.0
+        self._events = 0
+        self._last_progress_wall = -math.inf
+        self.rolling: RollingMission | None = None
+
+    # ---- the flight -------------------------------------------------------------------
+
+    def fly(self) -> FlightRecord:
+        """Fly the whole scenario; the record is complete unless an exception ends it early
+        (then `record` holds everything so far: see `finish`)."""
+        started = time.monotonic()
+        try:
+            self._fly()
+            self.record.complete = True
+        finally:
+            self.record.wall_s = time.monotonic() - started
+            self.source.stop()
+            self.path.close()
+        return self.record
+
+    def _fly(self) -> None:
+        scenario, options, clock = self.scenario, self.options, self.clock
+        grid = scenario.grid
+        timing = plan_timing(scenario, clock.speedup, options.margin_s)
+        self.record.timing = timing
+        h_ms = timing.margin_s * 1000.0
+        speed = change_speed_item(timing.cruise_mps)
+        self.rolling = RollingMission(self.vehicle, clock, speed, options.max_items)
+        home_lat, home_lon = self._home_latlon()
+        takeoff = self._item(CMD_NAV_TAKEOFF, home_lat, home_lon, 0.0)
+        start_wp = self._waypoint(START_CELL, LONG_HOLD_S)
+        self.planner.reset(grid, START_CELL, self.rng)
+        self.rolling.begin([takeoff, speed, start_wp], START_INDEX)
+        self.vehicle.start_mission()
+        self._wait_vehicle(lambda: self._holding_at(START_CELL, START_INDEX), TAKEOFF_TIMEOUT_S,
+                           "the vehicle to take off and hold over the start cell")
+        epoch = self.clock.boot_ms_now() + EPOCH_LEAD_MARGINS * h_ms
+        clock.set_epoch(round(epoch))
+        self.source.start(clock.epoch_boot_ms, self._on_offer)
+
+        cell, rounds = START_CELL, 0
+        reached_by_leg = False  # the vehicle flew a leg to `cell` (not the start, not a stay)
+        departed_ms = float(clock.epoch_boot_ms)  # when it left for `cell`
+        item_start_ms: float | None = None  # when `cell`'s waypoint began (arrival, or a stay's start)
+        hold_kept_s = 0.0  # the hold `cell`'s waypoint has on board
+        distances = grid.distances
+        while True:
+            if reached_by_leg:
+                item_start_ms = self._observe_arrival(cell, departed_ms, timing.round_end_s(rounds))
+                rounds = self._visit_rounds(rounds, item_start_ms)
+            visit_s = timing.round_end_s(rounds)
+            hold_end_ms = clock.to_boot_ms(visit_s + timing.margin_s)
+            visit = self._collect(cell, visit_s)
+            self.planner.learn(visit)
+            self._count(visit)
+            target = self._checked(self.planner.decide(cell, visit_s))
+            self.record.decisions += 1
+            next_rounds = rounds + timing.legs[cell][target]
+            final = next_rounds > timing.n_rounds
+            # The vehicle leaves `cell` when its hold ends (ArduPilot, after the start), or as
+            # soon as the next waypoint is on board (PX4; ArduPilot at the start): about now.
+            leave_ms = clock.boot_ms_now()
+            if self.rolling.appends and item_start_ms is not None:
+                leave_ms = max(leave_ms, item_start_ms + hold_kept_s * 1000.0)
+            arrive_ms = leave_ms + 1000.0 * timing.leg_s(float(distances[cell][target]))
+            next_end_ms = clock.to_boot_ms(timing.round_end_s(next_rounds) + timing.margin_s)
+            if not self.rolling.appends:
+                hold_s = LONG_HOLD_S
+            elif final:
+                hold_s = 0.0
+            else:
+                hold_s = float(max(0, math.ceil((next_end_ms - arrive_ms) / 1000.0 - 1e-6)))
+            written = self.rolling.advance(self._waypoint(target, hold_s), hold_end_ms)
+            self._after_write(written, hold_end_ms, first=self.record.decisions == 1)
+            self._progress(force=False)
+            if final:
+                break
+            reached_by_leg = target != cell
+            departed_ms = leave_ms
+            item_start_ms = None if reached_by_leg else leave_ms  # a stay begins as the hold before ends
+            cell, rounds, hold_kept_s = target, next_rounds, hold_s
+        self._finish_at_horizon()
+
+    # ---- visits -----------------------------------------------------------------------
+
+    def _visit_rounds(self, rounds: int, arrival_ms: float | None) -> int:
+        """The rounds of this visit: as planned, or if the vehicle got there after its round
+        ended, up to the end of the round it really arrived in (as offline a longer leg
+        would take more rounds)."""
+        timing = self.record.timing
+        if arrival_ms is None:
+            return rounds
+        arrived_s = self.clock.to_flight_s(arrival_ms)
+        if arrived_s <= timing.round_end_s(rounds) + LATE_TOLERANCE_S:
+            return rounds
+        self.record.late_arrivals += 1
+        return math.ceil((arrived_s - 1e-6) / timing.round_s)
+
+    def _observe_arrival(self, cell: int, departed_ms: float, planned_s: float) -> float:
+        """The vehicle's arrival at `cell`, from its reports (waits until it is there)."""
+        target = tuple(self.scenario.grid.centres[cell])
+        radius = max(self.options.accept_radius_m, 1.0) * 1.5
+        found: list[float] = []
+
+        def arrived() -> bool:
+            got = self.path.arrival_ms(target, radius, departed_ms)
+            if got is not None:
+                found.append(got)
+                return True
+            return False
+
+        self._wait_vehicle(arrived, TAKEOFF_TIMEOUT_S + planned_s, f"the vehicle to reach cell {cell}")
+        return found[-1]
+
+    def _collect(self, cell: int, visit_s: float) -> Visit:
+        """Wait for the head of `cell` to offer from a report at or after `visit_s`; take
+        (acknowledge) its events up to then. Closes short at SHORT_VISIT_FRACTION of the margin."""
+        timing = self.record.timing
+        close_s = visit_s + SHORT_VISIT_FRACTION * timing.margin_s
+        while True:
+            offer = self._latest_offer(cell)
+            if offer is not None and offer.at_s >= visit_s:
+                cutoff = visit_s
+                break
+            if self.clock.now_s() >= close_s:
+                self.record.short_visits += 1
+                cutoff = offer.at_s if offer is not None else -math.inf
+                break
+            self._idle_wait(self.clock.wall_for(close_s - self.clock.now_s()))
+        if offer is None or cutoff == -math.inf:
+            times, irs = np.zeros(0), np.zeros(0)
+        else:
+            times, irs = offer.up_to(cutoff)
+            self.source.acknowledge(cell, cutoff)
+        with self._offer_cond:
+            self._offers.pop(cell, None)
+        return Visit(cell, visit_s, times, irs)
+
+    def _on_offer(self, offer: Handover) -> None:
+        with self._offer_cond:
+            self._offers[offer.cell] = offer
+            self.record.offers += 1
+            self._offer_cond.notify_all()
+
+    def _latest_offer(self, cell: int) -> Handover | None:
+        with self._offer_cond:
+            return self._offers.get(cell)
+
+    def _count(self, visit: Visit) -> None:
+        self.record.visits.append(visit)
+        if visit.n_events:
+            delays = (visit.arrival_s - visit.event_times_s) / 60.0
+            self._voi += float(np.sum(voi(visit.event_irs, delays, self.scenario.params.voi_b_per_min)))
+            self._events += visit.n_events
+        self.record.flight_s = visit.arrival_s
+
+    # ---- writing ahead ----------------------------------------------------------------
+
+    def _after_write(self, written, hold_end_ms: float, first: bool) -> None:
+        """Idle time of this write, and a restart if the vehicle ended its list meanwhile."""
+        rolling = self.rolling
+        onboard_ms = written.onboard_boot_ms
+        if first and rolling.appends:
+            # The start cell's hold is open-ended: send the vehicle on now.
+            rolling.restart_at(written.index)
+            onboard_ms = self.clock.boot_ms_now()
+        elif rolling.appends and self._ended_list(written.index):
+            rolling.restart_at(written.index)
+            self.record.restarts += 1
+            onboard_ms = self.clock.boot_ms_now()
+        self.record.idle_s.append(max(0.0, (onboard_ms - hold_end_ms) / 1000.0))
+        self.record.writes = rolling.writes
+        self.record.resends = rolling.resends
+
+    def _ended_list(self, new_index: int) -> bool:
+        """Did the vehicle finish its list before `new_index` was on board?"""
+        state = self.vehicle.snapshot()
+        if state.mission_current is not None and state.mission_current >= new_index:
+            return False
+        return state.mission_state == MISSION_STATE_COMPLETE
+
+    # ---- the end ----------------------------------------------------------------------
+
+    def _finish_at_horizon(self) -> None:
+        horizon = self.scenario.horizon_s
+        self._wait_vehicle(lambda: self.clock.now_s() >= horizon, horizon + TAKEOFF_TIMEOUT_S,
+                           "the horizon")
+        self.record.flight_s = horizon
+        self.collect_path()
+        if self.options.return_home:
+            self.vehicle.return_to_launch()
+            self._wait_vehicle(lambda: not self.vehicle.telemetry.armed, LANDING_TIMEOUT_S,
+                               "the vehicle to land and disarm")
+
+    def collect_path(self) -> None:
+        """The reported path so far into the record (flight seconds, network ENU)."""
+        if self.clock.epoch_boot_ms is None:
+            return
+        end = min(self.scenario.horizon_s, max(self.record.flight_s, self.clock.now_s()))
+        t, x, y = self.path.flight_path(self.clock, end)
+        self.record.path_t_s, self.record.path_x_m, self.record.path_y_m = t, x, y
+
+    # ---- helpers ----------------------------------------------------------------------
+
+    def _home_latlon(self) -> tuple[float, float]:
+        """Where the vehicle takes off: its home (or position), which must be in the network."""
+        self._wait_vehicle(lambda: self.vehicle.telemetry.position is not None, POSITION_TIMEOUT_S,
+                           "the vehicle's first position report")
+        state = self.vehicle.snapshot()
+        spot = state.home or state.position
+        if spot is None:
+            raise OperationFailed("the vehicle reports no home or position; cannot plan its takeoff")
+        if not bool(self.area.contains_latlon(spot.lat_deg, spot.lon_deg)):
+            frame = self.area.frame
+            raise OperationFailed(
+                f"the vehicle is at {spot.lat_deg:.6f}, {spot.lon_deg:.6f}, outside the "
+                f"{self.area.grid.width_m / 1000:g} x {self.area.grid.height_m / 1000:g} km network "
+                f"centred at {frame.lat0:.6f}, {frame.lon0:.6f} (--origin)")
+        return spot.lat_deg, spot.lon_deg
+
+    def _item(self, command: int, lat: float, lon: float, hold_s: float):
+        return positioned_item(command, FRAME_GLOBAL_RELATIVE_ALT_INT, lat, lon, self.options.alt_m,
+                               p1=hold_s, p2=self.options.accept_radius_m, p4=math.nan)
+
+    def _waypoint(self, cell: int, hold_s: float):
+        lat, lon = self.area.centre_latlon(cell)
+        return self._item(CMD_NAV_WAYPOINT, lat, lon, hold_s)
+
+    def _checked(self, target: object) -> int:
+        n = self.scenario.grid.n_cells
+        if type(target) is int and 0 <= target < n:
+            return target
+        try:
+            cell = int(target)  # type: ignore[call-overload]
+        except (TypeError, ValueError):
+            cell = -1
+        if cell != target or not 0 <= cell < n:
+            raise OperationFailed(f"planner {self.planner.name!r} returned {target!r}, "
+                                  f"not a cell of 0..{n - 1}")
+        return cell
+
+    def _holding_at(self, cell: int, index: int) -> bool:
+        state = self.vehicle.snapshot()
+        if state.mission_current != index or state.position is None:
+            return False
+        east, north = self.area.frame.to_en(state.position.lat_deg, state.position.lon_deg)
+        cx, cy = self.scenario.grid.centres[cell]
+        near = math.hypot(float(east) - cx, float(north) - cy) <= max(self.options.accept_radius_m, 1.0) * 2
+        alt_tolerance = max(1.0, 0.05 * self.options.alt_m)
+        return near and abs(state.position.rel_alt_m - self.options.alt_m) <= alt_tolerance
+
+    def _wait_vehicle(self, done: Callable[[], bool], timeout_vehicle_s: float, what: str) -> None:
+        """Until `done()`, checking the stop request and the heartbeat; vehicle-time timeout."""
+        from uavmon.mavlink.deadline import Deadline
+
+        deadline = Deadline(timeout_vehicle_s, self.vehicle.link.clock)
+        while not done():
+            if deadline.expired():
+                raise LinkTimeout(f"timed out after {deadline.describe()} waiting for {what}")
+            self._idle_wait(WAKE_WALL_S)
+
+    def _idle_wait(self, wall_s: float) -> None:
+        """Sleep until an offer comes or `wall_s` passes (at most WAKE_WALL_S); checks that the
+        flight may go on."""
+        if self.should_stop():
+            raise FlightStopped()
+        if not self.vehicle.connected:
+            raise VehicleLost("vehicle heartbeat lost during the flight")
+        with self._offer_cond:
+            self._offer_cond.wait(timeout=min(max(wall_s, 0.0005), WAKE_WALL_S))
+        self._progress(force=False)
+
+    def _progress(self, force: bool) -> None:
+        if self.on_progress is None:
+            return
+        now = time.monotonic()
+        if not force and now - self._last_progress_wall < 0.2:
+            return
+        self._last_progress_wall = now
+        flight_s = self.clock.now_s() if self.clock.epoch_boot_ms is not None else 0.0
+        self.on_progress(FlightProgress(max(0.0, min(flight_s, self.scenario.horizon_s)),
+                                        self.scenario.horizon_s, len(self.record.visits), self._events,
+                                        self._voi, float(sum(self.record.idle_s)), self.record.decisions))
