@@ -137,16 +137,19 @@ class HeadsRadio:
 
     `connection` is a pymavlink connection string towards the vehicle (for the mock, its
     heads link, e.g. ``udpout:127.0.0.1:PORT``); `position_hz` is the GLOBAL_POSITION_INT
-    rate asked for, in vehicle (simulated) Hz.
+    rate asked for, in vehicle (simulated) Hz; `signing_key` signs what the radio sends.
     """
 
     def __init__(self, heads: ClusterHeads, connection: str, position_hz: float,
-                 vehicle_sysid: int | None = None) -> None:
+                 vehicle_sysid: int | None = None, signing_key: bytes | None = None) -> None:
         self.heads = heads
         self.position_hz = float(position_hz)
         self.vehicle_sysid = vehicle_sysid
         self.conn = mavutil.mavlink_connection(connection, source_system=HEADS_SYSID,
                                                source_component=HEADS_COMPID)
+        if signing_key is not None:  # a vehicle that requires signing takes only signed requests
+            self.conn.setup_signing(signing_key, sign_outgoing=True,
+                                    allow_unsigned_callback=lambda *_: False, link_id=2)
         self._stop = threading.Event()
         self._send_lock = threading.Lock()
         self._last_position_wall = -math.inf
