@@ -195,10 +195,12 @@ def _fly_all(plan: FlyPlan, scenario, area, stop: StopRequest) -> int:
             timing = plan_timing(scenario, plan.speedup, plan.margin_s)
             heads_hz = HEADS_REPORTS_PER_MARGIN / timing.margin_s
             lat, lon = area.home_latlon()
-            view.say(f"starting the mock {plan.autopilot} vehicle at {plan.speedup:g}x ...")
             mock = MockProcess(MockSpec(plan.autopilot, plan.speedup, (lat, lon, MOCK_HOME_ALT_M),
                                         companion_stream_hz=heads_hz * plan.speedup * 1.25 + 10.0,
                                         signing_key=_key_bytes(plan.link.signing_key)))
+            view.say(f"started the mock {plan.autopilot} vehicle (pid {mock.process.pid}) at "
+                     f"{plan.speedup:g}x: ground station link {mock.gcs_address}, cluster heads' link "
+                     f"{mock.companion_address}")
         try:
             return _fly_vehicle(plan, scenario, area, stop, view, mock)
         finally:

@@ -28,6 +28,7 @@ raises `VehicleLost` when the heartbeat goes; everything done so far stays in th
 
 from __future__ import annotations
 
+import contextlib
 import math
 import threading
 import time
@@ -42,7 +43,14 @@ from uavmon.fly.path import FlightClock, PathRecorder
 from uavmon.fly.rolling import LONG_HOLD_S, RollingMission
 from uavmon.fly.schedule import FlightTiming, plan_timing
 from uavmon.geo.network import NetworkArea
-from uavmon.mavlink.errors import LinkTimeout, VehicleLost
+from uavmon.mavlink.errors import (
+    CommandRejected,
+    LinkTimeout,
+    MissionTransferFailed,
+    ModeUnavailable,
+    VehicleLost,
+)
+from uavmon.mavlink.flavour import FlightMode
 from uavmon.mission.builder import change_speed_item, positioned_item
 from uavmon.mission.items import CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT, FRAME_GLOBAL_RELATIVE_ALT_INT
 from uavmon.model.voi import voi
@@ -106,6 +114,7 @@ class FlightRecord:
     wall_s: float = 0.0
     writes: int = 0
     resends: int = 0
+    readback: dict | None = None  # the mission read back at the end against what was written
     path_t_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
     path_x_m: np.ndarray = field(default_factory=lambda: np.zeros(0))
     path_y_m: np.ndarray = field(default_factory=lambda: np.zeros(0))
@@ -165,6 +174,7 @@ class FlightLoop:
         start_wp = self._waypoint(START_CELL, LONG_HOLD_S)
         self.planner.reset(grid, START_CELL, self.rng)
         self.rolling.begin([takeoff, speed, start_wp], START_INDEX)
+        self._leave_return_modes()
         self.vehicle.start_mission()
         self._wait_vehicle(lambda: self._holding_at(START_CELL, START_INDEX), TAKEOFF_TIMEOUT_S,
                            "the vehicle to take off and hold over the start cell")
@@ -321,10 +331,21 @@ class FlightLoop:
                            "the horizon")
         self.record.flight_s = horizon
         self.collect_path()
+        self._read_back()
         if self.options.return_home:
             self.vehicle.return_to_launch()
             self._wait_vehicle(lambda: not self.vehicle.telemetry.armed, LANDING_TIMEOUT_S,
                                "the vehicle to land and disarm")
+
+    def _read_back(self) -> None:
+        """Download the mission and compare it with what the loop wrote (`readback`)."""
+        on_board = self.rolling.on_board
+        try:
+            self.vehicle.missions.verify(on_board)
+        except MissionTransferFailed as failure:
+            self.record.readback = {"items": len(on_board), "identical": False, "detail": str(failure)}
+        else:
+            self.record.readback = {"items": len(on_board), "identical": True}
 
     def collect_path(self) -> None:
         """The reported path so far into the record (flight seconds, network ENU)."""
@@ -335,6 +356,15 @@ class FlightLoop:
         self.record.path_t_s, self.record.path_x_m, self.record.path_y_m = t, x, y
 
     # ---- helpers ----------------------------------------------------------------------
+
+    def _leave_return_modes(self) -> None:
+        """After a previous flight the vehicle sits in RTL or LAND, where PX4 refuses to arm:
+        hold first, as a ground station operator would."""
+        telemetry = self.vehicle.telemetry
+        if telemetry.armed or telemetry.mode not in (FlightMode.RTL, FlightMode.LAND):
+            return
+        with contextlib.suppress(ModeUnavailable, CommandRejected):  # then arming says why
+            self.vehicle.set_mode(FlightMode.HOLD)
 
     def _home_latlon(self) -> tuple[float, float]:
         """Where the vehicle takes off: its home (or position), which must be in the network."""

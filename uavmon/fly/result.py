@@ -57,6 +57,7 @@ def flight_fields(records: Sequence[FlightRecord], vehicle_info: dict[str, Any])
         "margin_s": None if timing is None else timing.margin_s,
         "cruise_mps": None if timing is None else timing.cruise_mps,
         "ended_by": next((r.ended_by for r in records if r.ended_by), ""),
+        "readback": [r.readback for r in records if r.readback is not None],
     }
 
 

@@ -1,0 +1,193 @@
+"""`uavmon-fly` as a user runs it (subprocesses): it agrees with `uavmon simulate`, flies an
+external mock over `--connect`, records a tlog that pymavlink's mavlogdump reads, leaves a
+valid partial JSON on Ctrl-C or a lost vehicle, and refuses bad options in one line."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+pytestmark = pytest.mark.timeout(120)
+REPO_ROOT = Path(__file__).resolve().parents[1]
+ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO_ROOT), os.environ.get("PYTHONPATH", "")])}
+# A shortened scenario: one simulated hour over a 10 km network (2.5 km cells, legs of 3-4
+# rounds), a denser synthetic herd so there is something to collect.
+SCENARIO = ["--dataset", "zebra:animals=100", "--hours", "1", "--area-km", "10"]
+FAST = ["--speedup", "2500", "--margin", "40"]  # 40 vehicle seconds = 16 ms of wall time per decision
+SEEDS = 5
+
+
+def command(module: str, *args: str) -> list[str]:
+    return [sys.executable, "-m", module, *args]
+
+
+def run(module: str, *args: str, timeout: float = 100) -> subprocess.CompletedProcess:
+    return subprocess.run(command(module, *args), cwd=REPO_ROOT, env=ENV, capture_output=True, text=True,
+                          timeout=timeout)
+
+
+@pytest.fixture(scope="module")
+def offline(tmp_path_factory) -> dict[str, dict]:
+    out = tmp_path_factory.mktemp("offline") / "simulate.json"
+    done = run("uavmon", "simulate", *SCENARIO, "--planner", "mdp,tsp", "--runs", str(SEEDS),
+               "--json", str(out))
+    assert done.returncode == 0, done.stderr
+    return {r["planner"]: r for r in json.loads(out.read_text())}
+
+
+@pytest.mark.parametrize("autopilot", ["ardupilot", "px4"])
+def test_the_closed_loop_agrees_with_the_offline_simulator(autopilot, offline, tmp_path):
+    out = tmp_path / "fly.json"
+    done = run("uavmon.cli.fly", "--mock", "--autopilot", autopilot, *SCENARIO, *FAST, "--planner", "mdp,tsp",
+               "--runs", str(SEEDS), "--quiet", "--json", str(out))
+    assert done.returncode == 0, done.stderr
+    assert "VoI" in done.stdout and "idle s" in done.stdout  # simulate's table, then the flight's
+    results = {r["planner"]: r for r in json.loads(out.read_text())}
+    for planner in ("mdp", "tsp"):
+        online, reference = results[planner], offline[planner]
+        flight = online["flight"]
+        detail = (f"{planner}: online {online['voi_total']} {online['events_collected']}, offline "
+                  f"{reference['voi_total']} {reference['events_collected']}; idle {flight['idle_s']}, "
+                  f"short {flight['short_visits']}, late {flight['late_arrivals']}")
+        assert online["runs"] == SEEDS and not online["partial"], detail
+        voi, voi_ref = online["voi_total"]["mean"], reference["voi_total"]["mean"]
+        events, events_ref = online["events_collected"]["mean"], reference["events_collected"]["mean"]
+        assert abs(voi - voi_ref) <= 0.05 * voi_ref, detail
+        assert abs(events - events_ref) <= 0.02 * events_ref, detail
+        assert online["events_generated"] == reference["events_generated"]
+        assert set(online) >= set(reference) - {"parameters"}  # the same object, and more
+        assert flight["autopilot"] == {"ardupilot": "ArduPilot", "px4": "PX4"}[autopilot]
+        assert flight["mock"] and flight["speedup"] == 2500.0 and flight["runs_completed"] == SEEDS
+        assert flight["decisions"]["mean"] >= online["visits"]["mean"]
+        assert flight["uploads"] >= flight["decisions"]["mean"] * SEEDS and flight["retries"] >= 0
+        assert flight["idle_s"]["total"] >= 0 and len(flight["idle_s"]["per_run"]) == SEEDS
+        assert len(flight["wall_s"]["per_run"]) == SEEDS and flight["margin_s"] == 40.0
+        assert [r["identical"] for r in flight["readback"]] == [True] * SEEDS, flight["readback"]
+
+
+def start_mock(*args: str) -> tuple[subprocess.Popen, list[str]]:
+    """`python -m sitl_mock` as a user starts it; returns it and the addresses it printed."""
+    mock = subprocess.Popen(command("sitl_mock", *args), cwd=REPO_ROOT, env=ENV, stdout=subprocess.PIPE,
+                            stderr=subprocess.DEVNULL, text=True)
+    line = mock.stdout.readline()
+    found = re.search(r" on (\S+(?:, \S+)*) \(", line)
+    assert found, line
+    return mock, [a.replace("udpin:", "udpout:") for a in found.group(1).split(", ")]
+
+
+def stop(process: subprocess.Popen) -> None:
+    if process.poll() is None:
+        process.terminate()
+        process.wait(10)
+
+
+def test_fly_an_external_mock_over_connect_with_a_tlog_mavlogdump_reads(tmp_path):
+    mock, (gcs, heads) = start_mock("--autopilot", "px4", "--speedup", "2500", "--link", "udpin:127.0.0.1:0",
+                                    "--companion-link", "udpin:127.0.0.1:0")
+    try:
+        out, tlog = tmp_path / "fly.json", tmp_path / "flight.tlog"
+        home = ["--origin", "0.2930,36.8990"]  # the mock's default home is the network centre
+        done = run("uavmon.cli.fly", "--connect", gcs, "--heads-connect", heads, *home, "--dataset",
+                   "zebra:animals=100", "--hours", "0.5", "--area-km", "10", "--grid", "3", "--margin", "40",
+                   "--planner", "greedy", "--tlog", str(tlog), "--json", str(out))
+        assert done.returncode == 0, done.stderr
+        assert "connected to PX4 (system 1, component 1)" in done.stderr
+        [result] = json.loads(out.read_text())
+        flight = result["flight"]
+        assert not flight["mock"] and flight["autopilot"] == "PX4" and flight["connection"] == gcs
+        assert 1000 < flight["speedup"] < 5000  # measured from the vehicle's clock
+        assert result["visits"]["mean"] >= 5 and flight["offers"] > 0
+        assert flight["readback"] == [{"items": 3, "identical": True}]
+        assert result["runs"] == 1 and not result["partial"]
+    finally:
+        stop(mock)
+    dump = run("pymavlink.tools.mavlogdump", "--types", "MISSION_COUNT,MISSION_ITEM_INT,GLOBAL_POSITION_INT",
+               str(tlog), timeout=60)
+    assert dump.returncode == 0, dump.stderr
+    assert dump.stdout.count("MISSION_COUNT") >= flight["uploads"]  # ours
+    assert "GLOBAL_POSITION_INT" in dump.stdout  # the vehicle's
+    assert "command : 16" in dump.stdout  # NAV_WAYPOINT items we sent
+
+
+def flight_in_background(tmp_path: Path, *args: str) -> tuple[subprocess.Popen, Path]:
+    out = tmp_path / "partial.json"
+    process = subprocess.Popen(command("uavmon.cli.fly", *args, "--json", str(out)), cwd=REPO_ROOT,
+                               env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return process, out
+
+
+def wait_for_line(process: subprocess.Popen, pattern: str, timeout_s: float = 30.0) -> str:
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        line = process.stderr.readline()
+        if re.search(pattern, line):
+            return line
+        if not line and process.poll() is not None:
+            break
+    raise AssertionError(f"no line matching {pattern!r} from uavmon-fly")
+
+
+def test_ctrl_c_writes_a_valid_partial_json_stops_the_mock_and_exits_130(tmp_path):
+    process, out = flight_in_background(tmp_path, "--mock", *SCENARIO[:2], "--area-km", "10", "--hours", "50",
+                                        "--speedup", "500")
+    started = wait_for_line(process, r"started the mock")
+    mock_pid = int(re.search(r"pid (\d+)", started).group(1))
+    wait_for_line(process, r"connected to ArduPilot")
+    time.sleep(2.5)  # a few simulated hours in
+    process.send_signal(signal.SIGINT)
+    _stdout, stderr = process.communicate(timeout=30)
+    assert process.returncode == 130, stderr
+    assert "interrupted; results so far written to" in stderr and "Traceback" not in stderr
+    [result] = json.loads(out.read_text())
+    assert result["partial"] and result["flight"]["ended_by"] == "interrupted"
+    assert result["flight"]["runs_completed"] == 0 and result["runs"] == 1
+    assert 0 < result["flight"]["partial_run"]["flight_hours"] < 50
+    assert result["visits"]["mean"] == result["flight"]["partial_run"]["visits"] > 0
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".partial.json")]  # no temp left
+    stat = Path(f"/proc/{mock_pid}/stat")
+    assert not stat.exists() or stat.read_text().split()[2] == "Z"  # the mock is gone
+
+
+def test_a_lost_vehicle_ends_the_flight_with_partial_results_and_exit_1(tmp_path):
+    mock, (gcs, heads) = start_mock("--autopilot", "ardupilot", "--speedup", "500", "--link",
+                                    "udpin:127.0.0.1:0", "--companion-link", "udpin:127.0.0.1:0")
+    try:
+        process, out = flight_in_background(tmp_path, "--connect", gcs, "--heads-connect", heads,
+                                            *SCENARIO[:2], "--area-km", "10", "--hours", "50")
+        wait_for_line(process, r"connected to ArduPilot")
+        time.sleep(2.0)
+        stop(mock)  # the vehicle vanishes mid-flight
+        _stdout, stderr = process.communicate(timeout=60)
+    finally:
+        stop(mock)
+    assert process.returncode == 1, stderr
+    assert "heartbeat was lost" in stderr and "Traceback" not in stderr
+    [result] = json.loads(out.read_text())
+    assert result["partial"] and result["flight"]["ended_by"] == "vehicle lost"
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["--hours", "2"], "give either --mock"),
+    (["--mock", "--connect", "udpin:0.0.0.0:14550"], "give either --mock"),
+    (["--mock", "--speedup", "fast"], "--speedup: expected a number, got 'fast'"),
+    (["--mock", "--autopilot", "inav"], "--autopilot: expected ardupilot or px4, got 'inav'"),
+    (["--mock", "--alt", "150"], "--alt: 150 m is above the altitude limit of 120 m"),
+    (["--mock", "--origin", "95,10"], "--origin: latitude 95 is outside [-90, 90]"),
+    (["--connect", "udpin:0.0.0.0:14550", "--speedup", "10"], "--speedup is for --mock"),
+    (["--mock", "--range", "2000", "--area-km", "10"], "--range: 2000 m reaches past half a cell"),
+    (["--mock", "--bogus"], "unrecognized arguments: --bogus"),
+    (["--connect", "nonsense://x"], "connection"),
+])
+def test_bad_options_are_one_line_and_exit_2(args, message):
+    done = run("uavmon.cli.fly", *args, timeout=30)
+    assert done.returncode == 2, done.stderr
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("uavmon-fly: error: ") and message in lines[0], lines
