@@ -94,6 +94,11 @@ class ClusterHeads:
             self._epoch_ms = None
             self._callback = None
 
+    def handed_over(self) -> set[tuple[int, int]]:
+        """(cell, index) of every event acknowledged since `start` (each head drops a prefix)."""
+        with self._lock:
+            return {(cell, i) for cell, taken in enumerate(self._taken) for i in range(taken)}
+
     # ---- input --------------------------------------------------------------------------
 
     def feed_position(self, time_boot_ms: int, lat_e7: int, lon_e7: int) -> Handover | None:
@@ -116,7 +121,7 @@ class ClusterHeads:
             hi = bisect_right(self._time_lists[cell], at_s, lo)
             self.stats.offers += 1
         offer = Handover(cell, at_s, int(time_boot_ms), self._times[cell][lo:hi].copy(),
-                         self._irs[cell][lo:hi].copy())
+                         self._irs[cell][lo:hi].copy(), lo)
         callback(offer)
         return offer
 

@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 from uavmon.cli.link_options import LinkOptions, add_link_arguments, link_options_from
+from uavmon.cli.parser import OneLineParser
 from uavmon.cli.scenario import add_scenario_arguments, positive_float, positive_int, scenario_options
 from uavmon.errors import EXIT_FAILED, BadInput, UavmonError
 
@@ -39,13 +40,6 @@ DEFAULT_PLANNER = "mdp"
 HEADS_REPORTS_PER_MARGIN = 8.0  # position reports the heads get within one decision margin
 EXIT_INTERRUPTED = 130
 MOCK_HOME_ALT_M = 1800.0  # the mock's home altitude AMSL (Nanyuki's plateau)
-
-
-class OneLineParser(argparse.ArgumentParser):
-    """argparse whose usage errors are `BadInput` (one line, exit status 2)."""
-
-    def error(self, message: str) -> None:  # type: ignore[override]
-        raise BadInput(message)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -59,6 +53,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the mock's flavour: ardupilot or px4 (default: %(default)s)")
     v.add_argument("--speedup", default=None, metavar="K",
                    help=f"the mock's simulated seconds per wall second (default: {DEFAULT_SPEEDUP:g})")
+    v.add_argument("--mock-faults", default=None, metavar="SPEC",
+                   help="with --mock: relay both of the mock's links through a lossy radio, e.g. "
+                        "loss=0.1 or loss=5%%,duplicate=0.01,reorder=0.01,delay=20ms,jitter=5ms")
     v.add_argument("--heads-connect", default=None, metavar="CONN",
                    help="with --connect: a second link to the vehicle for the cluster heads' position "
                         "reports (default: they listen on the ground station's link)")
@@ -93,6 +90,7 @@ class FlyPlan:
     speedup: float | None
     link: LinkOptions
     heads_connect: object | None
+    mock_faults: object | None  # sitl_mock.link_faults.Faults
     scenario: object  # ScenarioOptions
     planners: list[str]
     runs: int
@@ -118,6 +116,13 @@ def plan_from(args: argparse.Namespace) -> FlyPlan:
         raise BadInput(f"--autopilot: expected ardupilot or px4, got {args.autopilot!r}")
     if not args.mock and args.speedup is not None:
         raise BadInput("--speedup is for --mock; an external vehicle runs at its own speed (measured)")
+    mock_faults = None
+    if args.mock_faults is not None:
+        if not args.mock:
+            raise BadInput("--mock-faults is for --mock; a real vehicle's radio has faults of its own")
+        from sitl_mock.link_faults import parse_faults
+
+        mock_faults = parse_faults(args.mock_faults, "--mock-faults")
     if args.mock and args.heads_connect is not None:
         raise BadInput("--heads-connect is for --connect; with --mock the heads get a link of their own")
     speedup = None
@@ -144,6 +149,7 @@ def plan_from(args: argparse.Namespace) -> FlyPlan:
     return FlyPlan(
         mock=args.mock, autopilot=args.autopilot, speedup=speedup, link=link,
         heads_connect=None if args.heads_connect is None else parse_connection(args.heads_connect),
+        mock_faults=mock_faults,
         scenario=scenario_options(args), planners=parse_planner_list(args.planner),
         runs=positive_int("--runs", args.runs, maximum=10_000),
         origin=DEFAULT_ORIGIN if args.origin is None else parse_latlon(args.origin),
@@ -187,10 +193,11 @@ def run(args: argparse.Namespace) -> int:
 def _fly_all(plan: FlyPlan, scenario, area, stop: StopRequest) -> int:
     from uavmon.cli.fly_progress import FlyProgress
     from uavmon.cli.mock_process import MockProcess, MockSpec
+    from uavmon.cli.mock_radio import MockRadio
     from uavmon.fly.schedule import plan_timing
 
     with FlyProgress(enabled=not plan.quiet) as view:
-        mock = None
+        mock = radio = None
         if plan.mock:
             timing = plan_timing(scenario, plan.speedup, plan.margin_s)
             heads_hz = HEADS_REPORTS_PER_MARGIN / timing.margin_s
@@ -198,32 +205,39 @@ def _fly_all(plan: FlyPlan, scenario, area, stop: StopRequest) -> int:
             mock = MockProcess(MockSpec(plan.autopilot, plan.speedup, (lat, lon, MOCK_HOME_ALT_M),
                                         companion_stream_hz=heads_hz * plan.speedup * 1.25 + 10.0,
                                         signing_key=_key_bytes(plan.link.signing_key)))
+            try:
+                radio = MockRadio(mock, plan.mock_faults, plan.scenario.seed)
+            except BaseException:
+                mock.stop()
+                raise
             view.say(f"started the mock {plan.autopilot} vehicle (pid {mock.process.pid}) at "
                      f"{plan.speedup:g}x: ground station link {mock.gcs_address}, cluster heads' link "
-                     f"{mock.companion_address}")
+                     f"{mock.companion_address}{radio.describe()}")
         try:
-            return _fly_vehicle(plan, scenario, area, stop, view, mock)
+            return _fly_vehicle(plan, scenario, area, stop, view, mock, radio)
         finally:
+            if radio is not None:
+                radio.close()
             if mock is not None:
                 mock.stop()
 
 
-def _fly_vehicle(plan: FlyPlan, scenario, area, stop: StopRequest, view, mock) -> int:
+def _fly_vehicle(plan: FlyPlan, scenario, area, stop: StopRequest, view, mock, radio) -> int:
     from uavmon.cli.link_options import connect
     from uavmon.mavlink.connstr import parse_connection
 
     link = plan.link
     if mock is not None:
-        link = replace(link, connection=parse_connection(mock.connect_string(mock.gcs_address)))
+        link = replace(link, connection=parse_connection(radio.gcs_connect))
     with connect(link, view.say) as vehicle:
-        heads, close_heads = _cluster_heads(plan, scenario, area, vehicle, mock)
+        heads, close_heads = _cluster_heads(plan, scenario, area, vehicle, mock, radio)
         try:
-            return _fly_runs(plan, scenario, area, stop, view, vehicle, heads, mock)
+            return _fly_runs(plan, scenario, area, stop, view, vehicle, heads, mock, radio)
         finally:
             close_heads()
 
 
-def _cluster_heads(plan: FlyPlan, scenario, area, vehicle, mock):
+def _cluster_heads(plan: FlyPlan, scenario, area, vehicle, mock, radio):
     """The simulated heads, fed by a link of their own or the ground station's; and how to
     stop feeding them."""
     from sitl_mock.cluster_heads import ClusterHeads, HeadsRadio
@@ -233,9 +247,9 @@ def _cluster_heads(plan: FlyPlan, scenario, area, vehicle, mock):
     key = _key_bytes(plan.link.signing_key)
     if mock is not None:
         timing = plan_timing(scenario, plan.speedup, plan.margin_s)
-        radio = HeadsRadio(heads, mock.connect_string(mock.companion_address),
-                           HEADS_REPORTS_PER_MARGIN / timing.margin_s, vehicle.identity.sysid, key)
-        return heads, radio.close
+        heads_radio = HeadsRadio(heads, radio.heads_connect, HEADS_REPORTS_PER_MARGIN / timing.margin_s,
+                                 vehicle.identity.sysid, key)
+        return heads, heads_radio.close
     if plan.heads_connect is not None:
         speed = vehicle.link.clock.rate() or 1.0
         timing = plan_timing(scenario, speed, plan.margin_s)
@@ -255,7 +269,8 @@ def _key_bytes(key) -> bytes | None:
     return None if key is None else bytes(key.secret)
 
 
-def _fly_runs(plan: FlyPlan, scenario, area, stop: StopRequest, view, vehicle, heads, mock) -> int:
+def _fly_runs(plan: FlyPlan, scenario, area, stop: StopRequest, view, vehicle, heads, mock,
+              radio) -> int:
     from uavmon.cli.scenario import scenario_parameters
     from uavmon.fly.loop import FlightLoop, FlightStopped, FlyOptions
     from uavmon.fly.result import planner_result
@@ -295,7 +310,7 @@ def _fly_runs(plan: FlyPlan, scenario, area, stop: StopRequest, view, vehicle, h
             break
     if ended_by == "interrupted" and mock is None:
         _send_home(vehicle, view)
-    info = _vehicle_info(plan, vehicle, mock)
+    info = _vehicle_info(plan, vehicle, mock, radio)
     results = [planner_result(name, recs, scenario, parameters, info)
                for name, recs in records.items() if recs]
     _report(results, parameters, plan)
@@ -329,9 +344,10 @@ def _send_home(vehicle, view) -> None:
         view.say(f"{PROG}: could not send the vehicle home: {exc}")
 
 
-def _vehicle_info(plan: FlyPlan, vehicle, mock) -> dict[str, Any]:
+def _vehicle_info(plan: FlyPlan, vehicle, mock, radio) -> dict[str, Any]:
     rate = vehicle.link.clock.rate()
     return {
+        "radio": None if radio is None else radio.report(),
         "autopilot": vehicle.flavour.name, "vehicle": vehicle.description, "mock": mock is not None,
         "connection": vehicle.link.spec.text,
         "speedup": plan.speedup if plan.speedup is not None else (None if rate is None else round(rate, 1)),
@@ -378,12 +394,7 @@ def print_flight_table(results: list[dict[str, Any]]) -> None:
 def main(argv: Sequence[str] | None = None) -> int:
     from uavmon.cli.main import run_command
 
-    parser = build_parser()
-    try:
-        args = parser.parse_args(argv)
-    except BadInput as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
-        return exc.exit_status
+    args = build_parser().parse_args(argv)
     return run_command(run, args, PROG)
 
 

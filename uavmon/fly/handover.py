@@ -14,6 +14,10 @@ acknowledges. So nothing is lost when an offer is missed, and nothing is counted
 an offer is repeated; the loop acknowledges exactly what one visit collects (the model's rule:
 a visit takes what the head buffered up to its round's end), and whatever a head offers at
 other times (passing over it, after the round ended) stays in its buffer for a later visit.
+
+Every event has an id, `(cell, index)`: its place in its head's buffer (sorted by time). The
+heads report which ids they handed over (acknowledged) and the loop counts each id once, so
+the two sets can be compared: none lost, none counted twice, whatever the link did.
 """
 
 from __future__ import annotations
@@ -30,7 +34,9 @@ class Handover:
     """One offer from the head of `cell`, triggered by a position report at `at_s`.
 
     `event_times_s` (sorted) and `event_irs` are every unacknowledged event of that head
-    that happened at or before `at_s`; `at_boot_ms` is the report's own time_boot_ms.
+    that happened at or before `at_s`; `at_boot_ms` is the report's own time_boot_ms;
+    `first_index` is the index of the first of them in the head's buffer (their ids are
+    `(cell, first_index + k)`).
     """
 
     cell: int
@@ -38,11 +44,35 @@ class Handover:
     at_boot_ms: int
     event_times_s: np.ndarray
     event_irs: np.ndarray
+    first_index: int = 0
 
     def up_to(self, cutoff_s: float) -> tuple[np.ndarray, np.ndarray]:
         """The offered events that happened at or before `cutoff_s`."""
-        n = int(np.searchsorted(self.event_times_s, cutoff_s, side="right"))
+        n = self.count_up_to(cutoff_s)
         return self.event_times_s[:n], self.event_irs[:n]
+
+    def count_up_to(self, cutoff_s: float) -> int:
+        return int(np.searchsorted(self.event_times_s, cutoff_s, side="right"))
+
+
+EventId = tuple[int, int]  # (cell, index in that cell's buffer)
+
+
+def id_ranges(ids) -> dict[int, list[list[int]]]:
+    """Event ids as `{cell: [[first, end), ...]}`, merged: a compact form for JSON and tests."""
+    by_cell: dict[int, list[int]] = {}
+    for cell, index in ids:
+        by_cell.setdefault(int(cell), []).append(int(index))
+    ranges: dict[int, list[list[int]]] = {}
+    for cell in sorted(by_cell):
+        runs: list[list[int]] = []
+        for index in sorted(set(by_cell[cell])):
+            if runs and runs[-1][1] == index:
+                runs[-1][1] = index + 1
+            else:
+                runs.append([index, index + 1])
+        ranges[cell] = runs
+    return ranges
 
 
 HandoverCallback = Callable[[Handover], None]
@@ -62,3 +92,6 @@ class HandoverSource(Protocol):
 
     def stop(self) -> None:
         """End the flight: no more offers."""
+
+    def handed_over(self) -> set[EventId]:
+        """The ids of every event the UAV acknowledged in this flight."""

@@ -38,7 +38,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from uavmon.errors import OperationFailed
-from uavmon.fly.handover import Handover, HandoverSource
+from uavmon.fly.handover import EventId, Handover, HandoverSource
 from uavmon.fly.path import FlightClock, PathRecorder
 from uavmon.fly.rolling import LONG_HOLD_S, RollingMission
 from uavmon.fly.schedule import FlightTiming, plan_timing
@@ -66,6 +66,7 @@ SHORT_VISIT_FRACTION = 0.8  # of the margin: when a visit without a report after
 TAKEOFF_TIMEOUT_S = 1800.0  # vehicle seconds from mission start to holding at the start cell
 LANDING_TIMEOUT_S = 4 * 3600.0
 POSITION_TIMEOUT_S = 30.0
+STALL_CHECK_WALL_S = 0.5  # while waiting for an arrival, how often to check the vehicle has not stopped
 
 
 class FlightStopped(Exception):
@@ -107,6 +108,9 @@ class FlightRecord:
     late_arrivals: int = 0
     restarts: int = 0
     offers: int = 0
+    event_ids: list[EventId] = field(default_factory=list)  # every event counted, once each
+    handed_over: set[EventId] | None = None  # what the heads say the UAV acknowledged
+    repeated: int = 0  # events offered again after they were counted (not counted again)
     timing: FlightTiming | None = None
     flight_s: float = 0.0  # how far the flight got on its own clock
     complete: bool = False
@@ -140,6 +144,7 @@ class FlightLoop:
         self.path = PathRecorder(vehicle.link, area.frame)
         self.record = FlightRecord(planner.name)
         self._offers: dict[int, Handover] = {}
+        self._counted: set[EventId] = set()
         self._offer_cond = threading.Condition()
         self._voi = 0.0
         self._events = 0
@@ -157,6 +162,7 @@ class FlightLoop:
             self.record.complete = True
         finally:
             self.record.wall_s = time.monotonic() - started
+            self.record.handed_over = self.source.handed_over()
             self.source.stop()
             self.path.close()
         return self.record
@@ -245,12 +251,14 @@ class FlightLoop:
         target = tuple(self.scenario.grid.centres[cell])
         radius = max(self.options.accept_radius_m, 1.0) * 1.5
         found: list[float] = []
+        restarted_wall = [time.monotonic()]
 
         def arrived() -> bool:
             got = self.path.arrival_ms(target, radius, departed_ms)
             if got is not None:
                 found.append(got)
                 return True
+            self._restart_if_stalled(restarted_wall)
             return False
 
         self._wait_vehicle(arrived, TAKEOFF_TIMEOUT_S + planned_s, f"the vehicle to reach cell {cell}")
@@ -274,11 +282,23 @@ class FlightLoop:
         if offer is None or cutoff == -math.inf:
             times, irs = np.zeros(0), np.zeros(0)
         else:
-            times, irs = offer.up_to(cutoff)
+            times, irs = self._new_events(offer, cutoff)
             self.source.acknowledge(cell, cutoff)
         with self._offer_cond:
             self._offers.pop(cell, None)
         return Visit(cell, visit_s, times, irs)
+
+    def _new_events(self, offer: Handover, cutoff_s: float) -> tuple[np.ndarray, np.ndarray]:
+        """The offered events up to `cutoff_s` that this flight has not counted yet, by id: an
+        offer made before the last acknowledgement (late, or repeated) repeats some."""
+        n = offer.count_up_to(cutoff_s)
+        ids = [(offer.cell, offer.first_index + k) for k in range(n)]
+        fresh = [k for k, event_id in enumerate(ids) if event_id not in self._counted]
+        self.record.repeated += n - len(fresh)
+        for k in fresh:
+            self._counted.add(ids[k])
+            self.record.event_ids.append(ids[k])
+        return offer.event_times_s[fresh], offer.event_irs[fresh]
 
     def _on_offer(self, offer: Handover) -> None:
         with self._offer_cond:
@@ -315,6 +335,19 @@ class FlightLoop:
         self.record.idle_s.append(max(0.0, (onboard_ms - hold_end_ms) / 1000.0))
         self.record.writes = rolling.writes
         self.record.resends = rolling.resends
+
+    def _restart_if_stalled(self, restarted_wall: list[float]) -> None:
+        """On a lossy link the report that the vehicle ended its list before the next
+        waypoint came may arrive after the write looked for it: look again while waiting."""
+        rolling = self.rolling
+        if rolling is None or not rolling.appends:
+            return
+        if time.monotonic() - restarted_wall[0] < STALL_CHECK_WALL_S:
+            return
+        restarted_wall[0] = time.monotonic()
+        if self._ended_list(rolling.current_index):
+            rolling.restart_at(rolling.current_index)
+            self.record.restarts += 1
 
     def _ended_list(self, new_index: int) -> bool:
         """Did the vehicle finish its list before `new_index` was on board?"""

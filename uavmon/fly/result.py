@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from uavmon.fly.handover import id_ranges
 from uavmon.fly.loop import FlightRecord
 from uavmon.sim.metrics import RunMetrics, flight_metrics
 from uavmon.sim.scenario import Scenario
@@ -34,6 +35,16 @@ def run_metrics(record: FlightRecord, scenario: Scenario) -> RunMetrics | None:
         horizon, index = max(record.visits[-1].arrival_s, scenario.params.round_s), None
     return flight_metrics(record.visits, record.path_t_s, record.path_x_m, record.path_y_m,
                           scenario.tracks, scenario.events, horizon, scenario.params, index)
+
+
+def event_accounting(record: FlightRecord) -> dict[str, Any]:
+    """What the heads handed over against what the flight counted, by event id."""
+    counted = set(record.event_ids)
+    handed = record.handed_over or set()
+    return {"handed_over": len(handed), "counted": len(record.event_ids),
+            "counted_twice": len(record.event_ids) - len(counted), "lost": len(handed - counted),
+            "counted_not_handed_over": len(counted - handed), "offered_again": record.repeated,
+            "handed_over_ids": id_ranges(handed), "counted_ids": id_ranges(record.event_ids)}
 
 
 def flight_fields(records: Sequence[FlightRecord], vehicle_info: dict[str, Any]) -> dict[str, Any]:
@@ -54,6 +65,7 @@ def flight_fields(records: Sequence[FlightRecord], vehicle_info: dict[str, Any])
         "late_arrivals": int(sum(r.late_arrivals for r in records)),
         "restarts": int(sum(r.restarts for r in records)),
         "offers": int(sum(r.offers for r in records)),
+        "events": [event_accounting(r) for r in records],
         "margin_s": None if timing is None else timing.margin_s,
         "cruise_mps": None if timing is None else timing.cruise_mps,
         "ended_by": next((r.ended_by for r in records if r.ended_by), ""),
