@@ -64,6 +64,8 @@ class ClusterHeads:
         self._lock = threading.Lock()
         self._taken = [0] * len(buffers)
         self._epoch_ms: int | None = None
+        self._offset_ms = 0.0  # added to a report's time_boot_ms: the loop's clock across reboots
+        self._suspended = False
         self._callback: HandoverCallback | None = None
         self.stats = HeadsStats()
 
@@ -80,6 +82,8 @@ class ClusterHeads:
         with self._lock:
             self._epoch_ms = int(epoch_boot_ms)
             self._callback = on_handover
+            self._offset_ms = 0.0
+            self._suspended = False
             self._taken = [0] * len(self._taken)
             self.stats = HeadsStats()
 
@@ -94,6 +98,18 @@ class ClusterHeads:
             self._epoch_ms = None
             self._callback = None
 
+    def suspend(self) -> None:
+        """The vehicle is lost: ignore reports (their clock may be about to start again)."""
+        with self._lock:
+            self._suspended = True
+
+    def resume(self, boot_offset_ms: float) -> None:
+        """The vehicle is back; its reports' time_boot_ms plus `boot_offset_ms` is the flight's
+        clock again (more than before if it rebooted). Buffers are kept as they were."""
+        with self._lock:
+            self._offset_ms = float(boot_offset_ms)
+            self._suspended = False
+
     def handed_over(self) -> set[tuple[int, int]]:
         """(cell, index) of every event acknowledged since `start` (each head drops a prefix)."""
         with self._lock:
@@ -104,8 +120,8 @@ class ClusterHeads:
     def feed_position(self, time_boot_ms: int, lat_e7: int, lon_e7: int) -> Handover | None:
         """One position report of the UAV; offers (and returns) a handover if a head is in range."""
         with self._lock:
-            epoch, callback = self._epoch_ms, self._callback
-            if epoch is None or callback is None:
+            epoch, callback, offset = self._epoch_ms, self._callback, self._offset_ms
+            if epoch is None or callback is None or self._suspended:
                 return None
             self.stats.reports += 1
         east, north = self.frame.to_en(lat_e7 / 1e7, lon_e7 / 1e7)
@@ -113,14 +129,15 @@ class ClusterHeads:
         cell = int(np.argmin(d2))
         if d2[cell] > self.range_m ** 2:
             return None
-        at_s = (int(time_boot_ms) - epoch) / 1000.0
+        boot_ms = int(time_boot_ms + offset)
+        at_s = (boot_ms - epoch) / 1000.0
         with self._lock:
-            if self._epoch_ms != epoch:
-                return None  # the flight ended meanwhile
+            if self._epoch_ms != epoch or self._suspended:
+                return None  # the flight ended, or the vehicle was lost, meanwhile
             lo = self._taken[cell]
             hi = bisect_right(self._time_lists[cell], at_s, lo)
             self.stats.offers += 1
-        offer = Handover(cell, at_s, int(time_boot_ms), self._times[cell][lo:hi].copy(),
+        offer = Handover(cell, at_s, boot_ms, self._times[cell][lo:hi].copy(),
                          self._irs[cell][lo:hi].copy(), lo)
         callback(offer)
         return offer

@@ -21,6 +21,7 @@ import pytest
 
 import sitl_mock.cli
 import sitl_mock.lossy_proxy
+import uavmon.cli.fly
 import uavmon.cli.main
 
 pytestmark = pytest.mark.timeout(60)
@@ -34,6 +35,7 @@ TO = "--to 127.0.0.1:5"
 
 MAINS: dict[str, Callable[[list[str]], int]] = {
     "uavmon": uavmon.cli.main.main,
+    "uavmon-fly": uavmon.cli.fly.main,
     "sitl_mock": sitl_mock.cli.main,
     "sitl_mock.lossy_proxy": sitl_mock.lossy_proxy.main,
 }
@@ -165,6 +167,25 @@ ROWS: list[tuple[str, str, str]] = [
     ("uavmon", f"{DOWN} -o x.docx", "unknown mission file extension '.docx'"),
     ("uavmon", f"{DOWN} -o x.plan --home 100,0", "--home: latitude 100"),
     ("uavmon", f"{DOWN} -o x.plan --signing-key {KEY}zz", "--signing-key:"),
+    # uavmon-fly (all before a mock starts or a link opens)
+    ("uavmon-fly", "--hours 2", "give either --mock"),
+    ("uavmon-fly", "--mock --autopilot inav", "--autopilot: expected ardupilot or px4, got 'inav'"),
+    ("uavmon-fly", "--mock --speedup 0", "--speedup:"),
+    ("uavmon-fly", "--mock --mock-faults loss=1.5", "--mock-faults loss: a rate must be within 0..1"),
+    ("uavmon-fly", "--mock --mock-faults drop=0.1", "--mock-faults: expected NAME=VALUE"),
+    ("uavmon-fly", f"--connect {NOWHERE} --mock-faults loss=0.1", "--mock-faults is for --mock"),
+    ("uavmon-fly", "--mock --reconnect-timeout -1", "--reconnect-timeout:"),
+    ("uavmon-fly", "--mock --json a_file/out.json", "--json: cannot write 'a_file/out.json'"),
+    ("uavmon-fly", "--mock --signing-key 12", "--signing-key: expected 64 hex digits"),
+    ("uavmon-fly", "--mock --signing-key-file junk.key", "--signing-key-file: 'junk.key' holds neither"),
+    ("uavmon-fly", "--mock --dataset bad.csv", "bad.csv:3: column 'location-long'"),
+    ("uavmon-fly", "--mock --planner astar", "--planner: unknown planner 'astar'"),
+    ("uavmon-fly", "--mock --alt 150", "--alt: 150 m is above the altitude limit of 120 m"),
+    ("uavmon-fly", "--mock --origin 95,0", "--origin: latitude 95"),
+    ("uavmon-fly", "--mock --margin none", "--margin:"),
+    ("uavmon-fly", f"--connect {NOWHERE} --tlog a_file/t.tlog", "--tlog: cannot write 'a_file/t.tlog'"),
+    ("uavmon-fly", "--connect udpin:14550", "bad connection string 'udpin:14550'"),
+    ("uavmon-fly", "--mock --wings 2", "unrecognized arguments: --wings 2"),
     # python -m sitl_mock
     ("sitl_mock", "--link serial:/dev/x:1", "--link: expected KIND:HOST:PORT"),
     ("sitl_mock", "--link udpout:127.0.0.1:0", "--link: udpout needs the ground station's real port"),
@@ -238,6 +259,7 @@ def test_bad_input_is_one_line_exit_2_and_writes_nothing(workdir, command, args,
 
 def test_help_still_works():
     for command, argv in [("uavmon", ["--help"]), ("uavmon", ["mission", "upload", "--help"]),
+                          ("uavmon-fly", ["--help"]),
                           ("sitl_mock", ["--help"]), ("sitl_mock.lossy_proxy", ["--help"])]:
         code, out, err = run_main(command, argv)
         assert code == 0 and out.startswith("usage: ") and err == ""
@@ -245,12 +267,14 @@ def test_help_still_works():
 
 def test_the_real_entry_points_behave_the_same(workdir):
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO_ROOT), os.environ.get("PYTHONPATH", "")])}
-    for module, args in [("uavmon", ["mission", "upload", "bad.waypoints", "--connect", NOWHERE]),
-                         ("uavmon", ["tracks"]),
-                         ("sitl_mock", ["--speedup", "fast"]),
-                         ("sitl_mock.lossy_proxy", ["--to", "127.0.0.1:5", "--loss", "2"])]:
+    for module, prog, args in [
+            ("uavmon", "uavmon", ["mission", "upload", "bad.waypoints", "--connect", NOWHERE]),
+            ("uavmon", "uavmon tracks", ["tracks"]),
+            ("uavmon.cli.fly", "uavmon-fly", ["--mock", "--mock-faults", "loss=2"]),
+            ("sitl_mock", "sitl_mock", ["--speedup", "fast"]),
+            ("sitl_mock.lossy_proxy", "sitl_mock.lossy_proxy", ["--to", "127.0.0.1:5", "--loss", "2"])]:
         done = subprocess.run([sys.executable, "-m", module, *args], cwd=workdir, env=env,
                               capture_output=True, text=True, timeout=30)
         assert done.returncode == 2 and done.stdout == ""
         assert len(done.stderr.strip().splitlines()) == 1 and "Traceback" not in done.stderr
-        assert done.stderr.startswith(f"{module}") and ": error: " in done.stderr
+        assert done.stderr.startswith(f"{prog}: error: "), done.stderr

@@ -161,7 +161,8 @@ def test_a_lost_vehicle_ends_the_flight_with_partial_results_and_exit_1(tmp_path
                                     "udpin:127.0.0.1:0", "--companion-link", "udpin:127.0.0.1:0")
     try:
         process, out = flight_in_background(tmp_path, "--connect", gcs, "--heads-connect", heads,
-                                            *SCENARIO[:2], "--area-km", "10", "--hours", "50")
+                                            *SCENARIO[:2], "--area-km", "10", "--hours", "50",
+                                            "--reconnect-timeout", "3")
         wait_for_line(process, r"connected to ArduPilot")
         time.sleep(2.0)
         stop(mock)  # the vehicle vanishes mid-flight
@@ -170,6 +171,7 @@ def test_a_lost_vehicle_ends_the_flight_with_partial_results_and_exit_1(tmp_path
         stop(mock)
     assert process.returncode == 1, stderr
     assert "heartbeat was lost" in stderr and "Traceback" not in stderr
+    assert "did not come back within 3 s" in stderr
     [result] = json.loads(out.read_text())
     assert result["partial"] and result["flight"]["ended_by"] == "vehicle lost"
 

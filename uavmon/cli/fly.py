@@ -39,7 +39,8 @@ MAX_SPEEDUP = 100_000.0
 DEFAULT_PLANNER = "mdp"
 HEADS_REPORTS_PER_MARGIN = 8.0  # position reports the heads get within one decision margin
 EXIT_INTERRUPTED = 130
-MOCK_HOME_ALT_M = 1800.0  # the mock's home altitude AMSL (Nanyuki's plateau)
+MOCK_HOME_ALT_M = 1800.0
+DEFAULT_RECONNECT_TIMEOUT_S = 60.0  # the mock's home altitude AMSL (Nanyuki's plateau)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -76,6 +77,9 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--margin", default=None, metavar="S",
                    help="vehicle seconds the UAV stays at a cell after its round ends, for the decision "
                         "(default: from the speedup)")
+    f.add_argument("--reconnect-timeout", default=None, metavar="S",
+                   help="wall seconds to wait for a lost vehicle to come back before the flight ends "
+                        "(default: 60); the flight pauses meanwhile and resumes when it does")
     f.add_argument("--json", default=None, metavar="OUT.json", help="write the results as JSON (atomically)")
     f.add_argument("--quiet", action="store_true", help="no progress on stderr")
     return p
@@ -99,12 +103,14 @@ class FlyPlan:
     alt_limit_m: float
     range_m: float
     margin_s: float | None
+    reconnect_timeout_s: float
     json_path: Path | None
     quiet: bool
 
 
 def plan_from(args: argparse.Namespace) -> FlyPlan:
     """Check every option before anything starts (BadInput names the first bad one)."""
+    from uavmon.atomic import check_output_file
     from uavmon.geo.frame import DEFAULT_ORIGIN, parse_latlon
     from uavmon.mavlink.connstr import parse_connection
     from uavmon.model.params import ModelParams
@@ -141,11 +147,9 @@ def plan_from(args: argparse.Namespace) -> FlyPlan:
         raise BadInput(f"--alt: {alt:g} m is above the altitude limit of {alt_limit:g} m (--alt-limit)")
     range_m = defaults.collect_range_m if args.range is None else positive_float("--range", args.range)
     margin = None if args.margin is None else positive_float("--margin", args.margin)
-    json_path = None
-    if args.json is not None:
-        json_path = Path(args.json)
-        if not args.json.strip() or json_path.is_dir():
-            raise BadInput(f"--json: {args.json!r} is a directory, not a file")
+    reconnect = (DEFAULT_RECONNECT_TIMEOUT_S if args.reconnect_timeout is None
+                 else positive_float("--reconnect-timeout", args.reconnect_timeout))
+    json_path = None if args.json is None else check_output_file(args.json, "--json")
     return FlyPlan(
         mock=args.mock, autopilot=args.autopilot, speedup=speedup, link=link,
         heads_connect=None if args.heads_connect is None else parse_connection(args.heads_connect),
@@ -153,7 +157,8 @@ def plan_from(args: argparse.Namespace) -> FlyPlan:
         scenario=scenario_options(args), planners=parse_planner_list(args.planner),
         runs=positive_int("--runs", args.runs, maximum=10_000),
         origin=DEFAULT_ORIGIN if args.origin is None else parse_latlon(args.origin),
-        alt_m=alt, alt_limit_m=alt_limit, range_m=range_m, margin_s=margin, json_path=json_path,
+        alt_m=alt, alt_limit_m=alt_limit, range_m=range_m, margin_s=margin,
+        reconnect_timeout_s=reconnect, json_path=json_path,
         quiet=bool(args.quiet))
 
 
@@ -278,12 +283,14 @@ def _fly_runs(plan: FlyPlan, scenario, area, stop: StopRequest, view, vehicle, h
     from uavmon.planners import make_planner
     from uavmon.sim.batch import run_seed
 
-    options = FlyOptions(alt_m=plan.alt_m, margin_s=plan.margin_s, speedup_hint=plan.speedup)
+    options = FlyOptions(alt_m=plan.alt_m, margin_s=plan.margin_s, speedup_hint=plan.speedup,
+                         reconnect_timeout_s=plan.reconnect_timeout_s)
     parameters = scenario_parameters(plan.scenario, scenario) | {
         "runs": plan.runs, "planners": plan.planners, "origin": list(plan.origin), "alt_m": plan.alt_m,
         "alt_limit_m": plan.alt_limit_m, "range_m": plan.range_m}
     records: dict[str, list] = {name: [] for name in plan.planners}
     ended_by = ""
+    lost_reason = "the vehicle's heartbeat was lost during the flight"
     for name in plan.planners:
         for k in range(plan.runs):
             view.begin_run(f"{name} run {k + 1}/{plan.runs}", scenario.horizon_s / 3600.0)
@@ -295,8 +302,8 @@ def _fly_runs(plan: FlyPlan, scenario, area, stop: StopRequest, view, vehicle, h
                 record = loop.fly()
             except FlightStopped:
                 record, ended_by = loop.record, "interrupted"
-            except VehicleLost:
-                record, ended_by = loop.record, "vehicle lost"
+            except VehicleLost as lost:
+                record, ended_by, lost_reason = loop.record, "vehicle lost", str(lost)
             finally:
                 stop.flying = False
             if ended_by:
@@ -318,8 +325,8 @@ def _fly_runs(plan: FlyPlan, scenario, area, stop: StopRequest, view, vehicle, h
         print(f"{PROG}: interrupted; results so far{_written(plan)} (marked partial)", file=sys.stderr)
         return EXIT_INTERRUPTED
     if ended_by:
-        print(f"{PROG}: error: the vehicle's heartbeat was lost during the flight; results so far"
-              f"{_written(plan)} (marked partial)", file=sys.stderr)
+        print(f"{PROG}: error: {lost_reason}; results so far{_written(plan)} (marked partial)",
+              file=sys.stderr)
         return EXIT_FAILED
     return 0
 

@@ -93,5 +93,12 @@ class HandoverSource(Protocol):
     def stop(self) -> None:
         """End the flight: no more offers."""
 
+    def suspend(self) -> None:
+        """The vehicle was lost: make no offers until `resume`."""
+
+    def resume(self, boot_offset_ms: float) -> None:
+        """The vehicle is back: a report's time_boot_ms plus `boot_offset_ms` is on the
+        flight's clock (the vehicle may have rebooted and started its clock again)."""
+
     def handed_over(self) -> set[EventId]:
         """The ids of every event the UAV acknowledged in this flight."""

@@ -40,6 +40,7 @@ import numpy as np
 from uavmon.errors import OperationFailed
 from uavmon.fly.handover import EventId, Handover, HandoverSource
 from uavmon.fly.path import FlightClock, PathRecorder
+from uavmon.fly.recovery import LinkRecovery
 from uavmon.fly.rolling import LONG_HOLD_S, RollingMission
 from uavmon.fly.schedule import FlightTiming, plan_timing
 from uavmon.geo.network import NetworkArea
@@ -83,6 +84,7 @@ class FlyOptions:
     speedup_hint: float | None = None  # the vehicle's speedup if known (the mock's)
     max_items: int = 649
     return_home: bool = True
+    reconnect_timeout_s: float = 60.0  # wall seconds to wait for a lost vehicle to come back
 
 
 @dataclass
@@ -111,6 +113,8 @@ class FlightRecord:
     event_ids: list[EventId] = field(default_factory=list)  # every event counted, once each
     handed_over: set[EventId] | None = None  # what the heads say the UAV acknowledged
     repeated: int = 0  # events offered again after they were counted (not counted again)
+    recoveries: list[dict] = field(default_factory=list)  # link trouble survived (`recovery`)
+    reseats: int = 0  # times the vehicle was put back on track after it
     timing: FlightTiming | None = None
     flight_s: float = 0.0  # how far the flight got on its own clock
     complete: bool = False
@@ -150,6 +154,8 @@ class FlightLoop:
         self._events = 0
         self._last_progress_wall = -math.inf
         self.rolling: RollingMission | None = None
+        self._open_hold = False  # the waypoint on board holds until the loop sends it on
+        self.recovery = LinkRecovery(vehicle, options.reconnect_timeout_s, self.should_stop, FlightStopped)
 
     # ---- the flight -------------------------------------------------------------------
 
@@ -165,6 +171,7 @@ class FlightLoop:
             self.record.handed_over = self.source.handed_over()
             self.source.stop()
             self.path.close()
+            self.recovery.close()
         return self.record
 
     def _fly(self) -> None:
@@ -179,11 +186,7 @@ class FlightLoop:
         takeoff = self._item(CMD_NAV_TAKEOFF, home_lat, home_lon, 0.0)
         start_wp = self._waypoint(START_CELL, LONG_HOLD_S)
         self.planner.reset(grid, START_CELL, self.rng)
-        self.rolling.begin([takeoff, speed, start_wp], START_INDEX)
-        self._leave_return_modes()
-        self.vehicle.start_mission()
-        self._wait_vehicle(lambda: self._holding_at(START_CELL, START_INDEX), TAKEOFF_TIMEOUT_S,
-                           "the vehicle to take off and hold over the start cell")
+        self._guarded(lambda: self._take_off(takeoff, speed, start_wp))
         epoch = self.clock.boot_ms_now() + EPOCH_LEAD_MARGINS * h_ms
         clock.set_epoch(round(epoch))
         self.source.start(clock.epoch_boot_ms, self._on_offer)
@@ -195,12 +198,20 @@ class FlightLoop:
         hold_kept_s = 0.0  # the hold `cell`'s waypoint has on board
         distances = grid.distances
         while True:
-            if reached_by_leg:
-                item_start_ms = self._observe_arrival(cell, departed_ms, timing.round_end_s(rounds))
-                rounds = self._visit_rounds(rounds, item_start_ms)
-            visit_s = timing.round_end_s(rounds)
-            hold_end_ms = clock.to_boot_ms(visit_s + timing.margin_s)
-            visit = self._collect(cell, visit_s)
+            try:
+                if reached_by_leg:
+                    item_start_ms = self._observe_arrival(cell, departed_ms, timing.round_end_s(rounds))
+                    rounds = self._visit_rounds(rounds, item_start_ms)
+                    if rounds > timing.n_rounds:
+                        break  # so late it got there after the horizon: as offline, it collects nothing
+                visit_s = timing.round_end_s(rounds)
+                hold_end_ms = clock.to_boot_ms(visit_s + timing.margin_s)
+                visit = self._collect(cell, visit_s)
+            except Exception as trouble:
+                if not self._recover(trouble, cell):
+                    # Put back on track towards `cell`: the visit happens when it gets there.
+                    reached_by_leg, departed_ms, item_start_ms = True, clock.boot_ms_now(), None
+                continue
             self.planner.learn(visit)
             self._count(visit)
             target = self._checked(self.planner.decide(cell, visit_s))
@@ -208,9 +219,10 @@ class FlightLoop:
             next_rounds = rounds + timing.legs[cell][target]
             final = next_rounds > timing.n_rounds
             # The vehicle leaves `cell` when its hold ends (ArduPilot, after the start), or as
-            # soon as the next waypoint is on board (PX4; ArduPilot at the start): about now.
+            # soon as the next waypoint is on board (PX4; ArduPilot at the start and after a
+            # recovery, whose holds are open-ended): about now.
             leave_ms = clock.boot_ms_now()
-            if self.rolling.appends and item_start_ms is not None:
+            if self.rolling.appends and item_start_ms is not None and not self._open_hold:
                 leave_ms = max(leave_ms, item_start_ms + hold_kept_s * 1000.0)
             arrive_ms = leave_ms + 1000.0 * timing.leg_s(float(distances[cell][target]))
             next_end_ms = clock.to_boot_ms(timing.round_end_s(next_rounds) + timing.margin_s)
@@ -220,16 +232,91 @@ class FlightLoop:
                 hold_s = 0.0
             else:
                 hold_s = float(max(0, math.ceil((next_end_ms - arrive_ms) / 1000.0 - 1e-6)))
-            written = self.rolling.advance(self._waypoint(target, hold_s), hold_end_ms)
-            self._after_write(written, hold_end_ms, first=self.record.decisions == 1)
+            if not self._write(target, hold_s, hold_end_ms):
+                # Put back on track with `target` as its waypoint: it flies there from wherever.
+                hold_s, leave_ms = LONG_HOLD_S, clock.boot_ms_now()
+                reached_by_leg = True
+            else:
+                reached_by_leg = target != cell
             self._progress(force=False)
             if final:
                 break
-            reached_by_leg = target != cell
             departed_ms = leave_ms
             item_start_ms = None if reached_by_leg else leave_ms  # a stay begins as the hold before ends
             cell, rounds, hold_kept_s = target, next_rounds, hold_s
-        self._finish_at_horizon()
+        self._guarded(self._finish_at_horizon)
+
+    # ---- trouble on the link ------------------------------------------------------------
+
+    def _take_off(self, takeoff, speed, start_wp) -> None:
+        self.rolling.begin([takeoff, speed, start_wp], START_INDEX)
+        self._open_hold = self.rolling.appends
+        self._leave_return_modes()
+        self.vehicle.start_mission()
+        self._wait_vehicle(lambda: self._holding_at(START_CELL, START_INDEX), TAKEOFF_TIMEOUT_S,
+                           "the vehicle to take off and hold over the start cell")
+
+    def _guarded(self, step: Callable[[], None]) -> None:
+        """Run `step` until it gets through, recovering from link trouble in between (the
+        takeoff before the flight's epoch, and the end after its horizon, are run again)."""
+        while True:
+            try:
+                step()
+                return
+            except Exception as trouble:
+                self._recover(trouble, None)
+
+    def _write(self, target: int, hold_s: float, hold_end_ms: float) -> bool:
+        """Put `target`'s waypoint on board after the current one. False if the vehicle had to
+        be put back on track meanwhile (`target` is then its waypoint, with an open hold)."""
+        while True:
+            try:
+                written = self.rolling.advance(self._waypoint(target, hold_s), hold_end_ms)
+                self._after_write(written, hold_end_ms, first=self._open_hold)
+                self._open_hold = False
+                return True
+            except Exception as trouble:
+                if not self._recover(trouble, target):
+                    self.record.idle_s.append(max(0.0, (self.clock.boot_ms_now() - hold_end_ms) / 1000.0))
+                    return False
+                # on track: the same write again (harmless: the same item at the same index)
+
+    def _recover(self, trouble: Exception, cell: int | None) -> bool:
+        """Pause until the vehicle is back, then go on in place (True) or, if it is no longer
+        flying the loop's mission, put it back on track towards `cell` (False). Anything
+        that is not link trouble, or a vehicle that does not come back, ends the flight."""
+        recovery = self.recovery
+        if isinstance(trouble, FlightStopped) or not recovery.is_trouble(trouble):
+            raise trouble
+        flight_s = self.clock.now_s() if self.clock.epoch_boot_ms is not None else None
+        self.source.suspend()
+        try:
+            back = recovery.wait_back(trouble, flight_s)
+            if back.lost_s == 0.0:
+                return True  # the vehicle never went: try the step again
+            if recovery.on_track(back, self.rolling.on_board if self.rolling else []):
+                return True
+            if cell is not None:
+                self._reseat(cell)
+            return False
+        finally:
+            self.source.resume(self.vehicle.link.clock.boot_offset_ms)
+            self.record.recoveries = [r.as_dict() for r in recovery.records]
+
+    def _reseat(self, cell: int) -> None:
+        """[takeoff, cruise speed, `cell` with an open hold] from where the vehicle is (on the
+        ground after a reboot or a failsafe landing, or in the air after a failsafe RTL)."""
+        state = self.vehicle.snapshot()
+        spot = state.position or state.home
+        lat, lon = (spot.lat_deg, spot.lon_deg) if spot is not None else self.area.centre_latlon(cell)
+        takeoff = self._item(CMD_NAV_TAKEOFF, lat, lon, 0.0)
+        self.rolling.begin([takeoff, self.rolling.speed_item, self._waypoint(cell, LONG_HOLD_S)],
+                           START_INDEX)
+        self._leave_return_modes()
+        self.vehicle.start_mission()
+        self._open_hold = self.rolling.appends
+        self.record.reseats += 1
+        self.record.writes = self.rolling.writes
 
     # ---- visits -----------------------------------------------------------------------
 

@@ -41,8 +41,9 @@ class FlightClock:
         return self._clock.rate() or self.speedup_hint or 1.0
 
     def boot_ms_now(self) -> float:
-        """The vehicle's time_boot_ms now, estimated (0 before any report)."""
-        last = self._clock.time_boot_ms
+        """The vehicle's time_boot_ms now, estimated (0 before any report), on the clock that
+        runs on across a reboot (`VehicleClock.continuous_ms`)."""
+        last = self._clock.continuous_boot_ms
         if last is None:
             return 0.0
         since = min(self._clock.wall_since_update() or 0.0, EXTRAPOLATE_WALL_MAX_S)
@@ -87,10 +88,11 @@ class PathRecorder:
     def _on_message(self, msg) -> None:
         if not self._link.from_vehicle(msg):
             return
+        boot_ms = int(self._link.clock.continuous_ms(msg.time_boot_ms))  # the same clock across reboots
         with self._lock:
-            if self._boot_ms and msg.time_boot_ms <= self._boot_ms[-1]:
+            if self._boot_ms and boot_ms <= self._boot_ms[-1]:
                 return  # a duplicate or an out-of-order report adds nothing
-            self._boot_ms.append(int(msg.time_boot_ms))
+            self._boot_ms.append(boot_ms)
             self._lat.append(int(msg.lat))
             self._lon.append(int(msg.lon))
             self._vn.append(msg.vx / 100.0)

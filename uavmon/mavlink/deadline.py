@@ -16,9 +16,12 @@ there are two clocks and two kinds of timeout:
 `VehicleClock` turns the stream of ``time_boot_ms`` values into a monotonic vehicle time:
 small backwards steps (messages from different streams arriving out of order) are
 ignored; a large one is a reboot, counted in `reboots`, and vehicle time keeps counting on
-from where it was. After a silence (`mark_loss`) a vehicle that kept running has advanced
-by about its measured speedup times the gap; much less than that, or any step back, means
-it rebooted (a restarted mock or SITL may even be ahead of its old time_boot_ms).
+from where it was. `continuous_ms` gives the same for a message's own time_boot_ms: the
+vehicle's clock as if it had never rebooted (the silence across the reboot counted at the
+speed measured before it), so anything scheduled on the vehicle's clock survives a reboot.
+After a silence (`mark_loss`) a vehicle that kept running has advanced by about its measured
+speedup times the gap; much less than that, or any step back, means it rebooted (a restarted
+mock or SITL may even be ahead of its old time_boot_ms).
 """
 
 from __future__ import annotations
@@ -46,6 +49,7 @@ class VehicleClock:
         self._last_update_wall: float | None = None
         self._after_loss = False
         self._rate_ref: tuple[float, int] | None = None
+        self._offset_ms = 0.0  # continuous = time_boot_ms + offset (grows at each reboot)
         self.reboots = 0
 
     def mark_loss(self) -> None:
@@ -63,6 +67,9 @@ class VehicleClock:
                 self._rate_ref = (now, time_boot_ms)
             elif self._rebooted(last, time_boot_ms, now):
                 self.reboots += 1
+                gap_s = now - (self._last_update_wall or now)
+                silent_ms = (self._rate_locked() or 1.0) * gap_s * 1000.0
+                self._offset_ms = last + self._offset_ms + silent_ms - time_boot_ms
                 self._rate_ref = (now, time_boot_ms)
             elif time_boot_ms >= last:
                 self._elapsed_s += (time_boot_ms - last) / 1000.0
@@ -109,6 +116,23 @@ class VehicleClock:
         """The vehicle's latest time_boot_ms as it reported it (None before any)."""
         with self._lock:
             return self._last_boot_ms
+
+    @property
+    def boot_offset_ms(self) -> float:
+        """What `continuous_ms` adds to a time_boot_ms of the current boot (0 before a reboot)."""
+        with self._lock:
+            return self._offset_ms
+
+    def continuous_ms(self, time_boot_ms: float) -> float:
+        """A time_boot_ms of the current boot on the reboot-free clock (see the module docstring)."""
+        with self._lock:
+            return time_boot_ms + self._offset_ms
+
+    @property
+    def continuous_boot_ms(self) -> float | None:
+        """The latest time_boot_ms on the reboot-free clock (None before any)."""
+        with self._lock:
+            return None if self._last_boot_ms is None else self._last_boot_ms + self._offset_ms
 
     @property
     def seen(self) -> bool:

@@ -270,6 +270,11 @@ class Link:
         """`callback(rebooted)` when heartbeats come back after a loss."""
         self._regained_callbacks.append(callback)
 
+    def remove_callbacks(self, *callbacks: Callable) -> None:
+        """Forget these `on_lost` / `on_regained` callbacks."""
+        self._lost_callbacks = [c for c in self._lost_callbacks if c not in callbacks]
+        self._regained_callbacks = [c for c in self._regained_callbacks if c not in callbacks]
+
     def add_periodic(self, callback: Callable[[], None]) -> None:
         """Call `callback()` about every 0.1 s from the heartbeat thread (keep it quick)."""
         self._periodic.append(callback)
