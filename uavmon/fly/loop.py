@@ -39,6 +39,7 @@ import numpy as np
 
 from uavmon.errors import OperationFailed
 from uavmon.fly.handover import Handover, HandoverSource
+from uavmon.fly.items import FlightItems
 from uavmon.fly.path import FlightClock, PathRecorder
 from uavmon.fly.rolling import LONG_HOLD_S, RollingMission
 from uavmon.fly.schedule import FlightTiming, plan_timing
@@ -51,8 +52,6 @@ from uavmon.mavlink.errors import (
     VehicleLost,
 )
 from uavmon.mavlink.flavour import FlightMode
-from uavmon.mission.builder import change_speed_item, positioned_item
-from uavmon.mission.items import CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT, FRAME_GLOBAL_RELATIVE_ALT_INT
 from uavmon.model.voi import voi
 from uavmon.planners.base import Planner, Visit
 from uavmon.sim.scenario import START_CELL, Scenario
@@ -139,6 +138,7 @@ class FlightLoop:
         self.clock = FlightClock(vehicle.link, options.speedup_hint)
         self.path = PathRecorder(vehicle.link, area.frame)
         self.record = FlightRecord(planner.name)
+        self.items = FlightItems(area, options.alt_m, options.accept_radius_m)
         self._offers: dict[int, Handover] = {}
         self._offer_cond = threading.Condition()
         self._voi = 0.0
@@ -167,11 +167,10 @@ class FlightLoop:
         timing = plan_timing(scenario, clock.speedup, options.margin_s)
         self.record.timing = timing
         h_ms = timing.margin_s * 1000.0
-        speed = change_speed_item(timing.cruise_mps)
+        speed = self.items.speed(timing.cruise_mps)
         self.rolling = RollingMission(self.vehicle, clock, speed, options.max_items)
-        home_lat, home_lon = self._home_latlon()
-        takeoff = self._item(CMD_NAV_TAKEOFF, home_lat, home_lon, 0.0)
-        start_wp = self._waypoint(START_CELL, LONG_HOLD_S)
+        takeoff = self.items.takeoff(*self._home_latlon())
+        start_wp = self.items.waypoint(START_CELL, LONG_HOLD_S)
         self.planner.reset(grid, START_CELL, self.rng)
         self.rolling.begin([takeoff, speed, start_wp], START_INDEX)
         self._leave_return_modes()
@@ -214,7 +213,7 @@ class FlightLoop:
                 hold_s = 0.0
             else:
                 hold_s = float(max(0, math.ceil((next_end_ms - arrive_ms) / 1000.0 - 1e-6)))
-            written = self.rolling.advance(self._waypoint(target, hold_s), hold_end_ms)
+            written = self.rolling.advance(self.items.waypoint(target, hold_s), hold_end_ms)
             self._after_write(written, hold_end_ms, first=self.record.decisions == 1)
             self._progress(force=False)
             if final:
@@ -381,14 +380,6 @@ class FlightLoop:
                 f"{self.area.grid.width_m / 1000:g} x {self.area.grid.height_m / 1000:g} km network "
                 f"centred at {frame.lat0:.6f}, {frame.lon0:.6f} (--origin)")
         return spot.lat_deg, spot.lon_deg
-
-    def _item(self, command: int, lat: float, lon: float, hold_s: float):
-        return positioned_item(command, FRAME_GLOBAL_RELATIVE_ALT_INT, lat, lon, self.options.alt_m,
-                               p1=hold_s, p2=self.options.accept_radius_m, p4=math.nan)
-
-    def _waypoint(self, cell: int, hold_s: float):
-        lat, lon = self.area.centre_latlon(cell)
-        return self._item(CMD_NAV_WAYPOINT, lat, lon, hold_s)
 
     def _checked(self, target: object) -> int:
         n = self.scenario.grid.n_cells
