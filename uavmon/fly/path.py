@@ -137,12 +137,18 @@ class PathRecorder:
         return float(min(max(guess, t[prev]), t[first]))
 
     def flight_path(self, clock: FlightClock, horizon_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(t, east, north) of the reports within [0, horizon] flight seconds, for the metrics;
-        the first point is moved back to t = 0 (the vehicle was holding at the start)."""
-        t_ms, e, n, _, _ = self.since(clock.to_boot_ms(0.0))
+        """(t, east, north) of the reports within [0, horizon] flight seconds, for the metrics.
+
+        It starts with the last report before the epoch, moved to t = 0: the vehicle was
+        holding over the start cell then, and a first report after t = 0 may already be on
+        the first leg."""
+        with self._lock:
+            before = int(np.searchsorted(np.asarray(self._boot_ms), clock.epoch_boot_ms, side="right")) - 1
+            start_ms = self._boot_ms[before] if before >= 0 else clock.epoch_boot_ms
+        t_ms, e, n, _, _ = self.since(start_ms)
         t = (t_ms - clock.epoch_boot_ms) / 1000.0
         keep = t <= horizon_s
         t, e, n = t[keep], e[keep], n[keep]
         if len(t):
-            t[0] = 0.0
+            t[0] = max(t[0], 0.0) if before < 0 else 0.0
         return t, e, n

@@ -1,0 +1,89 @@
+"""The loop through its Python API, against an in-process mock whose own record is the ground
+truth: the visits are the offline engine's exactly, the vehicle never waited for a waypoint
+(its reached log shows every hold ending when the loop meant it to), and a full ArduPilot list
+is replaced by a short one without losing the beat."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sitl_mock import MockVehicle
+from sitl_mock.cluster_heads import ClusterHeads, HeadsRadio
+from uavmon.cli.scenario import ScenarioOptions, build_scenario
+from uavmon.fly.loop import FlightLoop, FlyOptions
+from uavmon.geo.network import NetworkArea
+from uavmon.mavlink import Vehicle
+from uavmon.planners import make_planner
+from uavmon.sim.batch import run_seed
+from uavmon.sim.engine import fly as fly_offline
+
+pytestmark = pytest.mark.timeout(90)
+ORIGIN = (0.2930, 36.8990)
+SPEEDUP = 800.0
+MARGIN_S = 30.0  # 37 ms of wall time at 800x: generous even on a loaded machine
+
+
+def fly_in_process(autopilot: str, planner: str, max_items: int = 649):
+    scenario = build_scenario(ScenarioOptions(dataset="zebra:animals=60", hours=0.6, area_w_km=6.0,
+                                              area_h_km=6.0, rows=3, cols=3))
+    area = NetworkArea.at(scenario.grid, *ORIGIN)
+    lat, lon = area.home_latlon()
+    with MockVehicle(links=["udpin:127.0.0.1:0"], autopilot=autopilot, speedup=SPEEDUP,
+                     home=(lat, lon, 1800.0)) as mock:
+        heads_link = mock.add_link("udpin:127.0.0.1:0", max_stream_hz=200.0)
+        heads = ClusterHeads.for_scenario(scenario, area.frame)
+        radio = HeadsRadio(heads, f"udpout:127.0.0.1:{heads_link.rsplit(':', 1)[1]}", 8 / MARGIN_S)
+        try:
+            with Vehicle.connect(f"udpout:127.0.0.1:{mock.port()}") as vehicle:
+                loop = FlightLoop(vehicle, scenario, area, make_planner(planner, scenario.params),
+                                  run_seed(0, 0), heads, FlyOptions(margin_s=MARGIN_S, speedup_hint=SPEEDUP,
+                                                                    max_items=max_items))
+                record = loop.fly()
+        finally:
+            radio.close()
+        reached = list(mock.reached_log)
+    offline = fly_offline(scenario, make_planner(planner, scenario.params), run_seed(0, 0))
+    return scenario, loop, record, offline, reached
+
+
+def same_visits(record, offline) -> None:
+    assert [v.cell for v in record.visits] == [v.cell for v in offline.visits]
+    assert [v.arrival_s for v in record.visits] == [v.arrival_s for v in offline.visits]
+    for online, reference in zip(record.visits, offline.visits, strict=True):
+        assert online.event_times_s.tolist() == reference.event_times_s.tolist()
+    assert record.decisions == offline.decisions
+
+
+def test_ardupilot_flies_the_offline_run_and_every_hold_ends_on_the_beat():
+    scenario, loop, record, offline, reached = fly_in_process("ardupilot", "mdp")
+    assert record.complete and record.short_visits == record.late_arrivals == record.restarts == 0
+    same_visits(record, offline)
+    assert sum(record.idle_s) == 0.0 and record.readback["identical"]
+    # The mock's own log: each waypoint after the start is reached (its hold over) at its
+    # visit's round end + the margin, to within the whole-second holds ArduPilot keeps. The
+    # first leg began with a command (the start cell's hold is open-ended), a little later.
+    epoch_s = loop.clock.epoch_boot_ms / 1000.0
+    hold_ends = [t - epoch_s for seq, t in reached if seq >= 4]  # home, takeoff, speed, start
+    planned = [v.arrival_s + MARGIN_S for v in record.visits[1:len(hold_ends) + 1]]
+    assert len(hold_ends) >= len(record.visits) - 2
+    assert np.allclose(hold_ends[1:], planned[1:], atol=1.0), (hold_ends[:5], planned[:5])
+    assert planned[0] <= hold_ends[0] <= planned[0] + 0.25 * MARGIN_S
+    # The reported path is the vehicle's: it starts at the start cell and ends by the horizon.
+    assert record.path_t_s[0] == 0.0 and record.path_t_s[-1] <= scenario.horizon_s
+    assert np.hypot(record.path_x_m[0] - scenario.grid.centres[0][0],
+                    record.path_y_m[0] - scenario.grid.centres[0][1]) < 5.0
+
+
+def test_px4_leaves_when_the_next_waypoint_arrives_and_keeps_its_list_short():
+    _, loop, record, offline, _ = fly_in_process("px4", "tsp")
+    assert record.complete and record.short_visits == record.late_arrivals == 0
+    same_visits(record, offline)
+    assert len(loop.rolling.on_board) == 3 and record.writes == record.decisions + 1
+
+
+def test_a_full_ardupilot_list_is_replaced_by_a_short_one_that_keeps_the_hold():
+    _, loop, record, offline, _ = fly_in_process("ardupilot", "random", max_items=6)
+    assert loop.rolling.compactions >= 3
+    assert record.complete and record.short_visits == record.late_arrivals == 0
+    same_visits(record, offline)
