@@ -24,12 +24,12 @@ SPEEDUP = 800.0
 MARGIN_S = 30.0  # 37 ms of wall time at 800x: generous even on a loaded machine
 
 
-def fly_in_process(autopilot: str, planner: str, max_items: int = 649):
+def fly_in_process(autopilot: str, planner: str, max_items: int = 649, speedup: float = SPEEDUP):
     scenario = build_scenario(ScenarioOptions(dataset="zebra:animals=60", hours=0.6, area_w_km=6.0,
                                               area_h_km=6.0, rows=3, cols=3))
     area = NetworkArea.at(scenario.grid, *ORIGIN)
     lat, lon = area.home_latlon()
-    with MockVehicle(links=["udpin:127.0.0.1:0"], autopilot=autopilot, speedup=SPEEDUP,
+    with MockVehicle(links=["udpin:127.0.0.1:0"], autopilot=autopilot, speedup=speedup,
                      home=(lat, lon, 1800.0)) as mock:
         heads_link = mock.add_link("udpin:127.0.0.1:0", max_stream_hz=200.0)
         heads = ClusterHeads.for_scenario(scenario, area.frame)
@@ -37,7 +37,7 @@ def fly_in_process(autopilot: str, planner: str, max_items: int = 649):
         try:
             with Vehicle.connect(f"udpout:127.0.0.1:{mock.port()}") as vehicle:
                 loop = FlightLoop(vehicle, scenario, area, make_planner(planner, scenario.params),
-                                  run_seed(0, 0), heads, FlyOptions(margin_s=MARGIN_S, speedup_hint=SPEEDUP,
+                                  run_seed(0, 0), heads, FlyOptions(margin_s=MARGIN_S, speedup_hint=speedup,
                                                                     max_items=max_items))
                 record = loop.fly()
         finally:
@@ -56,10 +56,12 @@ def same_visits(record, offline) -> None:
 
 
 def test_ardupilot_flies_the_offline_run_and_every_hold_ends_on_the_beat():
-    scenario, loop, record, offline, reached = fly_in_process("ardupilot", "mdp")
-    assert record.complete and record.short_visits == record.late_arrivals == record.restarts == 0
+    # Half the speed of the others: the timing is the point here, even on a loaded machine.
+    scenario, loop, record, offline, reached = fly_in_process("ardupilot", "mdp", speedup=SPEEDUP / 2)
+    assert record.complete and record.short_visits == record.late_arrivals == record.restarts == 0, (
+        record.short_visits, record.late_arrivals, record.restarts, record.idle_s)
     same_visits(record, offline)
-    assert sum(record.idle_s) == 0.0 and record.readback["identical"]
+    assert sum(record.idle_s) == 0.0 and record.readback["identical"], (record.idle_s, record.readback)
     # The mock's own log: each waypoint after the start is reached (its hold over) at its
     # visit's round end + the margin, to within the whole-second holds ArduPilot keeps. The
     # first leg began with a command (the start cell's hold is open-ended), a little later.

@@ -84,6 +84,22 @@ class FlyOptions:
 
 
 @dataclass
+class LoopState:
+    """Where the flight stands between visits: the next visit's cell and round, and what the
+    schedule knows about the vehicle's way there. Everything else lives on the vehicle (the
+    mission, `RollingMission.on_board`) or in the record; so a flight can carry on from here
+    after a pause (see `FlightLoop.on_vehicle_lost`)."""
+
+    cell: int = START_CELL
+    rounds: int = 0  # the next visit ends at rounds x round_s (flight seconds)
+    reached_by_leg: bool = False  # the vehicle flies a leg to `cell` (not the start, not a stay)
+    departed_ms: float = 0.0  # when it left for `cell` (time_boot_ms, estimated)
+    item_start_ms: float | None = None  # when `cell`'s waypoint began, if known (a stay's start)
+    hold_kept_s: float = 0.0  # the hold `cell`'s waypoint has on board
+    final: bool = False  # `cell` is the leg past the horizon
+
+
+@dataclass
 class FlightProgress:
     flight_s: float
     horizon_s: float
@@ -125,7 +141,8 @@ class FlightLoop:
     def __init__(self, vehicle, scenario: Scenario, area: NetworkArea, planner: Planner,
                  rng: np.random.Generator, source: HandoverSource, options: FlyOptions = FlyOptions(),
                  on_progress: Callable[[FlightProgress], None] | None = None,
-                 should_stop: Callable[[], bool] | None = None) -> None:
+                 should_stop: Callable[[], bool] | None = None,
+                 on_vehicle_lost: Callable[[FlightLoop], bool] | None = None) -> None:
         self.vehicle = vehicle
         self.scenario = scenario
         self.area = area
@@ -135,6 +152,10 @@ class FlightLoop:
         self.options = options
         self.on_progress = on_progress
         self.should_stop = should_stop or (lambda: False)
+        # Called in the loop's thread when the heartbeat is lost; True once the flight may go
+        # on from `state` (the vehicle back, its mission checked), False to end it (VehicleLost).
+        self.on_vehicle_lost = on_vehicle_lost
+        self.state = LoopState()
         self.clock = FlightClock(vehicle.link, options.speedup_hint)
         self.path = PathRecorder(vehicle.link, area.frame)
         self.record = FlightRecord(planner.name)
@@ -162,67 +183,67 @@ class FlightLoop:
         return self.record
 
     def _fly(self) -> None:
+        self._take_off()
+        while not self._visit():
+            pass
+        self._finish_at_horizon()
+
+    def _take_off(self) -> None:
+        """Upload the first list, fly to the start cell, set t = 0 and start the heads."""
         scenario, options, clock = self.scenario, self.options, self.clock
-        grid = scenario.grid
         timing = plan_timing(scenario, clock.speedup, options.margin_s)
         self.record.timing = timing
-        h_ms = timing.margin_s * 1000.0
         speed = self.items.speed(timing.cruise_mps)
         self.rolling = RollingMission(self.vehicle, clock, speed, options.max_items)
         takeoff = self.items.takeoff(*self._home_latlon())
         start_wp = self.items.waypoint(START_CELL, LONG_HOLD_S)
-        self.planner.reset(grid, START_CELL, self.rng)
+        self.planner.reset(scenario.grid, START_CELL, self.rng)
         self.rolling.begin([takeoff, speed, start_wp], START_INDEX)
         self._leave_return_modes()
         self.vehicle.start_mission()
         self._wait_vehicle(lambda: self._holding_at(START_CELL, START_INDEX), TAKEOFF_TIMEOUT_S,
                            "the vehicle to take off and hold over the start cell")
-        epoch = self.clock.boot_ms_now() + EPOCH_LEAD_MARGINS * h_ms
-        clock.set_epoch(round(epoch))
+        clock.set_epoch(round(clock.boot_ms_now() + EPOCH_LEAD_MARGINS * timing.margin_s * 1000.0))
+        self.state = LoopState(departed_ms=float(clock.epoch_boot_ms))
         self.source.start(clock.epoch_boot_ms, self._on_offer)
 
-        cell, rounds = START_CELL, 0
-        reached_by_leg = False  # the vehicle flew a leg to `cell` (not the start, not a stay)
-        departed_ms = float(clock.epoch_boot_ms)  # when it left for `cell`
-        item_start_ms: float | None = None  # when `cell`'s waypoint began (arrival, or a stay's start)
-        hold_kept_s = 0.0  # the hold `cell`'s waypoint has on board
-        distances = grid.distances
-        while True:
-            if reached_by_leg:
-                item_start_ms = self._observe_arrival(cell, departed_ms, timing.round_end_s(rounds))
-                rounds = self._visit_rounds(rounds, item_start_ms)
-            visit_s = timing.round_end_s(rounds)
-            hold_end_ms = clock.to_boot_ms(visit_s + timing.margin_s)
-            visit = self._collect(cell, visit_s)
-            self.planner.learn(visit)
-            self._count(visit)
-            target = self._checked(self.planner.decide(cell, visit_s))
-            self.record.decisions += 1
-            next_rounds = rounds + timing.legs[cell][target]
-            final = next_rounds > timing.n_rounds
-            # The vehicle leaves `cell` when its hold ends (ArduPilot, after the start), or as
-            # soon as the next waypoint is on board (PX4; ArduPilot at the start): about now.
-            leave_ms = clock.boot_ms_now()
-            if self.rolling.appends and item_start_ms is not None:
-                leave_ms = max(leave_ms, item_start_ms + hold_kept_s * 1000.0)
-            arrive_ms = leave_ms + 1000.0 * timing.leg_s(float(distances[cell][target]))
-            next_end_ms = clock.to_boot_ms(timing.round_end_s(next_rounds) + timing.margin_s)
-            if not self.rolling.appends:
-                hold_s = LONG_HOLD_S
-            elif final:
-                hold_s = 0.0
-            else:
-                hold_s = float(max(0, math.ceil((next_end_ms - arrive_ms) / 1000.0 - 1e-6)))
-            written = self.rolling.advance(self.items.waypoint(target, hold_s), hold_end_ms)
-            self._after_write(written, hold_end_ms, first=self.record.decisions == 1)
-            self._progress(force=False)
-            if final:
-                break
-            reached_by_leg = target != cell
-            departed_ms = leave_ms
-            item_start_ms = None if reached_by_leg else leave_ms  # a stay begins as the hold before ends
-            cell, rounds, hold_kept_s = target, next_rounds, hold_s
-        self._finish_at_horizon()
+    def _visit(self) -> bool:
+        """One visit: collect, learn, decide, the next waypoint on board. True after the last."""
+        timing, clock, state = self.record.timing, self.clock, self.state
+        cell = state.cell
+        if state.reached_by_leg:
+            state.item_start_ms = self._observe_arrival(cell, state.departed_ms,
+                                                        timing.round_end_s(state.rounds))
+            state.rounds = self._visit_rounds(state.rounds, state.item_start_ms)
+        visit_s = timing.round_end_s(state.rounds)
+        hold_end_ms = clock.to_boot_ms(visit_s + timing.margin_s)
+        visit = self._collect(cell, visit_s)
+        self.planner.learn(visit)
+        self._count(visit)
+        target = self._checked(self.planner.decide(cell, visit_s))
+        self.record.decisions += 1
+        next_rounds = state.rounds + timing.legs[cell][target]
+        final = next_rounds > timing.n_rounds
+        # The vehicle leaves `cell` when its hold ends (ArduPilot, after the start), or as soon
+        # as the next waypoint is on board (PX4; ArduPilot at the start): about now.
+        leave_ms = clock.boot_ms_now()
+        if self.rolling.appends and state.item_start_ms is not None:
+            leave_ms = max(leave_ms, state.item_start_ms + state.hold_kept_s * 1000.0)
+        arrive_ms = leave_ms + 1000.0 * timing.leg_s(float(self.scenario.grid.distances[cell][target]))
+        next_end_ms = clock.to_boot_ms(timing.round_end_s(next_rounds) + timing.margin_s)
+        if not self.rolling.appends:
+            hold_s = LONG_HOLD_S
+        elif final:
+            hold_s = 0.0
+        else:
+            hold_s = float(max(0, math.ceil((next_end_ms - arrive_ms) / 1000.0 - 1e-6)))
+        written = self.rolling.advance(self.items.waypoint(target, hold_s), hold_end_ms)
+        self._after_write(written, hold_end_ms, first=self.record.decisions == 1)
+        self._progress(force=False)
+        stay = target == cell
+        self.state = LoopState(cell=target, rounds=next_rounds, reached_by_leg=not stay, departed_ms=leave_ms,
+                               item_start_ms=leave_ms if stay else None, hold_kept_s=hold_s, final=final)
+        return final
 
     # ---- visits -----------------------------------------------------------------------
 
@@ -419,7 +440,7 @@ class FlightLoop:
         flight may go on."""
         if self.should_stop():
             raise FlightStopped()
-        if not self.vehicle.connected:
+        if not self.vehicle.connected and (self.on_vehicle_lost is None or not self.on_vehicle_lost(self)):
             raise VehicleLost("vehicle heartbeat lost during the flight")
         with self._offer_cond:
             self._offer_cond.wait(timeout=min(max(wall_s, 0.0005), WAKE_WALL_S))
