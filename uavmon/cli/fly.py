@@ -58,7 +58,8 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--autopilot", default="ardupilot", metavar="NAME",
                    help="the mock's flavour: ardupilot or px4 (default: %(default)s)")
     v.add_argument("--speedup", default=None, metavar="K",
-                   help=f"the mock's simulated seconds per wall second (default: {DEFAULT_SPEEDUP:g})")
+                   help=f"the mock's simulated seconds per wall second (default: {DEFAULT_SPEEDUP:g}, less "
+                        "when the cells are so small that a decision would get under 20 ms)")
     v.add_argument("--heads-connect", default=None, metavar="CONN",
                    help="with --connect: a second link to the vehicle for the cluster heads' position "
                         "reports (default: they listen on the ground station's link)")
@@ -121,8 +122,8 @@ def plan_from(args: argparse.Namespace) -> FlyPlan:
     if args.mock and args.heads_connect is not None:
         raise BadInput("--heads-connect is for --connect; with --mock the heads get a link of their own")
     speedup = None
-    if args.mock:
-        speedup = DEFAULT_SPEEDUP if args.speedup is None else positive_float("--speedup", args.speedup)
+    if args.mock and args.speedup is not None:
+        speedup = positive_float("--speedup", args.speedup)
         if speedup > MAX_SPEEDUP:
             raise BadInput(f"--speedup: at most {MAX_SPEEDUP:g}, got {args.speedup!r}")
     if args.mock:
@@ -176,12 +177,29 @@ def run(args: argparse.Namespace) -> int:
     if plan.range_m >= min(scenario.grid.cell_w, scenario.grid.cell_h) / 2:
         raise BadInput(f"--range: {plan.range_m:g} m reaches past half a cell "
                        f"({min(scenario.grid.cell_w, scenario.grid.cell_h) / 2:g} m); heads would overlap")
+    if plan.mock:
+        plan = replace(plan, speedup=_mock_speedup(plan, scenario))
     stop = StopRequest()
     previous = signal.signal(signal.SIGINT, stop)
     try:
         return _fly_all(plan, scenario, area, stop)
     finally:
         signal.signal(signal.SIGINT, previous)
+
+
+def _mock_speedup(plan: FlyPlan, scenario) -> float:
+    """--speedup, or the default capped where decisions would get less than their budget."""
+    from uavmon.fly.schedule import LATENCY_BUDGET_WALL_S, fastest_speedup, plan_timing
+
+    if plan.speedup is None:
+        return max(1.0, min(DEFAULT_SPEEDUP, round(fastest_speedup(scenario), -1)))
+    margin = plan_timing(scenario, plan.speedup, plan.margin_s).margin_s
+    wall_ms = 1000.0 * margin / plan.speedup
+    if wall_ms < 1000.0 * LATENCY_BUDGET_WALL_S and not plan.quiet:
+        print(f"{PROG}: note: at {plan.speedup:g}x a decision has {margin:g} vehicle seconds, "
+              f"{wall_ms:.1f} ms of wall time: expect idle time between cells (a lower --speedup, "
+              f"or --margin, avoids it)", file=sys.stderr)
+    return plan.speedup
 
 
 def _fly_all(plan: FlyPlan, scenario, area, stop: StopRequest) -> int:

@@ -58,6 +58,19 @@ class FlightTiming:
         return START_HOLD_MARGINS * self.margin_s
 
 
+def shortest_leg_s(scenario: Scenario) -> float:
+    """Whole rounds, in seconds, of the scenario's shortest leg between two cells."""
+    legs = np.array(scenario.leg_rounds, dtype=float)
+    moving = scenario.grid.distances > 0
+    round_s = scenario.params.round_s
+    return float((legs[moving] * round_s).min()) if moving.any() else round_s
+
+
+def fastest_speedup(scenario: Scenario) -> float:
+    """The highest speedup at which every decision still gets its full wall-time budget."""
+    return MAX_MARGIN_FRACTION * shortest_leg_s(scenario) / LATENCY_BUDGET_WALL_S
+
+
 def margin_for(speedup: float, shortest_leg_s: float) -> float:
     """The decision margin h in vehicle seconds for a vehicle running `speedup` times real time."""
     wanted = max(MIN_MARGIN_S, speedup * LATENCY_BUDGET_WALL_S)
@@ -71,7 +84,7 @@ def plan_timing(scenario: Scenario, speedup: float, margin_s: float | None = Non
     distances = scenario.grid.distances
     moving = distances > 0
     round_s = params.round_s
-    shortest = float((legs[moving] * round_s).min()) if moving.any() else round_s
+    shortest = shortest_leg_s(scenario)
     if margin_s is None:
         margin_s = margin_for(speedup, shortest)
     if not (math.isfinite(margin_s) and margin_s > 0):
