@@ -255,8 +255,7 @@ def _cluster_heads(plan: FlyPlan, scenario, area, vehicle, mock):
                            HEADS_REPORTS_PER_MARGIN / timing.margin_s, vehicle.identity.sysid, key)
         return heads, radio.close
     if plan.heads_connect is not None:
-        speed = vehicle.link.clock.rate() or 1.0
-        timing = plan_timing(scenario, speed, plan.margin_s)
+        timing = plan_timing(scenario, _measured_speedup(vehicle), plan.margin_s)
         radio = HeadsRadio(heads, plan.heads_connect.pymavlink_device,
                            HEADS_REPORTS_PER_MARGIN / timing.margin_s, vehicle.identity.sysid, key)
         return heads, radio.close
@@ -267,6 +266,16 @@ def _cluster_heads(plan: FlyPlan, scenario, area, vehicle, mock):
 
     vehicle.link.add_listener(from_vehicle, types=("GLOBAL_POSITION_INT",))
     return heads, lambda: vehicle.link.remove_listener(from_vehicle)
+
+
+def _measured_speedup(vehicle, wait_wall_s: float = 2.0) -> float:
+    """The external vehicle's speed against the wall clock (1 if it does not show one)."""
+    import time
+
+    give_up = time.monotonic() + wait_wall_s
+    while vehicle.link.clock.rate() is None and time.monotonic() < give_up:
+        time.sleep(0.02)
+    return vehicle.link.clock.rate() or 1.0
 
 
 def _key_bytes(key) -> bytes | None:

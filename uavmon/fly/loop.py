@@ -65,6 +65,7 @@ SHORT_VISIT_FRACTION = 0.8  # of the margin: when a visit without a report after
 TAKEOFF_TIMEOUT_S = 1800.0  # vehicle seconds from mission start to holding at the start cell
 LANDING_TIMEOUT_S = 4 * 3600.0
 POSITION_TIMEOUT_S = 30.0
+RATE_WAIT_WALL_S = 2.0  # how long to let the vehicle's clock show its speedup
 
 
 class FlightStopped(Exception):
@@ -170,8 +171,9 @@ class FlightLoop:
     # ---- the flight -------------------------------------------------------------------
 
     def fly(self) -> FlightRecord:
-        """Fly the whole scenario; the record is complete unless an exception ends it early
-        (then `record` holds everything so far: see `finish`)."""
+        """Fly the whole scenario. An exception (`FlightStopped`, `VehicleLost`, a failed
+        transfer) ends it early; `record` then holds everything so far (`collect_path` adds the
+        path flown)."""
         started = time.monotonic()
         try:
             self._fly()
@@ -191,17 +193,22 @@ class FlightLoop:
     def _take_off(self) -> None:
         """Upload the first list, fly to the start cell, set t = 0 and start the heads."""
         scenario, options, clock = self.scenario, self.options, self.clock
+        home = self._home_latlon()
         timing = plan_timing(scenario, clock.speedup, options.margin_s)
         self.record.timing = timing
         speed = self.items.speed(timing.cruise_mps)
         self.rolling = RollingMission(self.vehicle, clock, speed, options.max_items)
-        takeoff = self.items.takeoff(*self._home_latlon())
+        takeoff = self.items.takeoff(*home)
         start_wp = self.items.waypoint(START_CELL, LONG_HOLD_S)
+        east, north = self.area.frame.to_en(*home)
+        start_x, start_y = scenario.grid.centres[START_CELL]
+        to_start_s = math.hypot(float(east) - start_x, float(north) - start_y) / timing.cruise_mps
         self.planner.reset(scenario.grid, START_CELL, self.rng)
         self.rolling.begin([takeoff, speed, start_wp], START_INDEX)
         self._leave_return_modes()
         self.vehicle.start_mission()
-        self._wait_vehicle(lambda: self._holding_at(START_CELL, START_INDEX), TAKEOFF_TIMEOUT_S,
+        takeoff_s = TAKEOFF_TIMEOUT_S + 2 * to_start_s
+        self._wait_vehicle(lambda: self._holding_at(START_CELL, START_INDEX), takeoff_s,
                            "the vehicle to take off and hold over the start cell")
         clock.set_epoch(round(clock.boot_ms_now() + EPOCH_LEAD_MARGINS * timing.margin_s * 1000.0))
         self.state = LoopState(departed_ms=float(clock.epoch_boot_ms))
@@ -238,6 +245,9 @@ class FlightLoop:
         else:
             hold_s = float(max(0, math.ceil((next_end_ms - arrive_ms) / 1000.0 - 1e-6)))
         written = self.rolling.advance(self.items.waypoint(target, hold_s), hold_end_ms)
+        # Idle is measured against the hold the vehicle really has (ArduPilot's whole seconds).
+        if self.rolling.appends and state.item_start_ms is not None:
+            hold_end_ms = state.item_start_ms + state.hold_kept_s * 1000.0
         self._after_write(written, hold_end_ms, first=self.record.decisions == 1)
         self._progress(force=False)
         stay = target == cell
@@ -387,9 +397,16 @@ class FlightLoop:
             self.vehicle.set_mode(FlightMode.HOLD)
 
     def _home_latlon(self) -> tuple[float, float]:
-        """Where the vehicle takes off: its home (or position), which must be in the network."""
+        """Where the vehicle takes off: its home (or position), which must be in the network.
+        Waits for its first position report (and, with no speedup given, until its clock's
+        speed is measured: the schedule depends on it)."""
         self._wait_vehicle(lambda: self.vehicle.telemetry.position is not None, POSITION_TIMEOUT_S,
                            "the vehicle's first position report")
+        give_up = time.monotonic() + RATE_WAIT_WALL_S
+        while self.options.speedup_hint is None and self.vehicle.link.clock.rate() is None:
+            if time.monotonic() > give_up:
+                break  # a vehicle that reports no time: take it as real time
+            self._idle_wait(WAKE_WALL_S)
         state = self.vehicle.snapshot()
         spot = state.home or state.position
         if spot is None:
