@@ -50,7 +50,20 @@ class Planner(Protocol):
         """Take in what the visit to the cell last decided handed over."""
 
 
+@runtime_checkable
+class PlansForMissionEnd(Protocol):
+    """Optional: a planner that wants to know when the mission ends (to sweep the buffers
+    before it). The end is part of the flight plan the operator gives, not of the world:
+    every flight loop calls `tell_mission_end` right after `reset`."""
 
+    def set_mission_end(self, end_s: float) -> None:
+        """The mission ends at `end_s` on the clock `decide` and `Visit`s use."""
+
+
+def tell_mission_end(planner: Planner, end_s: float) -> None:
+    """Give the mission end to a planner that asks for it (`PlansForMissionEnd`); others ignore it."""
+    if isinstance(planner, PlansForMissionEnd):
+        planner.set_mission_end(float(end_s))
 
 
 def reward_of(visit: Visit, params: ModelParams) -> float:

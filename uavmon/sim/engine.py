@@ -1,10 +1,11 @@
 """One run of one planner, stepped from decision to decision rather than round by round.
 
 The run, exactly:
-- t = 0: the UAV is at the start cell's centre. Its cluster head hands over what it holds
-  (events at t ≤ 0; with aligned starts the animals' first fixes). That handover is the
-  run's first `Visit`; planners see it through `learn` like any other, but no decision led
-  to it (the MDP makes no Q update for it).
+- t = 0: the planner is reset and told when the mission ends (`tell_mission_end`; only
+  planners that ask for it hear it). The UAV is at the start cell's centre. Its cluster
+  head hands over what it holds (events at t ≤ 0; with aligned starts the animals' first
+  fixes). That handover is the run's first `Visit`; planners see it through `learn` like
+  any other, but no decision led to it (the MDP makes no Q update for it).
 - At each arrival (and at t = 0) the planner decides the next cell. The UAV flies there
   in a straight line at its fixed speed and hovers until the end of the round in which it
   got there (`Scenario.leg_rounds`; a stay hovers for one round). At that round's end the
@@ -21,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from uavmon.planners.base import Planner, Visit
+from uavmon.planners.base import Planner, Visit, tell_mission_end
 from uavmon.sim.heads import ClusterHeads
 from uavmon.sim.scenario import START_CELL, Scenario
 
@@ -50,6 +51,7 @@ def fly(scenario: Scenario, planner: Planner, rng: np.random.Generator) -> Fligh
     handover, decide, learn = heads.handover, planner.decide, planner.learn
 
     planner.reset(grid, START_CELL, rng)
+    tell_mission_end(planner, scenario.horizon_s)
     first = handover(START_CELL, 0.0)
     learn(first)
     visits = [first]

@@ -2,15 +2,22 @@
 
 A handover gives the visitor every event that happened in the cell at or before the arrival
 time and that no earlier visit took. The buffers are index pointers into each cell's
-time-sorted events, so a handover costs one bisect and two array views.
+time-sorted events, so a handover costs one bisect. What it hands out are read-only copies
+that own their memory: a view would carry the whole table in its `.base`, and so show a
+planner events that have not happened yet.
 """
 
 from __future__ import annotations
 
 from bisect import bisect_right
 
+import numpy as np
+
 from uavmon.planners.base import Visit
 from uavmon.sim.scenario import Scenario
+
+_NOTHING = np.zeros(0)
+_NOTHING.flags.writeable = False
 
 
 class ClusterHeads:
@@ -27,9 +34,18 @@ class ClusterHeads:
         times, times_np, irs_np = self._buffers[cell]
         lo = self._taken[cell]
         hi = bisect_right(times, now_s, lo)
+        if hi == lo:
+            return Visit(cell, now_s, _NOTHING, _NOTHING)
         self._taken[cell] = hi
-        return Visit(cell, now_s, times_np[lo:hi], irs_np[lo:hi])
+        return Visit(cell, now_s, _sealed(times_np[lo:hi]), _sealed(irs_np[lo:hi]))
 
     def pending(self) -> int:
         """Events not yet handed over (including those that have not happened yet)."""
         return sum(len(b[0]) - k for b, k in zip(self._buffers, self._taken, strict=True))
+
+
+def _sealed(values: np.ndarray) -> np.ndarray:
+    """A read-only copy that owns its data (no `.base` back into the buffers)."""
+    out = values.copy()
+    out.flags.writeable = False
+    return out

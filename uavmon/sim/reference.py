@@ -16,8 +16,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from uavmon.planners.base import Planner, Visit
-from uavmon.sim.scenario import LEG_TOL_M, START_CELL, Scenario
+from uavmon.model.travel import LEG_TOL_M
+from uavmon.planners.base import Planner, Visit, tell_mission_end
+from uavmon.sim.scenario import START_CELL, Scenario
 
 
 @dataclass
@@ -85,6 +86,7 @@ def fly_per_round(scenario: Scenario, planner: Planner, rng: np.random.Generator
         planner.learn(visit)
 
     planner.reset(grid, START_CELL, rng)
+    tell_mission_end(planner, scenario.horizon_s)
     buffer_until(0.0)
     handover(START_CELL, 0.0)
     x, y = centres[START_CELL]

@@ -23,12 +23,12 @@ from uavmon.model.events import EventTable, events_from_tracks
 from uavmon.model.grid import Grid
 from uavmon.model.params import ModelParams
 from uavmon.model.tracks import Tracks
+from uavmon.model.travel import leg_rounds
 from uavmon.sim.clock import round_samples, whole_rounds
 from uavmon.sim.encounters import EncounterIndex
 
 START_CELL = 0  # the paper's D: the top-left cell
-LEG_TOL_M = 1e-6
-EVENT_CHUNK_FIXES = 1 << 20  # a leg whose length is within this of k rounds' flight takes k rounds
+EVENT_CHUNK_FIXES = 1 << 20  # fixes per group of animals when making events
 
 _CACHES = ("leg_rounds", "leg_flight_s", "cell_buffers", "encounter_index")
 
@@ -51,10 +51,8 @@ class Scenario:
 
     @cached_property
     def leg_rounds(self) -> list[list[int]]:
-        """Rounds to fly from cell i to cell j, as nested lists for the hot loop."""
-        step = self.params.speed_mps * self.params.round_s
-        rounds = np.ceil((self.grid.distances - LEG_TOL_M) / step).astype(np.int64)
-        return np.maximum(rounds, 1).tolist()
+        """Rounds to fly from cell i to cell j (`model.travel`), as nested lists for the hot loop."""
+        return leg_rounds(self.grid, self.params).tolist()
 
     @cached_property
     def leg_flight_s(self) -> list[list[float]]:
