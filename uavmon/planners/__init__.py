@@ -17,6 +17,7 @@ _REGISTRY: dict[str, str] = {
     "greedy": "uavmon.planners.greedy:GreedyPlanner",
     "tsp": "uavmon.planners.tsp:TspPlanner",
     "random": "uavmon.planners.random_planner:RandomPlanner",
+    "freshness": "uavmon.planners.freshness:FreshnessPlanner",
 }
 
 PAPER_PLANNERS: tuple[str, ...] = ("mdp", "greedy", "tsp", "random")

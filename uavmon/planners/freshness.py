@@ -1,0 +1,163 @@
+"""`freshness`: fly where the freshest sightings are, learning each cell's event rate in flight.
+
+The paper's Q-learning keeps one value per move; it cannot see that a cell's buffer refills
+while the UAV is away, that a sighting loses half its value in 35 minutes (B = 0.02/min), or
+that a cell three legs away may be worth the trip. This planner models exactly those:
+
+- `rates.CellRates`: each cell's event rate from what its visits handed over (the complete
+  history up to its last visit), recent history first, an optimistic prior for cells not yet
+  seen (one animal staying there: one event per Δt);
+- `rates.ExpectedBuffers`: the VoI each head is expected to hold now, ρ·(1 − e^(−B·τ))/B after
+  a wait τ, and what hovering over it collects;
+- `lookahead.Lookahead`: plans of up to three legs to any cells within a two-hour window,
+  travel time included, scored on that VoI; it flies the first leg of the best and plans
+  again on arrival (a hover is a one-round leg);
+- `sweep`: when told the mission's end (`set_mission_end`), it leaves in time to empty every
+  buffer expected to hold events, quiet cells first and the busiest last, so that almost
+  nothing is left uncollected when the mission ends.
+
+It reads nothing but its `Visit`s, the grid and the model parameters, and draws no random
+numbers: the same visits give the same flight.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from uavmon.model.grid import Grid
+from uavmon.model.params import ModelParams
+from uavmon.model.travel import leg_rounds
+from uavmon.planners.base import Visit
+from uavmon.planners.lookahead import Lookahead
+from uavmon.planners.rates import CellRates, ExpectedBuffers
+from uavmon.planners.sweep import route_seconds, sweep_route
+
+HOUR_S = 3600.0
+
+
+@dataclass(frozen=True)
+class FreshnessSettings:
+    """The planner's own numbers (chosen on synthetic data; see README "Beyond the paper")."""
+
+    window_min: float = 120.0  # how far ahead a plan looks
+    depth: int = 3  # legs per plan
+    breadth: int = 12  # cells a leg may go to, besides the current one
+    residual_weight: float = 0.5  # worth of VoI still buffered when the window ends
+    late_worth: float = 0.0  # a sighting's worth however late it comes, as a share of its IR
+    recent_tau_h: float = 6.0  # age at which a sighting's weight in the recent rate falls to 1/e
+    recent_prior_h: float = 2.0  # exposure the long-run rate is worth in the recent estimate
+    prior_animals: float = 1.0  # the unseen cell's prior: this many animals staying (per Δt)
+    prior_exposure_h: float = 4.0  # how long that prior holds against an empty cell
+    hover_hold_max: int = 10  # rounds a clear hover decision is kept without planning again
+    sweep: bool = True  # end the mission with a sweep of the buffers (needs the mission end)
+    sweep_min_events: float = 0.5  # a cell joins the sweep if it is expected to hold this many
+    sweep_replan_min: float = 10.0  # how often the sweep route is rebuilt while waiting for it
+
+    def to_dict(self) -> dict[str, float | int | bool]:
+        return asdict(self)
+
+
+class FreshnessPlanner:
+    """Receding-horizon VoI planning over learned cell rates, with a final sweep."""
+
+    name = "freshness"
+
+    def __init__(self, params: ModelParams, settings: FreshnessSettings | None = None) -> None:
+        self.params = params
+        self.settings = settings or FreshnessSettings()
+        self._b_per_s = params.voi_b_per_min / 60.0
+
+    def reset(self, grid: Grid, start: int, rng: np.random.Generator) -> None:
+        s, p = self.settings, self.params
+        self.legs_s = leg_rounds(grid, p).astype(float) * p.round_s
+        self.rates = CellRates(grid.n_cells, prior_rate_per_s=s.prior_animals / p.dt_stay_s,
+                               prior_ir=p.initial_reward, prior_exposure_s=s.prior_exposure_h * HOUR_S,
+                               recent_tau_s=s.recent_tau_h * HOUR_S, recent_prior_s=s.recent_prior_h * HOUR_S)
+        self.lookahead = Lookahead(self.legs_s, s.depth, s.breadth, s.window_min * 60.0, s.residual_weight)
+        self.mission_end_s: float | None = None
+        self._sweep: list[int] | None = None  # the route once the sweep has begun
+        self._route: list[int] = []  # the sweep route as last rebuilt, and when
+        self._route_at = -np.inf
+        self._hold = 0  # rounds still to hover without planning again
+        self._last_hover: tuple[int, float, float] | None = None  # (cell, time, margin)
+        self._sweep_near = False
+        moves = self.legs_s[self.legs_s > p.round_s]
+        self._side_leg_s = float(moves.min()) if moves.size else p.round_s
+
+    def set_mission_end(self, end_s: float) -> None:
+        self.mission_end_s = end_s
+
+    def learn(self, visit: Visit) -> None:
+        self.rates.observe(visit)
+
+    def decide(self, cell: int, now_s: float) -> int:
+        if self._sweep is not None:
+            return self._sweep.pop(0) if self._sweep else cell
+        if self._hold > 0:
+            self._hold -= 1
+            return cell
+        model = ExpectedBuffers(self.rates.rates(now_s)[1], self._b_per_s, self.params.round_s,
+                                self.settings.late_worth)
+        step, margin = self.lookahead.best_step(cell, now_s, self.rates.last_visit_s, model,
+                                                self.mission_end_s)
+        if self.settings.sweep and self.mission_end_s is not None and self._sweep_is_due(cell, step, now_s):
+            self._sweep = self._fitting_route(cell, now_s)
+            return self._sweep.pop(0) if self._sweep else cell
+        self._hold = self._hover_hold(cell, step, now_s, margin)
+        return step
+
+    def _hover_hold(self, cell: int, step: int, now_s: float, margin: float) -> int:
+        """Rounds to keep hovering without planning again. Hovering is the best plan by
+        `margin`; the margin shrinks as other buffers fill, at the rate seen since the last
+        hover decision here. Holding for half the rounds it would take to vanish (at most
+        `hover_hold_max`) leaves at worst a round or two late, at a fraction of the cost."""
+        last = self._last_hover
+        self._last_hover = (cell, now_s, margin) if step == cell else None
+        if step != cell or last is None or last[0] != cell or self.settings.hover_hold_max == 0:
+            return 0
+        if self._sweep_near:
+            return 0
+        shrink_per_round = (last[2] - margin) / max(now_s - last[1], 1e-9) * self.params.round_s
+        if shrink_per_round <= 0:
+            return self.settings.hover_hold_max
+        return int(min(self.settings.hover_hold_max, 0.5 * margin / shrink_per_round))
+
+    # -- the final sweep -------------------------------------------------------------------
+    def sweep_route(self, now_s: float) -> list[int]:
+        """The cells worth sweeping at `now_s`, in sweep order."""
+        waiting = self.rates.expected_waiting(now_s)
+        cells = np.flatnonzero(waiting >= self.settings.sweep_min_events).tolist()
+        events_per_s, _ = self.rates.rates(now_s)
+        return sweep_route(cells, events_per_s, self.legs_s)
+
+    def _sweep_is_due(self, cell: int, step: int, now_s: float) -> bool:
+        """Would the sweep no longer fit after flying `step`? Once the end is near (within a
+        generous estimate of the sweep's length: a side leg per cell to sweep, half as much
+        again, two longest legs) the route is rebuilt every `sweep_replan_min`."""
+        end = self.mission_end_s
+        assert end is not None
+        settings, legs = self.settings, self.legs_s
+        to_sweep = int(np.count_nonzero(self.rates.expected_waiting(now_s) >= settings.sweep_min_events))
+        near = 1.5 * to_sweep * self._side_leg_s + 2 * float(legs.max()) + settings.sweep_replan_min * 60.0
+        self._sweep_near = end - now_s <= near
+        if not self._sweep_near:
+            return False
+        if now_s - self._route_at >= self.settings.sweep_replan_min * 60.0:
+            self._route, self._route_at = self.sweep_route(now_s), now_s
+        if not self._route:
+            return False
+        after_step = now_s + float(legs[cell, step])
+        return after_step + route_seconds(step, self._route, legs) > end
+
+    def _fitting_route(self, cell: int, now_s: float) -> list[int]:
+        """The sweep from here, dropping its quietest (first) cells if it cannot fit any more."""
+        end = self.mission_end_s
+        assert end is not None
+        route = self.sweep_route(now_s)
+        while route and now_s + route_seconds(cell, route, self.legs_s) > end:
+            route.pop(0)
+        if route and route[0] == cell:
+            route.pop(0)
+        return route
