@@ -19,9 +19,11 @@ def markdown(results: list[dict]) -> str:
         delay = "–" if d["median"] is None else f"{d['median']:.0f} [{d['q1']:.0f}, {d['q3']:.0f}]"
         mean_delay = "–" if d["mean"] is None else f"{d['mean']:.0f}"
         collected = f"{r['events_collected']['mean']:.0f} / {r['events_generated']}"
-        rows.append(f"| {r['planner']} | {r['voi_total']['mean']:.0f} ± {r['voi_total']['std']:.0f} | "
-                    f"{collected} | {delay} | {mean_delay} | "
-                    f"{r['encounters']['mean']:.1f} ± {r['encounters']['std']:.1f} |")
+        enc = r["encounters"]
+        encounters = "–" if enc is None else f"{enc['mean']:.1f} ± {enc['std']:.1f}"
+        name = f"*{r['planner']} (reference)*" if r.get("reference") else r["planner"]
+        rows.append(f"| {name} | {r['voi_total']['mean']:.0f} ± {r['voi_total']['std']:.0f} | "
+                    f"{collected} | {delay} | {mean_delay} | {encounters} |")
     return "\n".join(rows)
 
 

@@ -19,6 +19,7 @@ from uavmon.cli.scenario import (
     scenario_parameters,
 )
 from uavmon.errors import BadInput
+from uavmon.sim.scenario import Scenario
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -28,7 +29,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "report VoI, message delays and animals encountered, mean ± std over runs.")
     add_scenario_arguments(p)
     p.add_argument("--planner", default="all", metavar="LIST",
-                   help="comma-separated planners (mdp, greedy, tsp, random) or all (default: all)")
+                   help="comma-separated planners (mdp, greedy, tsp, random, freshness); all = the paper's "
+                        "four (default: all)")
+    p.add_argument("--reference", metavar="LIST",
+                   help="add references as rows of the table and objects of the JSON: bound (A x events, "
+                        "everything collected at once), clairvoyant (CHEATS: knows every buffer), or all")
+    p.add_argument("--with-references", action="store_true", help="the same as --reference all")
     p.add_argument("--runs", default="10", metavar="N", help="independent runs per planner (default: 10)")
     p.add_argument("--json", metavar="OUT.json", help="write the results as JSON (atomically)")
     p.add_argument("--plots", metavar="DIR", help="write the paper's figures as PNGs into DIR")
@@ -43,18 +49,22 @@ def run(args: argparse.Namespace) -> int:
     options = scenario_options(args)
     planners = parse_planner_list(args.planner)
     runs = positive_int("--runs", args.runs, maximum=100_000)
+    references = _references(args)
     json_path = _output_file("--json", args.json)
     plots_dir = _output_dir("--plots", args.plots)
 
     scenario = build_scenario(options)
     parameters = scenario_parameters(options, scenario) | {"runs": runs, "planners": planners}
+    if references:
+        parameters["references"] = references
     results, delays = [], {}
     for name in planners:
         metrics = run_planner(scenario, name, runs, options.seed)
         results.append(summarise(name, metrics, parameters))
         delays[name] = pooled_delays(metrics)
+    results += _reference_results(scenario, references, runs, options.seed, parameters, delays)
 
-    print_table(results, parameters)
+    print_table(results, parameters, _bound(scenario))
     if json_path is not None:
         from uavmon.atomic import write_text
 
@@ -65,12 +75,44 @@ def run(args: argparse.Namespace) -> int:
         grid = parameters["grid"].replace("x", "×")
         subtitle = (f"{_dataset_label(options.dataset)}, {grid} grid, ε = {options.epsilon:g}, "
                     f"{parameters['hours']:g} h, {runs} runs")
-        write_plots(results, delays, plots_dir, subtitle)
+        # The bound is left out of the figures: it has no flight, and its curve dwarfs the rest.
+        write_plots([r for r in results if r["planner"] != "bound"], delays, plots_dir, subtitle)
     return 0
 
 
-def print_table(results: list[dict[str, Any]], parameters: dict[str, Any]) -> None:
-    """The terminal summary: one row per planner, mean ± std over runs."""
+def _references(args: argparse.Namespace) -> list[str]:
+    from uavmon.sim.references import parse_reference_list
+
+    if args.with_references:
+        return parse_reference_list("all")
+    return [] if args.reference is None else parse_reference_list(args.reference)
+
+
+def _bound(scenario: Scenario) -> float:
+    from uavmon.sim.references import voi_bound
+
+    return voi_bound(scenario)
+
+
+def _reference_results(scenario: Scenario, references: list[str], runs: int, seed: int,
+                       parameters: dict[str, Any], delays: dict[str, Any]) -> list[dict[str, Any]]:
+    """The result objects of the references asked for (after the planners')."""
+    from uavmon.sim.references import bound_summary, clairvoyant_summary
+
+    out = []
+    for name in references:
+        if name == "bound":
+            out.append(bound_summary(scenario, parameters))
+        else:
+            result, delays[name] = clairvoyant_summary(scenario, runs, seed, parameters)
+            out.append(result)
+    return out
+
+
+def print_table(results: list[dict[str, Any]], parameters: dict[str, Any],
+                bound: float | None = None) -> None:
+    """The terminal summary: one row per planner, mean ± std over runs, references last;
+    the caption gives the bound A × events whether or not it is a row."""
     from rich.console import Console
     from rich.markup import escape
     from rich.table import Table
@@ -83,14 +125,23 @@ def print_table(results: list[dict[str, Any]], parameters: dict[str, Any]) -> No
     for column in ("planner", "VoI", "collected / generated", "delay median [q1, q3] min", "encounters",
                    "episodes"):
         table.add_column(escape(column), justify="left" if column == "planner" else "right")
-    for r in results:
+    for i, r in enumerate(results):
         d = r["delay_minutes"]
         delay = "-" if d["median"] is None else f"{d['median']:.0f} [{d['q1']:.0f}, {d['q3']:.0f}]"
         collected = f"{r['events_collected']['mean']:.1f} / {r['events_generated']}"
-        cells = (r["planner"], _pm(r["voi_total"], 1), collected, delay,
+        label = REFERENCE_LABELS.get(r["planner"], r["planner"]) if r.get("reference") else r["planner"]
+        cells = (label, _pm(r["voi_total"], 1), collected, delay,
                  _pm(r["encounters"], 1), _pm(r["encounter_episodes"], 1))
-        table.add_row(*(escape(c) for c in cells))
+        last_planner = not r.get("reference") and i + 1 < len(results) and results[i + 1].get("reference")
+        table.add_row(*(escape(c) for c in cells), end_section=bool(last_planner))
+    if bound is not None:
+        table.caption = escape(f"bound A × events: {bound:.1f} (every event collected the instant it "
+                               "happens)")
+        table.caption_justify = "left"
     Console(width=160).print(table)
+
+
+REFERENCE_LABELS = {"bound": "bound (A × events)", "clairvoyant": "clairvoyant (CHEATS: knows buffers)"}
 
 
 def _dataset_label(dataset: str) -> str:
@@ -99,8 +150,8 @@ def _dataset_label(dataset: str) -> str:
     return path.name if path.is_file() else dataset
 
 
-def _pm(stat: dict[str, float], digits: int) -> str:
-    return f"{stat['mean']:.{digits}f} ± {stat['std']:.{digits}f}"
+def _pm(stat: dict[str, float] | None, digits: int) -> str:
+    return "-" if stat is None else f"{stat['mean']:.{digits}f} ± {stat['std']:.{digits}f}"
 
 
 def _output_file(option: str, text: str | None) -> Path | None:

@@ -39,11 +39,11 @@ def make_planner(name: str, params: ModelParams) -> Planner:
 
 
 def parse_planner_list(text: str) -> list[str]:
-    """`mdp,tsp` or `all` (the paper's four) to a list of known planner names."""
-    if text.strip() == "all":
-        names = list(PAPER_PLANNERS)
-    else:
-        names = [p.strip() for p in text.split(",") if p.strip()]
+    """`mdp,tsp`, `all` (the paper's four) or `all,freshness` to a list of known planner names."""
+    names: list[str] = []
+    for p in (p.strip() for p in text.split(",")):
+        names += list(PAPER_PLANNERS) if p == "all" else [p] if p else []
+    names = list(dict.fromkeys(names))
     if not names:
         raise BadInput("--planner: no planner given")
     for name in names:

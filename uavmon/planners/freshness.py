@@ -30,7 +30,7 @@ from uavmon.model.grid import Grid
 from uavmon.model.params import ModelParams
 from uavmon.model.travel import leg_rounds
 from uavmon.planners.base import Visit
-from uavmon.planners.lookahead import Lookahead
+from uavmon.planners.lookahead import BufferModel, Lookahead
 from uavmon.planners.rates import CellRates, ExpectedBuffers
 from uavmon.planners.sweep import route_seconds, sweep_route
 
@@ -98,8 +98,7 @@ class FreshnessPlanner:
         if self._hold > 0:
             self._hold -= 1
             return cell
-        model = ExpectedBuffers(self.rates.rates(now_s)[1], self._b_per_s, self.params.round_s,
-                                self.settings.late_worth)
+        model = self.buffer_model(now_s)
         step, margin = self.lookahead.best_step(cell, now_s, self.rates.last_visit_s, model,
                                                 self.mission_end_s)
         if self.settings.sweep and self.mission_end_s is not None and self._sweep_is_due(cell, step, now_s):
@@ -124,13 +123,24 @@ class FreshnessPlanner:
             return self.settings.hover_hold_max
         return int(min(self.settings.hover_hold_max, 0.5 * margin / shrink_per_round))
 
+    # -- what the planner believes (the clairvoyant reference overrides these two) ----------
+    def buffer_model(self, now_s: float) -> BufferModel:
+        """The expected worth of every buffer, from the rates learned so far."""
+        return ExpectedBuffers(self.rates.rates(now_s)[1], self._b_per_s, self.params.round_s,
+                               self.settings.late_worth)
+
+    def sweep_targets(self, now_s: float) -> tuple[np.ndarray, np.ndarray]:
+        """(cells worth sweeping, every cell's event rate per second for the sweep order):
+        cells expected to hold at least `sweep_min_events` now."""
+        waiting = self.rates.expected_waiting(now_s)
+        events_per_s, _ = self.rates.rates(now_s)
+        return np.flatnonzero(waiting >= self.settings.sweep_min_events), events_per_s
+
     # -- the final sweep -------------------------------------------------------------------
     def sweep_route(self, now_s: float) -> list[int]:
         """The cells worth sweeping at `now_s`, in sweep order."""
-        waiting = self.rates.expected_waiting(now_s)
-        cells = np.flatnonzero(waiting >= self.settings.sweep_min_events).tolist()
-        events_per_s, _ = self.rates.rates(now_s)
-        return sweep_route(cells, events_per_s, self.legs_s)
+        cells, rates = self.sweep_targets(now_s)
+        return sweep_route(cells.tolist(), rates, self.legs_s)
 
     def _sweep_is_due(self, cell: int, step: int, now_s: float) -> bool:
         """Would the sweep no longer fit after flying `step`? Once the end is near (within a
@@ -139,7 +149,7 @@ class FreshnessPlanner:
         end = self.mission_end_s
         assert end is not None
         settings, legs = self.settings, self.legs_s
-        to_sweep = int(np.count_nonzero(self.rates.expected_waiting(now_s) >= settings.sweep_min_events))
+        to_sweep = len(self.sweep_targets(now_s)[0])
         near = 1.5 * to_sweep * self._side_leg_s + 2 * float(legs.max()) + settings.sweep_replan_min * 60.0
         self._sweep_near = end - now_s <= near
         if not self._sweep_near:
