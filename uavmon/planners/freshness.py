@@ -32,7 +32,7 @@ from uavmon.model.travel import leg_rounds
 from uavmon.planners.base import Visit
 from uavmon.planners.lookahead import BufferModel, Lookahead
 from uavmon.planners.rates import CellRates, ExpectedBuffers
-from uavmon.planners.sweep import route_seconds, sweep_route
+from uavmon.planners.sweep import FinalSweep, sweep_route
 
 HOUR_S = 3600.0
 
@@ -53,7 +53,8 @@ class FreshnessSettings:
     hover_hold_max: int = 10  # rounds a clear hover decision is kept without planning again
     sweep: bool = True  # end the mission with a sweep of the buffers (needs the mission end)
     sweep_min_events: float = 0.5  # a cell joins the sweep if it is expected to hold this many
-    sweep_replan_min: float = 10.0  # how often the sweep route is rebuilt while waiting for it
+    sweep_replan_min: float = 10.0  # how often the sweep route is rebuilt while hovering
+    sweep_slack_legs: float = 2.0  # side legs of time the sweep keeps in hand
 
     def to_dict(self) -> dict[str, float | int | bool]:
         return asdict(self)
@@ -77,33 +78,35 @@ class FreshnessPlanner:
                                recent_tau_s=s.recent_tau_h * HOUR_S, recent_prior_s=s.recent_prior_h * HOUR_S)
         self.lookahead = Lookahead(self.legs_s, s.depth, s.breadth, s.window_min * 60.0, s.residual_weight)
         self.mission_end_s: float | None = None
-        self._sweep: list[int] | None = None  # the route once the sweep has begun
-        self._route: list[int] = []  # the sweep route as last rebuilt, and when
-        self._route_at = -np.inf
+        self._sweep: FinalSweep | None = None  # once the mission end is known
         self._hold = 0  # rounds still to hover without planning again
         self._last_hover: tuple[int, float, float] | None = None  # (cell, time, margin)
-        self._sweep_near = False
         moves = self.legs_s[self.legs_s > p.round_s]
         self._side_leg_s = float(moves.min()) if moves.size else p.round_s
 
     def set_mission_end(self, end_s: float) -> None:
         self.mission_end_s = end_s
+        if self.settings.sweep:
+            self._sweep = FinalSweep(self.legs_s, end_s, self.settings.sweep_replan_min * 60.0,
+                                     self.settings.sweep_slack_legs * self._side_leg_s)
 
     def learn(self, visit: Visit) -> None:
         self.rates.observe(visit)
 
     def decide(self, cell: int, now_s: float) -> int:
-        if self._sweep is not None:
-            return self._sweep.pop(0) if self._sweep else cell
         if self._hold > 0:
             self._hold -= 1
             return cell
         model = self.buffer_model(now_s)
         step, margin = self.lookahead.best_step(cell, now_s, self.rates.last_visit_s, model,
                                                 self.mission_end_s)
-        if self.settings.sweep and self.mission_end_s is not None and self._sweep_is_due(cell, step, now_s):
-            self._sweep = self._fitting_route(cell, now_s)
-            return self._sweep.pop(0) if self._sweep else cell
+        if self._sweep_is_near(now_s):
+            assert self._sweep is not None
+            instead = self._sweep.override(cell, now_s, step, self.sweep_targets)
+            if instead is not None:
+                self._last_hover = None
+                return instead
+            return step
         self._hold = self._hover_hold(cell, step, now_s, margin)
         return step
 
@@ -116,8 +119,6 @@ class FreshnessPlanner:
         self._last_hover = (cell, now_s, margin) if step == cell else None
         if step != cell or last is None or last[0] != cell or self.settings.hover_hold_max == 0:
             return 0
-        if self._sweep_near:
-            return 0
         shrink_per_round = (last[2] - margin) / max(now_s - last[1], 1e-9) * self.params.round_s
         if shrink_per_round <= 0:
             return self.settings.hover_hold_max
@@ -129,45 +130,30 @@ class FreshnessPlanner:
         return ExpectedBuffers(self.rates.rates(now_s)[1], self._b_per_s, self.params.round_s,
                                self.settings.late_worth)
 
-    def sweep_targets(self, now_s: float) -> tuple[np.ndarray, np.ndarray]:
-        """(cells worth sweeping, every cell's event rate per second for the sweep order):
-        cells expected to hold at least `sweep_min_events` now."""
-        waiting = self.rates.expected_waiting(now_s)
-        events_per_s, _ = self.rates.rates(now_s)
-        return np.flatnonzero(waiting >= self.settings.sweep_min_events), events_per_s
+    def sweep_targets(self, now_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(cells worth sweeping, every cell's event rate per second, the events each would
+        hold by the mission's end): cells expected to hold at least `sweep_min_events` by
+        the end if not visited again. Here the prior is the average cell seen so far, not
+        the optimistic one that sends the UAV to look."""
+        end = now_s if self.mission_end_s is None else max(self.mission_end_s, now_s)
+        pooled = self.rates.pooled_rate()
+        waiting = self.rates.expected_waiting(end, pooled)
+        events_per_s, _ = self.rates.rates(now_s, pooled)
+        return np.flatnonzero(waiting >= self.settings.sweep_min_events), events_per_s, waiting
 
     # -- the final sweep -------------------------------------------------------------------
     def sweep_route(self, now_s: float) -> list[int]:
         """The cells worth sweeping at `now_s`, in sweep order."""
-        cells, rates = self.sweep_targets(now_s)
+        cells, rates, _ = self.sweep_targets(now_s)
         return sweep_route(cells.tolist(), rates, self.legs_s)
 
-    def _sweep_is_due(self, cell: int, step: int, now_s: float) -> bool:
-        """Would the sweep no longer fit after flying `step`? Once the end is near (within a
-        generous estimate of the sweep's length: a side leg per cell to sweep, half as much
-        again, two longest legs) the route is rebuilt every `sweep_replan_min`."""
-        end = self.mission_end_s
-        assert end is not None
-        settings, legs = self.settings, self.legs_s
+    def _sweep_is_near(self, now_s: float) -> bool:
+        """Is the end within a generous estimate of the sweep's length (a side leg per cell
+        to sweep, half as much again, plus two longest legs and a replanning interval)?"""
+        if self._sweep is None:
+            return False
+        settings = self.settings
         to_sweep = len(self.sweep_targets(now_s)[0])
-        near = 1.5 * to_sweep * self._side_leg_s + 2 * float(legs.max()) + settings.sweep_replan_min * 60.0
-        self._sweep_near = end - now_s <= near
-        if not self._sweep_near:
-            return False
-        if now_s - self._route_at >= self.settings.sweep_replan_min * 60.0:
-            self._route, self._route_at = self.sweep_route(now_s), now_s
-        if not self._route:
-            return False
-        after_step = now_s + float(legs[cell, step])
-        return after_step + route_seconds(step, self._route, legs) > end
-
-    def _fitting_route(self, cell: int, now_s: float) -> list[int]:
-        """The sweep from here, dropping its quietest (first) cells if it cannot fit any more."""
-        end = self.mission_end_s
-        assert end is not None
-        route = self.sweep_route(now_s)
-        while route and now_s + route_seconds(cell, route, self.legs_s) > end:
-            route.pop(0)
-        if route and route[0] == cell:
-            route.pop(0)
-        return route
+        near = (1.5 * to_sweep * self._side_leg_s + 2 * float(self.legs_s.max())
+                + settings.sweep_replan_min * 60.0)
+        return self._sweep.end_s - now_s <= near

@@ -1,4 +1,4 @@
-"""The final sweep: empty every buffer that matters just before the mission ends.
+"""The final sweep: empty every buffer that matters before the mission ends.
 
 Events still in a head when the mission ends are never collected. After its last visit a
 cell keeps receiving events at its rate w, so a route p_1 .. p_m that ends at the mission's
@@ -7,53 +7,157 @@ until the end, so it leaves nothing). The order that leaves least puts busy cell
 quiet ones first: the route is built backwards from the busiest cell, each time prepending
 the cell with the highest rate per second of travel (Smith's ratio rule), then improved by
 swapping neighbours while that helps.
+
+`FinalSweep` keeps such a route up to date as the end nears and overrides the planner's
+choice only when flying it would leave too little time for the route.
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
 
 import numpy as np
 
 
 def route_seconds(start: int, route: list[int], legs_s: np.ndarray) -> float:
     """Flight time from `start` along `route` (0 for an empty route)."""
-    total, at = 0.0, start
-    for cell in route:
-        total += float(legs_s[at, cell])
-        at = cell
-    return total
+    if not route:
+        return 0.0
+    path = np.array([start, *route])
+    return float(legs_s[path[:-1], path[1:]].sum())
 
 
 def left_behind(route: list[int], rates: np.ndarray, legs_s: np.ndarray) -> float:
     """Events expected to arrive after each cell's visit, until the route's end."""
-    total, after = 0.0, 0.0
-    for i in range(len(route) - 1, 0, -1):
-        after += float(legs_s[route[i - 1], route[i]])
-        total += float(rates[route[i - 1]]) * after
-    return total
+    if len(route) < 2:
+        return 0.0
+    path = np.asarray(route)
+    to_end = np.cumsum(legs_s[path[:-1], path[1:]][::-1])[::-1]  # from each visit to the last
+    return float(rates[path[:-1]] @ to_end)
 
 
-def sweep_route(cells: list[int], rates: np.ndarray, legs_s: np.ndarray, max_passes: int = 8) -> list[int]:
-    """An order of `cells` that leaves few events behind (see the module docstring)."""
-    todo = list(dict.fromkeys(int(c) for c in cells))
+def sweep_route(cells: list[int], rates: np.ndarray, legs_s: np.ndarray, start: int | None = None,
+                busy_share: float = 1.0, max_passes: int = 8) -> list[int]:
+    """An order of `cells` that leaves few events behind (see the module docstring). The
+    busiest cells that together get `busy_share` of the events are ordered busiest last;
+    the others leave little behind whenever they are visited, so they come first, on a short
+    path from `start` (nearest first, then 2-opt)."""
+    todo = np.array(sorted(set(int(c) for c in cells)), dtype=np.int64)
     if len(todo) <= 1:
-        return todo
-    last = max(todo, key=lambda c: (rates[c], -c))
-    todo.remove(last)
-    backwards = [last]
-    while todo:
-        head = backwards[-1]
-        nxt = max(todo, key=lambda c: (rates[c] / max(float(legs_s[c, head]), 1e-9), -c))
-        todo.remove(nxt)
-        backwards.append(nxt)
-    route = backwards[::-1]
-    best = left_behind(route, rates, legs_s)
+        return todo.tolist()
+    rates = np.asarray(rates, dtype=float)
+    by_rate = todo[np.argsort(-rates[todo], kind="stable")]
+    share = np.cumsum(rates[by_rate]) / max(float(rates[by_rate].sum()), 1e-300)
+    n_busy = len(todo) if start is None else int(np.searchsorted(share, busy_share - 1e-12)) + 1
+    busy = _busiest_last(np.sort(by_rate[:n_busy]), rates, legs_s)
+    best = left_behind(busy, rates, legs_s)
     for _ in range(max_passes):
         improved = False
-        for i in range(len(route) - 1):
-            trial = [*route[:i], route[i + 1], route[i], *route[i + 2:]]
+        for i in range(len(busy) - 1):
+            trial = [*busy[:i], busy[i + 1], busy[i], *busy[i + 2:]]
             cost = left_behind(trial, rates, legs_s)
             if cost < best - 1e-12:
-                route, best, improved = trial, cost, True
+                busy, best, improved = trial, cost, True
         if not improved:
             break
-    return route
+    return _short_path(start, np.sort(by_rate[n_busy:]), legs_s) + busy
+
+
+def _busiest_last(cells: np.ndarray, rates: np.ndarray, legs_s: np.ndarray) -> list[int]:
+    """Backwards from the busiest cell, by the highest rate per second of travel."""
+    if not len(cells):
+        return []
+    last = int(cells[np.argmax(rates[cells])])  # the first of the busiest
+    backwards = [last]
+    todo = cells[cells != last]
+    while len(todo):
+        k = int(np.argmax(rates[todo] / np.maximum(legs_s[todo, backwards[-1]], 1e-9)))
+        backwards.append(int(todo[k]))
+        todo = np.delete(todo, k)
+    return backwards[::-1]
+
+
+def _short_path(start: int | None, cells: np.ndarray, legs_s: np.ndarray, max_passes: int = 4) -> list[int]:
+    """A short open path through `cells` from `start`: nearest neighbour, then 2-opt."""
+    out: list[int] = []
+    todo, at = cells.copy(), start
+    while len(todo):
+        k = 0 if at is None else int(np.argmin(legs_s[at, todo]))
+        at = int(todo[k])
+        out.append(at)
+        todo = np.delete(todo, k)
+    if start is None or len(out) < 3:
+        return out
+    path = np.array([start, *out])
+    last = len(path) - 1
+    for _ in range(max_passes):
+        improved = False
+        for i in range(1, last):
+            # Reversing path[i..j] swaps legs (i-1, i) and (j, j+1) for (i-1, j) and (i, j+1).
+            j = np.arange(i + 1, last + 1)
+            nxt = path[np.minimum(j + 1, last)]
+            has_next = j < last
+            before = legs_s[path[i - 1], path[i]] + np.where(has_next, legs_s[path[j], nxt], 0.0)
+            after = legs_s[path[i - 1], path[j]] + np.where(has_next, legs_s[path[i], nxt], 0.0)
+            k = int(np.argmax(before - after))
+            if before[k] - after[k] > 1e-9:
+                path[i:j[k] + 1] = path[i:j[k] + 1][::-1].copy()
+                improved = True
+        if not improved:
+            break
+    return path[1:].tolist()
+
+
+# now -> (cells to sweep, every cell's event rate per second, events each would hold by the end)
+Targets = Callable[[float], tuple[np.ndarray, np.ndarray, np.ndarray]]
+
+
+class FinalSweep:
+    """The sweep route towards the mission end, and when it must be flown.
+
+    While the route (from where the UAV is) fits in the time left after the planner's own
+    choice, with `slack_s` to spare, the planner flies as it likes; from the first time it
+    would not, the UAV follows the route to the end. The route is rebuilt on arriving in a
+    new cell and every `replan_s` while hovering, so a cell found busier than believed is
+    swept again later and one found empty drops out.
+    If the route no longer fits at all, the cells expected to hold least are left out.
+    """
+
+    def __init__(self, legs_s: np.ndarray, end_s: float, replan_s: float, slack_s: float = 0.0,
+                 busy_share: float = 0.9) -> None:
+        self.legs_s = legs_s
+        self.busy_share = busy_share
+        self.end_s = end_s
+        self.replan_s = replan_s
+        self.slack_s = slack_s
+        self.route: list[int] = []
+        self.started = False  # once the route had to be flown, it is followed to the end
+        self._built: tuple[int, float] | None = None  # (cell, time) of the last rebuild
+
+    def override(self, cell: int, now_s: float, step: int, targets: Targets) -> int | None:
+        """The cell to fly instead of `step`, or None to let the planner's choice stand."""
+        built = self._built
+        if built is None or built[0] != cell or now_s - built[1] >= self.replan_s:
+            self.route = self._fitting(cell, now_s, targets)
+            self._built = (cell, now_s)
+        route = [c for c in self.route if c != cell] if self.route[:1] == [cell] else self.route
+        if not route:
+            return None
+        after = now_s + float(self.legs_s[cell, step])
+        if not self.started and after + route_seconds(step, route, self.legs_s) <= self.end_s - self.slack_s:
+            return None
+        self.started = True
+        return route[0]
+
+    def _fitting(self, cell: int, now_s: float, targets: Targets) -> list[int]:
+        """The route from `cell`; while it cannot fit, the cells expected to hold least are left
+        out (as many at once as the excess time would take at the route's mean leg)."""
+        cells, rates, waiting = targets(now_s)
+        chosen = sorted((c for c in cells.tolist() if c != cell), key=lambda c: (waiting[c], c))
+        while True:
+            route = sweep_route(chosen, rates, self.legs_s, start=cell, busy_share=self.busy_share)
+            excess = now_s + route_seconds(cell, route, self.legs_s) - self.end_s
+            if not route or excess <= 0:
+                return route
+            mean_leg = route_seconds(cell, route, self.legs_s) / len(route)
+            chosen = chosen[max(1, int(excess / mean_leg)):]

@@ -32,10 +32,10 @@ class ClairvoyantPlanner(FreshnessPlanner):
     def buffer_model(self, now_s: float) -> BufferModel:
         return self.oracle.at(now_s)
 
-    def sweep_targets(self, now_s: float) -> tuple[np.ndarray, np.ndarray]:
+    def sweep_targets(self, now_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Cells that will hold an event by the end, ordered by the events they will get."""
         end = self.mission_end_s if self.mission_end_s is not None else now_s
         last = self.rates.last_visit_s
         by_end = self.oracle.waiting(last, end)
         still_coming = by_end - self.oracle.waiting(last, now_s)
-        return np.flatnonzero(by_end > 0), still_coming / max(end - now_s, self.params.round_s)
+        return np.flatnonzero(by_end > 0), still_coming / max(end - now_s, self.params.round_s), by_end
