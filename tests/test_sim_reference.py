@@ -10,7 +10,7 @@ from uavmon.sim.reference import fly_per_round
 from uavmon.sim.scenario import prepare_scenario
 
 
-@pytest.mark.parametrize("planner", ["mdp", "greedy", "tsp", "random"])
+@pytest.mark.parametrize("planner", ["mdp", "greedy", "tsp", "random", "freshness"])
 @pytest.mark.parametrize(("seed", "side_km", "n"), [(1, 6.0, 3), (2, 9.0, 3), (3, 4.0, 4)])
 def test_engine_matches_per_round_reference(planner, seed, side_km, n):
     # Cells of 1-2.25 km at 1 km/round: legs of 1-4 rounds, diagonals that end mid-round,

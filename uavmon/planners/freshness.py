@@ -45,7 +45,7 @@ class FreshnessSettings:
     depth: int = 3  # legs per plan
     breadth: int = 12  # cells a leg may go to, besides the current one
     residual_weight: float = 0.5  # worth of VoI still buffered when the window ends
-    late_worth: float = 0.0  # a sighting's worth however late it comes, as a share of its IR
+    late_worth: float = 0.05  # a sighting's worth however late it comes, as a share of its IR
     recent_tau_h: float = 6.0  # age at which a sighting's weight in the recent rate falls to 1/e
     recent_prior_h: float = 2.0  # exposure the long-run rate is worth in the recent estimate
     prior_animals: float = 1.0  # the unseen cell's prior: this many animals staying (per Δt)
