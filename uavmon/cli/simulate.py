@@ -57,6 +57,10 @@ def run(args: argparse.Namespace) -> int:
     parameters = scenario_parameters(options, scenario) | {"runs": runs, "planners": planners}
     if references:
         parameters["references"] = references
+    if "freshness" in planners or "clairvoyant" in references:
+        from uavmon.planners.freshness import FreshnessSettings
+
+        parameters["freshness"] = FreshnessSettings().to_dict()
     results, delays = [], {}
     for name in planners:
         metrics = run_planner(scenario, name, runs, options.seed)

@@ -8,10 +8,12 @@ that a cell three legs away may be worth the trip. This planner models exactly t
   history up to its last visit), recent history first, an optimistic prior for cells not yet
   seen (one animal staying there: one event per Δt);
 - `rates.ExpectedBuffers`: the VoI each head is expected to hold now, ρ·(1 − e^(−B·τ))/B after
-  a wait τ, and what hovering over it collects;
+  a wait τ, and what hovering over it collects; plans also give a sighting a floor of
+  `late_worth` (5 %) of its IR however late it comes, so no cell is left to wait for ever;
 - `lookahead.Lookahead`: plans of up to three legs to any cells within a two-hour window,
   travel time included, scored on that VoI; it flies the first leg of the best and plans
-  again on arrival (a hover is a one-round leg);
+  again on arrival (a hover is a one-round leg; a clear hover is kept a few rounds without
+  planning again);
 - `sweep`: when told the mission's end (`set_mission_end`), it leaves in time to empty every
   buffer expected to hold events, quiet cells first and the busiest last, so that almost
   nothing is left uncollected when the mission ends.
@@ -133,12 +135,12 @@ class FreshnessPlanner:
     def sweep_targets(self, now_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(cells worth sweeping, every cell's event rate per second, the events each would
         hold by the mission's end): cells expected to hold at least `sweep_min_events` by
-        the end if not visited again. Here the prior is the average cell seen so far, not
-        the optimistic one that sends the UAV to look."""
+        the end if not visited again. Here the prior is fitted to the cells seen so far
+        (`CellRates.pooled_prior`), not the optimistic one that sends the UAV to look."""
         end = now_s if self.mission_end_s is None else max(self.mission_end_s, now_s)
-        pooled = self.rates.pooled_rate()
-        waiting = self.rates.expected_waiting(end, pooled)
-        events_per_s, _ = self.rates.rates(now_s, pooled)
+        prior = self.rates.pooled_prior()
+        waiting = self.rates.expected_waiting(end, prior)
+        events_per_s, _ = self.rates.rates(now_s, prior)
         return np.flatnonzero(waiting >= self.settings.sweep_min_events), events_per_s, waiting
 
     # -- the final sweep -------------------------------------------------------------------

@@ -59,35 +59,47 @@ class CellRates:
         self.ir_seen[j] += visit.ir_sum
         self.last_visit_s[j] = now
 
-    def pooled_rate(self) -> float:
-        """Events per second of the average cell seen so far (0 before any exposure)."""
-        exposure = float(self.last_visit_s.sum())
-        return float(self.events.sum()) / exposure if exposure > 0 else 0.0
+    def pooled_prior(self) -> tuple[float, float]:
+        """(rate per second, exposure seconds): a Gamma prior fitted to the cells seen so far
+        by moments (empirical Bayes). Animals keep to few cells, so the rates spread widely
+        and the fitted prior is weak: a cell seen empty for long soon counts as quiet."""
+        seen = self.last_visit_s > 0
+        exposure = self.last_visit_s[seen]
+        if not exposure.size:
+            return self.prior_rate_per_s, self.prior_exposure_s
+        total = float(exposure.sum())
+        mean = float(self.events[seen].sum()) / total
+        if mean <= 0:
+            return 0.0, self.prior_exposure_s
+        spread = float((exposure * (self.events[seen] / exposure - mean) ** 2).sum()) / total
+        between = spread - mean * exposure.size / total  # less the Poisson noise of each estimate
+        shape = float(np.clip(mean * mean / between, 0.05, 10.0)) if between > 0 else 10.0
+        return mean, shape / mean
 
-    def long_run_rates(self, prior_rate_per_s: float | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """(events per second, IR per second) over each cell's whole history, prior included
-        (the optimistic one unless another prior rate is given)."""
-        prior = self.prior_rate_per_s if prior_rate_per_s is None else prior_rate_per_s
-        exposure = self.prior_exposure_s + self.last_visit_s
-        prior_events = prior * self.prior_exposure_s
+    def long_run_rates(self, prior: tuple[float, float] | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(events per second, IR per second) over each cell's whole history, prior included:
+        the optimistic one, or a (rate per second, exposure seconds) given."""
+        rate, prior_s = (self.prior_rate_per_s, self.prior_exposure_s) if prior is None else prior
+        exposure = prior_s + self.last_visit_s
+        prior_events = rate * prior_s
         return ((prior_events + self.events) / exposure,
                 (prior_events * self.prior_ir + self.ir_seen) / exposure)
 
     def rates(self, now_s: float | np.ndarray,
-              prior_rate_per_s: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+              prior: tuple[float, float] | None = None) -> tuple[np.ndarray, np.ndarray]:
         """(events per second, IR per second) expected in each cell at `now_s`."""
         fade = np.exp(-np.maximum(now_s - self.last_visit_s, 0.0) / self.recent_tau_s)
-        long_events, long_ir = self.long_run_rates(prior_rate_per_s)
+        long_events, long_ir = self.long_run_rates(prior)
         w = self.recent_prior_s
         exposure = w + self._recent_exposure * fade
         return ((long_events * w + self._recent_events * fade) / exposure,
                 (long_ir * w + self._recent_ir * fade) / exposure)
 
-    def expected_waiting(self, now_s: float, prior_rate_per_s: float | None = None) -> np.ndarray:
+    def expected_waiting(self, now_s: float, prior: tuple[float, float] | None = None) -> np.ndarray:
         """Events each cell's head is expected to hold at `now_s` (since its last visit), at
         the rate expected half-way through the wait."""
         wait = np.maximum(now_s - self.last_visit_s, 0.0)
-        events, _ = self.rates(self.last_visit_s + wait / 2.0, prior_rate_per_s)
+        events, _ = self.rates(self.last_visit_s + wait / 2.0, prior)
         return events * wait
 
 
