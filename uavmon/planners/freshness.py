@@ -57,6 +57,7 @@ class FreshnessSettings:
     sweep_min_events: float = 0.5  # a cell joins the sweep if it is expected to hold this many
     sweep_replan_min: float = 10.0  # how often the sweep route is rebuilt while hovering
     sweep_slack_legs: float = 2.0  # side legs of time the sweep keeps in hand
+    sweep_busy_share: float = 0.9  # the busiest cells with this share of the events go last
 
     def to_dict(self) -> dict[str, float | int | bool]:
         return asdict(self)
@@ -89,8 +90,9 @@ class FreshnessPlanner:
     def set_mission_end(self, end_s: float) -> None:
         self.mission_end_s = end_s
         if self.settings.sweep:
-            self._sweep = FinalSweep(self.legs_s, end_s, self.settings.sweep_replan_min * 60.0,
-                                     self.settings.sweep_slack_legs * self._side_leg_s)
+            s = self.settings
+            self._sweep = FinalSweep(self.legs_s, end_s, s.sweep_replan_min * 60.0,
+                                     s.sweep_slack_legs * self._side_leg_s, s.sweep_busy_share)
 
     def learn(self, visit: Visit) -> None:
         self.rates.observe(visit)
