@@ -16,7 +16,7 @@ from uavmon import __version__
 from uavmon.errors import EXIT_FAILED, UavmonError
 
 # Subcommand modules, in the order `uavmon --help` lists them.
-SUBCOMMAND_MODULES: tuple[str, ...] = ("simulate", "tracks", "export", "mission")
+SUBCOMMAND_MODULES: tuple[str, ...] = ("simulate", "sweep", "plot", "tracks", "export", "mission")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -16,6 +16,7 @@ from typing import Any
 from uavmon.errors import BadInput
 from uavmon.model.grid import parse_grid
 from uavmon.model.params import ModelParams
+from uavmon.model.tracks import Tracks
 from uavmon.sim.scenario import Scenario, prepare_scenario
 
 DEFAULT_DATASET = "zebra"
@@ -46,12 +47,45 @@ class ScenarioOptions:
                            rows=self.rows, cols=self.cols, epsilon=self.epsilon, gamma=self.gamma,
                            dt_stay_s=self.dt_stay_min * 60.0)
 
+    def tracks_source(self) -> TracksSource:
+        """What the tracks depend on (not the grid nor the planner's parameters)."""
+        return TracksSource(self.dataset, self.area_w_km * 1000.0, self.area_h_km * 1000.0, self.true_scale,
+                            self.align_starts, self.keep_aspect, self.seed)
 
-def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
+
+@dataclass(frozen=True)
+class TracksSource:
+    """The arguments of `load_tracks` for a scenario; hashable, so a sweep worker can cache by it."""
+
+    dataset: str
+    area_w_m: float
+    area_h_m: float
+    true_scale: bool
+    align_starts: bool
+    keep_aspect: bool
+    seed: int
+
+    def load(self) -> Tracks:
+        from uavmon.traces import load_tracks
+
+        tracks = load_tracks(self.dataset, area_w_m=self.area_w_m, area_h_m=self.area_h_m,
+                             true_scale=self.true_scale, align_starts=self.align_starts,
+                             keep_aspect=self.keep_aspect, seed=self.seed)
+        if tracks.n_fixes == 0:
+            raise BadInput(f"--dataset {self.dataset}: no usable fixes")
+        return tracks
+
+
+def add_scenario_arguments(parser: argparse.ArgumentParser, many_datasets: bool = False) -> None:
+    """The scenario options; `many_datasets` makes --dataset repeatable (a list, default [zebra])."""
     g = parser.add_argument_group("scenario")
-    g.add_argument("--dataset", default=DEFAULT_DATASET, metavar="NAME|PATH",
-                   help="zebra or tortoise (synthetic, optionally zebra:animals=N,days=D,interval=MIN), "
-                        "or a Movebank CSV (default: %(default)s)")
+    if many_datasets:
+        g.add_argument("--dataset", action="append", metavar="NAME|PATH",
+                       help="as for simulate; repeat it to sweep several datasets (default: zebra)")
+    else:
+        g.add_argument("--dataset", default=DEFAULT_DATASET, metavar="NAME|PATH",
+                       help="zebra or tortoise (synthetic, optionally zebra:animals=N,days=D,interval=MIN), "
+                            "or a Movebank CSV (default: %(default)s)")
     g.add_argument("--grid", default="4", metavar="N|RxC", help="cells per side, or rows x cols (default: 4)")
     g.add_argument("--epsilon", default="0.2", metavar="E",
                    help="MDP exploration probability in [0, 1] (default: 0.2)")
@@ -93,15 +127,13 @@ def scenario_options(args: argparse.Namespace) -> ScenarioOptions:
 
 def build_scenario(options: ScenarioOptions) -> Scenario:
     """Load the dataset into the network and prepare events for the simulated span."""
-    from uavmon.traces import load_tracks
+    return scenario_from_tracks(options, options.tracks_source().load())
 
-    params = options.params()
-    tracks = load_tracks(options.dataset, area_w_m=params.area_w_m, area_h_m=params.area_h_m,
-                         true_scale=options.true_scale, align_starts=options.align_starts,
-                         keep_aspect=options.keep_aspect, seed=options.seed)
-    if tracks.n_fixes == 0:
-        raise BadInput(f"--dataset {options.dataset}: no usable fixes")
-    return prepare_scenario(tracks, params, resolve_hours(options, tracks.t_s.max()), label=options.dataset)
+
+def scenario_from_tracks(options: ScenarioOptions, tracks: Tracks) -> Scenario:
+    """The scenario of `options` over tracks loaded from `options.tracks_source()`."""
+    return prepare_scenario(tracks, options.params(), resolve_hours(options, tracks.t_s.max()),
+                            label=options.dataset)
 
 
 def resolve_hours(options: ScenarioOptions, last_fix_s: float) -> float:

@@ -1,0 +1,196 @@
+"""Where a sweep's runs execute, behind one small interface.
+
+    with make_executor("local", workers=2) as executor:       # or "dask://HOST:PORT"
+        for outcome in executor.run(tasks):                    # in completion order
+            ...
+
+`run` keeps a bounded number of tasks in flight (so a million-run sweep is not a million
+futures) and yields a `RunOutcome` for every task: a run that raised, or whose worker died,
+comes back as a failed outcome, never as an exception. Leaving the `with` block early
+(Ctrl-C, an error in the caller) cancels what has not started and stops the workers.
+
+- `LocalExecutor`: a pool of worker processes (spawned: the parent has threads, such as the
+  progress bar's, that fork would copy half-way). Workers ignore SIGINT; the parent handles it.
+- `DaskExecutor`: a `distributed.Client` at a scheduler; uavmon must be importable on its
+  workers, and a dataset path must name the same file there.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import uuid
+from collections.abc import Iterable, Iterator
+from typing import Any, Protocol
+
+from uavmon.errors import BadInput, OperationFailed
+from uavmon.sweep.worker import RunOutcome, RunTask, ignore_interrupts, run_task
+
+IN_FLIGHT_PER_WORKER = 8
+_DASK_ADDRESS = re.compile(r"^dask://(?P<host>\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):(?P<port>\d{1,5})/?$")
+
+
+class Executor(Protocol):
+    """Runs tasks somewhere; see the module docstring."""
+
+    description: str
+    workers: int
+
+    def __enter__(self) -> Executor: ...
+    def __exit__(self, *exc: object) -> None: ...
+    def run(self, tasks: Iterable[RunTask]) -> Iterator[RunOutcome]: ...
+
+
+def available_cores() -> int:
+    """Cores this process may use (its CPU affinity), at least 1."""
+    if hasattr(os, "sched_getaffinity"):
+        return max(1, len(os.sched_getaffinity(0)))
+    return max(1, os.cpu_count() or 1)
+
+
+def make_executor(text: str, workers: int | None, timeout_s: float = 10.0) -> Executor:
+    """`local` or `dask://HOST:PORT` (checked here: a bad spelling is BadInput, exit 2)."""
+    spec = text.strip()
+    if spec == "local":
+        return LocalExecutor(workers or available_cores())
+    if spec.startswith("dask://"):
+        match = _DASK_ADDRESS.match(spec)
+        if match is None or not 1 <= int(match.group("port")) <= 65535:
+            raise BadInput(f"--executor: expected dask://HOST:PORT (port 1-65535), got {text!r}")
+        return DaskExecutor(f"tcp://{match.group('host')}:{int(match.group('port'))}", workers, timeout_s)
+    raise BadInput(f"--executor: expected local or dask://HOST:PORT, got {text!r}")
+
+
+class LocalExecutor:
+    """Worker processes on this machine."""
+
+    def __init__(self, workers: int) -> None:
+        self.workers = workers
+        self.description = f"local, {workers} worker process{'es' if workers != 1 else ''}"
+        self._pool: Any = None
+
+    def __enter__(self) -> LocalExecutor:
+        self._pool = self._new_pool()
+        return self
+
+    def __exit__(self, exc_type: object, *_: object) -> None:
+        self._stop(kill=exc_type is not None)
+
+    def _new_pool(self) -> Any:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        return ProcessPoolExecutor(max_workers=self.workers, mp_context=multiprocessing.get_context("spawn"),
+                                   initializer=ignore_interrupts)
+
+    def _stop(self, kill: bool) -> None:
+        pool, self._pool = self._pool, None
+        if pool is None:
+            return
+        # Python < 3.14 has no public way to stop busy workers; a long run must not hold up Ctrl-C.
+        processes = list(getattr(pool, "_processes", {}).values()) if kill else []
+        pool.shutdown(wait=not kill, cancel_futures=True)
+        for process in processes:
+            if process.is_alive():
+                process.terminate()
+        for process in processes:
+            process.join(timeout=5)
+
+    def run(self, tasks: Iterable[RunTask]) -> Iterator[RunOutcome]:
+        from concurrent.futures import FIRST_COMPLETED, wait
+        from concurrent.futures.process import BrokenProcessPool
+
+        pending: dict[Any, RunTask] = {}
+        queue = iter(tasks)
+        limit = self.workers * IN_FLIGHT_PER_WORKER
+        while True:
+            for task in queue:
+                pending[self._pool.submit(run_task, task)] = task
+                if len(pending) >= limit:
+                    break
+            if not pending:
+                return
+            done, _ = wait(pending, return_when=FIRST_COMPLETED)
+            broken = False
+            for future in done:
+                task = pending.pop(future)
+                try:
+                    yield future.result()
+                except BrokenProcessPool as exc:
+                    broken = True
+                    yield RunOutcome(task, error=f"a worker process died ({exc or 'killed'})")
+            if broken:  # every task still in flight is lost with the pool; the rest go to a new one
+                for task in pending.values():
+                    yield RunOutcome(task, error="a worker process died while this run was queued")
+                pending.clear()
+                self._stop(kill=True)
+                self._pool = self._new_pool()
+
+
+class DaskExecutor:
+    """A Dask cluster, through `distributed.Client`."""
+
+    def __init__(self, address: str, workers: int | None, timeout_s: float) -> None:
+        self.address = address
+        self.wanted = workers
+        self.timeout_s = timeout_s
+        self.workers = workers or 0
+        self.description = f"dask at {address}"
+        self._client: Any = None
+        self._futures: dict[str, Any] = {}
+
+    def __enter__(self) -> DaskExecutor:
+        from distributed import Client
+
+        try:
+            self._client = Client(self.address, timeout=self.timeout_s, set_as_default=False)
+            if self.wanted:
+                self._client.wait_for_workers(self.wanted, timeout=self.timeout_s)
+        except (OSError, TimeoutError) as exc:
+            if self._client is not None:
+                self._client.close()
+            raise OperationFailed(f"--executor dask: cannot use the scheduler at {self.address} "
+                                  f"within {self.timeout_s:g} s: {' '.join(str(exc).split())}") from None
+        self.workers = len(self._client.scheduler_info().get("workers", {})) or self.workers
+        self.description = f"dask at {self.address}, {self.workers} worker{'s' if self.workers != 1 else ''}"
+        return self
+
+    def __exit__(self, *_: object) -> None:
+        client, self._client = self._client, None
+        if client is None:
+            return
+        if self._futures:
+            client.cancel(list(self._futures.values()))
+        self._futures.clear()
+        client.close()
+
+    def run(self, tasks: Iterable[RunTask]) -> Iterator[RunOutcome]:
+        from distributed import as_completed
+
+        session = uuid.uuid4().hex[:8]
+        pending: dict[str, RunTask] = {}
+        completed = as_completed(loop=self._client.loop)
+        queue = iter(tasks)
+        limit = max(1, self.workers) * IN_FLIGHT_PER_WORKER
+
+        def fill() -> None:
+            for task in queue:
+                key = f"uavmon-run-{session}-{task.cell}-{task.planner}-{task.run}"
+                future = self._client.submit(run_task, task, key=key, pure=False, retries=0)
+                self._futures[key], pending[key] = future, task
+                completed.add(future)
+                if len(pending) >= limit:
+                    break
+
+        fill()
+        while pending:
+            future = next(completed)
+            task = pending.pop(future.key)
+            self._futures.pop(future.key, None)
+            try:
+                outcome = future.result()
+            except Exception as exc:  # the worker died, or the result could not come back
+                outcome = RunOutcome(task, error=f"dask: {type(exc).__name__}: {' '.join(str(exc).split())}")
+            future.release()
+            yield outcome
+            fill()

@@ -1,0 +1,271 @@
+"""A sweep's output directory, kept valid at every instant.
+
+    DIR/manifest.json      the specification, versions, executor, progress and failures
+    DIR/journal.jsonl      every finished run, appended as it completes (see `journal`)
+    DIR/runs.csv           one row per run (or runs.parquet; see `tables`)
+    DIR/voi_curve.csv      cumulative VoI per run and hour (or voi_curve.parquet)
+    DIR/failures.csv       the runs that failed in the last session, with their parameters
+    DIR/cells/<cell>.json  per finished cell: exactly what `uavmon simulate --json` writes for
+                           its options, planners, runs and seed
+
+Tables, manifest and cell files are rewritten whole and atomically: at most every few
+seconds while the sweep runs (never more than a tenth of the time), and at its end, Ctrl-C
+included. Rows are in the specification's order, whatever order the runs finished in, so
+the same sweep gives the same bytes on any executor.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import platform
+import sys
+import time
+from dataclasses import dataclass, field
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from uavmon import __version__
+from uavmon.atomic import write_text
+from uavmon.errors import BadInput
+from uavmon.sim.metrics import RunMetrics
+from uavmon.sim.summary import summarise
+from uavmon.sweep.journal import Journal, RunRecord, read_journal
+from uavmon.sweep.spec import Cell, SweepSpec
+from uavmon.sweep.tables import (
+    CURVE_COLUMNS,
+    RUN_COLUMNS,
+    curve_columns,
+    rows_to_columns,
+    run_row,
+    write_table,
+)
+from uavmon.sweep.worker import RunOutcome, RunTask
+
+MANIFEST = "manifest.json"
+JOURNAL = "journal.jsonl"
+FLUSH_EVERY_S = 2.0
+FLUSH_SHARE = 0.1  # table writing may take at most this share of the wall time
+FAILURE_COLUMNS = (("cell", "str"), ("planner", "str"), ("run", "int"), ("parameters", "str"),
+                   ("error", "str"))
+VERSIONED = ("numpy", "pyproj", "matplotlib", "dask", "distributed", "pyarrow", "rich")
+
+
+def table_name(stem: str, fmt: str) -> str:
+    return f"{stem}.{fmt}"
+
+
+@dataclass
+class Failure:
+    task: RunTask
+    parameters: str
+    error: str
+
+    def line(self) -> str:
+        return f"{self.parameters} planner={self.task.planner} run={self.task.run}: {self.error}"
+
+
+@dataclass
+class SweepStore:
+    """Everything a sweep has produced so far, and the files that show it."""
+
+    out: Path
+    spec: SweepSpec
+    fmt: str
+    executor: str = ""
+    command: list[str] = field(default_factory=list)
+    state: str = "running"
+    rows: dict[tuple[str, str, int], dict[str, Any]] = field(default_factory=dict)
+    curves: dict[tuple[str, str, int], RunRecord] = field(default_factory=dict)
+    failures: list[Failure] = field(default_factory=list)
+    resumed: int = 0
+    _open_cells: dict[str, dict[tuple[str, int], RunRecord]] = field(default_factory=dict)
+    _tasks: list[RunTask] = field(default_factory=list)
+    _cells: dict[str, Cell] = field(default_factory=dict)
+    _journal: Journal | None = None
+    _last_flush: float = 0.0
+    _flush_cost: float = 0.0
+    _started: str = ""
+
+    # -- opening -------------------------------------------------------------------------
+    @classmethod
+    def open(cls, out: Path, spec: SweepSpec, fmt: str, resume: bool, executor: str,
+             command: list[str]) -> SweepStore:
+        """Check `out` (new or empty, or a sweep to resume in the same format) and load what is done."""
+        manifest = out / MANIFEST
+        if out.exists() and not out.is_dir():
+            raise BadInput(f"--out: {str(out)!r} exists and is not a directory")
+        previous: dict[str, Any] = {}
+        if resume:
+            if not manifest.is_file():
+                raise BadInput(f"--resume: {str(out)!r} holds no sweep ({MANIFEST} is missing)")
+            previous = _read_manifest(manifest)
+            if previous.get("format") != fmt:
+                raise BadInput(f"--format {fmt}: {str(out)!r} holds a {previous.get('format')} sweep; "
+                               f"resume it with --format {previous.get('format')}")
+        elif out.is_dir() and any(out.iterdir()):
+            what = "a sweep" if manifest.exists() else "other files"
+            raise BadInput(f"--out: {str(out)!r} already holds {what}; pass --resume to continue a sweep "
+                           "or choose an empty directory")
+        store = cls(out, spec, fmt, executor, command)
+        store._cells = {c.cell: c for c in spec.cells}
+        store._tasks = [RunTask(c.cell, _worker_options(c), planner, k)
+                        for c in spec.cells for planner in spec.planners for k in range(spec.runs)]
+        store._started = previous.get("started", _now())
+        records, _ = read_journal(out / JOURNAL)
+        wanted = {t.key for t in store.tasks()}
+        for record in records:
+            if record.key in wanted and record.key not in store.rows:
+                store._add(record)
+                store.resumed += 1
+        return store
+
+    def begin(self, executor: str) -> None:
+        """Start writing: the directory, the journal (its torn tail cut off), the first files."""
+        self.executor = executor
+        (self.out / "cells").mkdir(parents=True, exist_ok=True)
+        self._journal = Journal(self.out / JOURNAL)
+        self.flush()
+
+    def tasks(self) -> list[RunTask]:
+        """Every run of the sweep, in the specification's order (cells, planners, runs)."""
+        return self._tasks
+
+    def todo(self) -> list[RunTask]:
+        return [t for t in self.tasks() if t.key not in self.rows]
+
+    # -- recording -----------------------------------------------------------------------
+    def record(self, outcome: RunOutcome) -> Failure | None:
+        """Keep a finished run (journal first), or note its failure; returns the failure."""
+        task = outcome.task
+        cell = self._cells[task.cell]
+        if not outcome.ok or outcome.metrics is None or outcome.parameters is None:
+            failure = Failure(task, cell.describe(), outcome.error or "no result")
+            self.failures.append(failure)
+            return failure
+        parameters = outcome.parameters | {"dataset": cell.dataset}  # as the user gave it, in place
+        record = RunRecord(task.cell, task.planner, task.run, parameters, outcome.metrics)
+        assert self._journal is not None
+        self._journal.append(record)
+        self._add(record)
+        return None
+
+    def _add(self, record: RunRecord) -> None:
+        self.rows[record.key] = run_row(record)
+        self.curves[record.key] = record
+        self._open_cells.setdefault(record.cell, {})[(record.planner, record.run)] = record
+
+    # -- writing -------------------------------------------------------------------------
+    def flush_due(self) -> bool:
+        now = time.perf_counter()
+        return now - self._last_flush >= max(FLUSH_EVERY_S, self._flush_cost / FLUSH_SHARE)
+
+    def flush(self) -> None:
+        """Write every file from what is recorded now (each one atomically)."""
+        start = time.perf_counter()
+        if self._journal is not None:
+            self._journal.sync()
+        self._write_finished_cells()
+        keys = [t.key for t in self.tasks() if t.key in self.rows]
+        write_table(self.out / table_name("runs", self.fmt), RUN_COLUMNS,
+                    rows_to_columns([self.rows[k] for k in keys], RUN_COLUMNS), self.fmt)
+        write_table(self.out / table_name("voi_curve", self.fmt), CURVE_COLUMNS,
+                    curve_columns(self.curves[k] for k in keys), self.fmt)
+        self._write_failures()
+        write_text(self.out / MANIFEST, json.dumps(self.manifest(), indent=1, allow_nan=False) + "\n")
+        self._last_flush = time.perf_counter()
+        self._flush_cost = self._last_flush - start
+
+    def close(self, state: str) -> None:
+        """Write the final files (if writing had begun) with the sweep's final state."""
+        self.state = state
+        if self._journal is None:
+            return
+        try:
+            self.flush()
+        finally:
+            self._journal.close()
+
+    def _write_finished_cells(self) -> None:
+        """Each cell whose runs are all done: its simulate-identical JSON, then its delays are dropped."""
+        needed = len(self.spec.planners) * self.spec.runs
+        for cell_key in [k for k, runs in self._open_cells.items() if len(runs) == needed]:
+            runs = self._open_cells.pop(cell_key)
+            results = []
+            for planner in self.spec.planners:
+                metrics: list[RunMetrics] = [runs[(planner, k)].metrics for k in range(self.spec.runs)]
+                parameters = runs[(planner, 0)].parameters | {"runs": self.spec.runs,
+                                                               "planners": list(self.spec.planners)}
+                results.append(summarise(planner, metrics, parameters))
+            text = json.dumps(results, indent=1, allow_nan=False) + "\n"  # as simulate --json writes it
+            write_text(self.out / "cells" / f"{cell_key}.json", text)
+            for record in runs.values():
+                record.metrics.delays_min = np.zeros(0)  # the row already holds this run's quartiles
+
+    def _write_failures(self) -> None:
+        path = self.out / table_name("failures", "csv")
+        if not self.failures:
+            with contextlib.suppress(FileNotFoundError):
+                path.unlink()
+            return
+        write_table(path, FAILURE_COLUMNS, rows_to_columns(self._failure_rows(), FAILURE_COLUMNS), "csv")
+
+    def _failure_rows(self, limit: int | None = None) -> list[dict[str, Any]]:
+        return [{"cell": f.task.cell, "planner": f.task.planner, "run": f.task.run,
+                 "parameters": f.parameters, "error": f.error} for f in self.failures[:limit]]
+
+    def manifest(self) -> dict[str, Any]:
+        done = sum(1 for t in self.tasks() if t.key in self.rows)
+        return {
+            "uavmon_sweep": 1,
+            "state": self.state,
+            "started": self._started,
+            "updated": _now(),
+            "command": self.command,
+            "executor": self.executor,
+            "format": self.fmt,
+            "tables": {"runs": table_name("runs", self.fmt), "voi_curve": table_name("voi_curve", self.fmt),
+                       "journal": JOURNAL, "cells": "cells/<cell>.json", "failures": "failures.csv"},
+            "runs_total": self.spec.n_runs,
+            "runs_done": done,
+            "runs_failed": len(self.failures),
+            "failures": self._failure_rows(limit=100),
+            "versions": versions(),
+            "spec": self.spec.to_json(),
+        }
+
+
+def versions() -> dict[str, str | None]:
+    found: dict[str, str | None] = {"uavmon": __version__, "python": sys.version.split()[0],
+                                    "platform": platform.platform()}
+    for name in VERSIONED:
+        try:
+            found[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            found[name] = None
+    return found
+
+
+def _worker_options(cell: Cell) -> Any:
+    """The cell's options with a local file's path made absolute, for workers elsewhere."""
+    from dataclasses import replace
+
+    path = Path(cell.options.dataset)
+    return replace(cell.options, dataset=str(path.resolve())) if path.is_file() else cell.options
+
+
+def _read_manifest(path: Path) -> dict[str, Any]:
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise BadInput(f"--resume: {path} is not a sweep manifest ({exc})") from None
+    if not isinstance(data, dict) or data.get("uavmon_sweep") != 1:
+        raise BadInput(f"--resume: {path} is not a sweep manifest")
+    return data
+
+
+def _now() -> str:
+    return time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
