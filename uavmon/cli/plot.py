@@ -46,12 +46,12 @@ def plot_tables(runs_path: Path, out: Path, formats: tuple[str, ...]) -> list[Pa
     from uavmon.sweep.figures import write_sweep_figures
     from uavmon.sweep.tables import CURVE_COLUMNS, RUN_COLUMNS, read_table
 
-    curves_path = runs_path.with_name("voi_curve" + runs_path.suffix)
-    if not curves_path.is_file():
-        raise BadInput(f"{runs_path}: no {curves_path.name} beside it (the cumulative VoI of each run)")
     runs = read_table(runs_path, RUN_COLUMNS)
     if not runs["cell"]:
         raise BadInput(f"{runs_path}: the table has no runs yet")
+    curves_path = runs_path.with_name("voi_curve" + runs_path.suffix)
+    if not curves_path.is_file():
+        raise BadInput(f"{runs_path}: no {curves_path.name} beside it (the cumulative VoI of each run)")
     written = write_sweep_figures(runs, read_table(curves_path, CURVE_COLUMNS), out, formats)
     if not written:
         raise BadInput(f"{runs_path}: no parameter takes more than one value on any dataset; nothing to plot")

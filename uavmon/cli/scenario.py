@@ -222,7 +222,7 @@ def parse_area(text: str) -> tuple[float, float]:
     """`100` (a 100 km square) or `100x60` (width x height), in km."""
     raw = str(text).strip().lower()
     parts = raw.split("x") if "x" in raw else [raw, raw]
-    if len(parts) != 2:
+    if len(parts) != 2 or not all(p.strip() for p in parts):
         raise BadInput(f"--area-km: expected KM or WIDTHxHEIGHT, got {text!r}")
     width, height = (positive_float("--area-km", p) for p in parts)
     if max(width, height) > 20_000:

@@ -9,24 +9,27 @@ futures) and yields a `RunOutcome` for every task: a run that raised, or whose w
 comes back as a failed outcome, never as an exception. Leaving the `with` block early
 (Ctrl-C, an error in the caller) cancels what has not started and stops the workers.
 
-- `LocalExecutor`: a pool of worker processes (spawned: the parent has threads, such as the
-  progress bar's, that fork would copy half-way). Workers ignore SIGINT; the parent handles it.
+- `LocalExecutor`: worker processes (spawned: the parent has threads, such as the progress
+  bar's, that fork would copy half-way). Workers ignore SIGINT; the parent handles it.
 - `DaskExecutor`: a `distributed.Client` at a scheduler; uavmon must be importable on its
   workers, and a dataset path must name the same file there.
 """
 
 from __future__ import annotations
 
+import contextlib
 import os
 import re
 import uuid
+from collections import deque
 from collections.abc import Iterable, Iterator
 from typing import Any, Protocol
 
 from uavmon.errors import BadInput, OperationFailed
-from uavmon.sweep.worker import RunOutcome, RunTask, ignore_interrupts, run_task
+from uavmon.sweep.worker import RunOutcome, RunTask, run_task, serve
 
-IN_FLIGHT_PER_WORKER = 8
+IN_FLIGHT_PER_WORKER = 8  # Dask: tasks submitted per worker ahead of their results
+TASKS_PER_LOCAL_WORKER = 2  # local: one running, one waiting in its pipe
 _DASK_ADDRESS = re.compile(r"^dask://(?P<host>\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):(?P<port>\d{1,5})/?$")
 
 
@@ -61,70 +64,90 @@ def make_executor(text: str, workers: int | None, timeout_s: float = 10.0) -> Ex
     raise BadInput(f"--executor: expected local or dask://HOST:PORT, got {text!r}")
 
 
+class _Worker:
+    """One worker process and the pipe to it; `tasks` are those sent and not yet answered."""
+
+    def __init__(self, context: Any) -> None:
+        self.conn, child = context.Pipe(duplex=True)
+        self.process = context.Process(target=serve, args=(child,), daemon=True, name="uavmon-sweep-worker")
+        self.process.start()
+        child.close()  # only the worker holds its end: if it dies, a read here ends (EOF) instead of hanging
+        self.tasks: deque[RunTask] = deque()
+
+    def stop(self, kill: bool) -> None:
+        if not kill and self.process.is_alive():
+            with contextlib.suppress(OSError):
+                self.conn.send(None)
+            self.process.join(timeout=5)
+        if self.process.is_alive():
+            self.process.terminate()
+        self.process.join(timeout=5)
+        self.conn.close()
+
+
 class LocalExecutor:
-    """Worker processes on this machine."""
+    """Worker processes on this machine, each fed through its own pipe.
+
+    A small pool of our own rather than `concurrent.futures`: its manager thread can hang at
+    exit when a worker is stopped half-way through sending a result, and Ctrl-C must stop
+    busy workers at once. A worker that dies fails only the runs it held; a new one replaces it.
+    """
 
     def __init__(self, workers: int) -> None:
         self.workers = workers
         self.description = f"local, {workers} worker process{'es' if workers != 1 else ''}"
-        self._pool: Any = None
+        self._pool: list[_Worker] = []
+        self._context: Any = None
 
     def __enter__(self) -> LocalExecutor:
-        self._pool = self._new_pool()
+        import multiprocessing
+
+        self._context = multiprocessing.get_context("spawn")
+        self._pool = [_Worker(self._context) for _ in range(self.workers)]
         return self
 
     def __exit__(self, exc_type: object, *_: object) -> None:
-        self._stop(kill=exc_type is not None)
-
-    def _new_pool(self) -> Any:
-        import multiprocessing
-        from concurrent.futures import ProcessPoolExecutor
-
-        return ProcessPoolExecutor(max_workers=self.workers, mp_context=multiprocessing.get_context("spawn"),
-                                   initializer=ignore_interrupts)
-
-    def _stop(self, kill: bool) -> None:
-        pool, self._pool = self._pool, None
-        if pool is None:
-            return
-        # Python < 3.14 has no public way to stop busy workers; a long run must not hold up Ctrl-C.
-        processes = list(getattr(pool, "_processes", {}).values()) if kill else []
-        pool.shutdown(wait=not kill, cancel_futures=True)
-        for process in processes:
-            if process.is_alive():
-                process.terminate()
-        for process in processes:
-            process.join(timeout=5)
+        pool, self._pool = self._pool, []
+        for worker in pool:
+            worker.stop(kill=exc_type is not None)
 
     def run(self, tasks: Iterable[RunTask]) -> Iterator[RunOutcome]:
-        from concurrent.futures import FIRST_COMPLETED, wait
-        from concurrent.futures.process import BrokenProcessPool
+        from multiprocessing.connection import wait
 
-        pending: dict[Any, RunTask] = {}
         queue = iter(tasks)
-        limit = self.workers * IN_FLIGHT_PER_WORKER
-        while True:
-            for task in queue:
-                pending[self._pool.submit(run_task, task)] = task
-                if len(pending) >= limit:
-                    break
-            if not pending:
-                return
-            done, _ = wait(pending, return_when=FIRST_COMPLETED)
-            broken = False
-            for future in done:
-                task = pending.pop(future)
+
+        def feed(worker: _Worker) -> None:
+            while len(worker.tasks) < TASKS_PER_LOCAL_WORKER:
+                task = next(queue, None)
+                if task is None:
+                    return
+                worker.conn.send(task)
+                worker.tasks.append(task)
+
+        for worker in self._pool:
+            feed(worker)
+        while any(w.tasks for w in self._pool):
+            busy = [w for w in self._pool if w.tasks]
+            wait([w.conn for w in busy] + [w.process.sentinel for w in busy])
+            for index, worker in enumerate(self._pool):
+                if not worker.tasks:
+                    continue
                 try:
-                    yield future.result()
-                except BrokenProcessPool as exc:
-                    broken = True
-                    yield RunOutcome(task, error=f"a worker process died ({exc or 'killed'})")
-            if broken:  # every task still in flight is lost with the pool; the rest go to a new one
-                for task in pending.values():
-                    yield RunOutcome(task, error="a worker process died while this run was queued")
-                pending.clear()
-                self._stop(kill=True)
-                self._pool = self._new_pool()
+                    if not worker.conn.poll():
+                        if worker.process.is_alive():
+                            continue
+                        raise EOFError
+                    outcome = worker.conn.recv()
+                except (EOFError, OSError):
+                    code = worker.process.exitcode
+                    yield from (RunOutcome(t, error=f"its worker process died (exit code {code})")
+                                for t in worker.tasks)
+                    worker.stop(kill=True)
+                    self._pool[index] = worker = _Worker(self._context)
+                else:
+                    worker.tasks.popleft()
+                    yield outcome
+                feed(worker)
 
 
 class DaskExecutor:

@@ -7,7 +7,11 @@ store is closed, so the directory always holds a valid table of what has finishe
 
 from __future__ import annotations
 
+import contextlib
+import signal
+import threading
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 from uavmon.sweep.executors import Executor
@@ -32,11 +36,13 @@ def run_sweep(store: SweepStore, executor: Executor, bar: bool = True) -> SweepR
     start = time.perf_counter()
     ran = 0
     state = "error"  # an exception other than Ctrl-C leaves this in the manifest
+    interrupts = _Interrupts()
     try:
-        with executor, SweepProgress(store.spec.n_runs, store.resumed, bar) as progress:
+        with interrupts, executor, SweepProgress(store.spec.n_runs, store.resumed, bar) as progress:
             store.begin(executor.description)
             for outcome in executor.run(todo):
-                failure = store.record(outcome)
+                with interrupts.deferred():
+                    failure = store.record(outcome)
                 ran += 1
                 progress.advance(None if failure is None else failure.line())
                 if store.flush_due():
@@ -48,3 +54,38 @@ def run_sweep(store: SweepStore, executor: Executor, bar: bool = True) -> SweepR
         store.close(state)
     return SweepReport(state, ran, len(store.failures), store.resumed, time.perf_counter() - start)
 
+
+
+class _Interrupts:
+    """Ctrl-C as KeyboardInterrupt, except inside `deferred()`, where it waits for the block's end:
+    a run is then either in both the journal and the tables, or in neither."""
+
+    def __init__(self) -> None:
+        self._critical = False
+        self._pending = False
+        self._previous: object = None
+
+    def __enter__(self) -> None:
+        if threading.current_thread() is threading.main_thread():
+            self._previous = signal.signal(signal.SIGINT, self._handle)
+
+    def __exit__(self, *_: object) -> None:
+        if self._previous is not None:
+            signal.signal(signal.SIGINT, self._previous)  # type: ignore[arg-type]
+
+    def _handle(self, signum: int, frame: object) -> None:
+        if self._critical:
+            self._pending = True
+        else:
+            raise KeyboardInterrupt
+
+    @contextlib.contextmanager
+    def deferred(self) -> Iterator[None]:
+        self._critical = True
+        try:
+            yield
+        finally:
+            self._critical = False
+            if self._pending:
+                self._pending = False
+                raise KeyboardInterrupt

@@ -109,9 +109,18 @@ def describe_error(exc: BaseException) -> str:
     return " ".join(text.split()) or type(exc).__name__
 
 
-def ignore_interrupts() -> None:
-    """Worker-process initializer: Ctrl-C reaches the whole process group, but only the parent
-    should act on it (it stops the workers itself and keeps what has finished)."""
+def serve(conn: Any) -> None:
+    """A local worker process: run each task that arrives on `conn` and send back its outcome,
+    until None or the end of the pipe. Ctrl-C reaches the whole process group, but only the
+    parent acts on it (it stops the workers itself and keeps what has finished)."""
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    while True:
+        try:
+            task = conn.recv()
+        except (EOFError, OSError):
+            return
+        if task is None:
+            return
+        conn.send(run_task(task))
