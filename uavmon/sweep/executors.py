@@ -30,6 +30,7 @@ from uavmon.sweep.worker import RunOutcome, RunTask, run_task, serve
 
 IN_FLIGHT_PER_WORKER = 8  # Dask: tasks submitted per worker ahead of their results
 TASKS_PER_LOCAL_WORKER = 2  # local: one running, one waiting in its pipe
+MAX_DEATHS_AT_START = 3  # replacement workers that die before any result: give up, do not loop
 _DASK_ADDRESS = re.compile(r"^dask://(?P<host>\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):(?P<port>\d{1,5})/?$")
 
 
@@ -73,6 +74,7 @@ class _Worker:
         self.process.start()
         child.close()  # only the worker holds its end: if it dies, a read here ends (EOF) instead of hanging
         self.tasks: deque[RunTask] = deque()
+        self.served = 0
 
     def stop(self, kill: bool) -> None:
         if not kill and self.process.is_alive():
@@ -115,6 +117,7 @@ class LocalExecutor:
         from multiprocessing.connection import wait
 
         queue = iter(tasks)
+        dead_at_start = 0
 
         def feed(worker: _Worker) -> None:
             while len(worker.tasks) < TASKS_PER_LOCAL_WORKER:
@@ -132,22 +135,39 @@ class LocalExecutor:
             for index, worker in enumerate(self._pool):
                 if not worker.tasks:
                     continue
-                try:
-                    if not worker.conn.poll():
-                        if worker.process.is_alive():
-                            continue
-                        raise EOFError
-                    outcome = worker.conn.recv()
-                except (EOFError, OSError):
+                outcome = _receive(worker)
+                if outcome is _NOT_YET:
+                    continue
+                if outcome is not None:
+                    worker.tasks.popleft()
+                    worker.served += 1
+                    dead_at_start = 0
+                    yield outcome
+                else:
                     code = worker.process.exitcode
                     yield from (RunOutcome(t, error=f"its worker process died (exit code {code})")
                                 for t in worker.tasks)
                     worker.stop(kill=True)
+                    dead_at_start = dead_at_start + 1 if worker.served == 0 else 0
+                    if dead_at_start >= MAX_DEATHS_AT_START:
+                        raise OperationFailed(f"local worker processes exit as they start (exit code "
+                                              f"{code}), {dead_at_start} times in a row; see the messages "
+                                              "above")
                     self._pool[index] = worker = _Worker(self._context)
-                else:
-                    worker.tasks.popleft()
-                    yield outcome
                 feed(worker)
+
+
+_NOT_YET = object()
+
+
+def _receive(worker: _Worker) -> Any:
+    """The worker's next outcome; _NOT_YET while it works; None when it has died."""
+    try:
+        if worker.conn.poll():
+            return worker.conn.recv()
+    except (EOFError, OSError):
+        return None
+    return _NOT_YET if worker.process.is_alive() else None
 
 
 class DaskExecutor:

@@ -38,6 +38,7 @@ from uavmon.sweep.spec import Cell, SweepSpec
 from uavmon.sweep.tables import (
     CURVE_COLUMNS,
     RUN_COLUMNS,
+    TableBuffer,
     curve_columns,
     rows_to_columns,
     run_row,
@@ -79,16 +80,21 @@ class SweepStore:
     command: list[str] = field(default_factory=list)
     state: str = "running"
     rows: dict[tuple[str, str, int], dict[str, Any]] = field(default_factory=dict)
-    curves: dict[tuple[str, str, int], RunRecord] = field(default_factory=dict)
     failures: list[Failure] = field(default_factory=list)
     resumed: int = 0
     _open_cells: dict[str, dict[tuple[str, int], RunRecord]] = field(default_factory=dict)
-    _tasks: list[RunTask] = field(default_factory=list)
-    _cells: dict[str, Cell] = field(default_factory=dict)
     _journal: Journal | None = None
     _last_flush: float = 0.0
     _flush_cost: float = 0.0
     _started: str = ""
+
+    def __post_init__(self) -> None:
+        self._cells = {c.cell: c for c in self.spec.cells}
+        spec = self.spec
+        self._tasks = [RunTask(c.cell, _worker_options(c), planner, k)
+                       for c in spec.cells for planner in spec.planners for k in range(spec.runs)]
+        self._runs_table = TableBuffer(RUN_COLUMNS, self.fmt)
+        self._curve_table = TableBuffer(CURVE_COLUMNS, self.fmt)
 
     # -- opening -------------------------------------------------------------------------
     @classmethod
@@ -111,9 +117,6 @@ class SweepStore:
             raise BadInput(f"--out: {str(out)!r} already holds {what}; pass --resume to continue a sweep "
                            "or choose an empty directory")
         store = cls(out, spec, fmt, executor, command)
-        store._cells = {c.cell: c for c in spec.cells}
-        store._tasks = [RunTask(c.cell, _worker_options(c), planner, k)
-                        for c in spec.cells for planner in spec.planners for k in range(spec.runs)]
         store._started = previous.get("started", _now())
         records, _ = read_journal(out / JOURNAL)
         wanted = {t.key for t in store.tasks()}
@@ -154,8 +157,10 @@ class SweepStore:
         return None
 
     def _add(self, record: RunRecord) -> None:
-        self.rows[record.key] = run_row(record)
-        self.curves[record.key] = record
+        row = run_row(record)
+        self.rows[record.key] = row
+        self._runs_table.add(record.key, rows_to_columns([row], RUN_COLUMNS))
+        self._curve_table.add(record.key, curve_columns([record]))
         self._open_cells.setdefault(record.cell, {})[(record.planner, record.run)] = record
 
     # -- writing -------------------------------------------------------------------------
@@ -169,11 +174,9 @@ class SweepStore:
         if self._journal is not None:
             self._journal.sync()
         self._write_finished_cells()
-        keys = [t.key for t in self.tasks() if t.key in self.rows]
-        write_table(self.out / table_name("runs", self.fmt), RUN_COLUMNS,
-                    rows_to_columns([self.rows[k] for k in keys], RUN_COLUMNS), self.fmt)
-        write_table(self.out / table_name("voi_curve", self.fmt), CURVE_COLUMNS,
-                    curve_columns(self.curves[k] for k in keys), self.fmt)
+        keys = [t.key for t in self.tasks()]
+        self._runs_table.write(self.out / table_name("runs", self.fmt), keys)
+        self._curve_table.write(self.out / table_name("voi_curve", self.fmt), keys)
         self._write_failures()
         write_text(self.out / MANIFEST, json.dumps(self.manifest(), indent=1, allow_nan=False) + "\n")
         self._last_flush = time.perf_counter()

@@ -82,18 +82,42 @@ def curve_columns(records: Iterable[RunRecord]) -> dict[str, list[Any]]:
 
 def write_table(path: Path, schema: Schema, columns: dict[str, list[Any]], fmt: str) -> None:
     """Replace `path` with the table, atomically."""
-    if fmt == "parquet":
-        _write_parquet(path, schema, columns)
-        return
-    names = [name for name, _ in schema]
-    with atomic_open(path, "w", newline="") as handle:
-        writer = csv.writer(handle, lineterminator="\n")
-        writer.writerow(names)
-        kinds = [kind for _, kind in schema]
-        writer.writerows(
-            [_csv_cell(v, k) for v, k in zip(row, kinds, strict=True)]
-            for row in zip(*(columns[n] for n in names), strict=True)
-        )
+    table = TableBuffer(schema, fmt)
+    table.add(None, columns)
+    table.write(path, [None])
+
+
+class TableBuffer:
+    """A table built a key at a time and written whole, atomically, in a given key order.
+
+    For CSV each key's rows are formatted once, when added, so rewriting a growing table
+    while a sweep runs is a join of text, not a new formatting of every row."""
+
+    def __init__(self, schema: Schema, fmt: str) -> None:
+        self.schema, self.fmt = schema, fmt
+        self._parts: dict[Any, Any] = {}
+
+    def add(self, key: Any, columns: dict[str, list[Any]]) -> None:
+        self._parts[key] = _csv_text(self.schema, columns) if self.fmt == "csv" else columns
+
+    def write(self, path: Path, keys: Iterable[Any]) -> None:
+        present = [k for k in keys if k in self._parts]
+        if self.fmt == "parquet":
+            names = [name for name, _ in self.schema]
+            columns = {n: [v for k in present for v in self._parts[k][n]] for n in names}
+            _write_parquet(path, self.schema, columns)
+            return
+        with atomic_open(path, "w", newline="") as handle:
+            handle.write(",".join(name for name, _ in self.schema) + "\n")
+            handle.writelines(self._parts[k] for k in present)
+
+
+def _csv_text(schema: Schema, columns: dict[str, list[Any]]) -> str:
+    """The CSV lines of these rows (no header), formatted a column at a time."""
+    formatted = [_csv_column(columns[name], kind) for name, kind in schema]
+    buffer = io.StringIO()
+    csv.writer(buffer, lineterminator="\n").writerows(zip(*formatted, strict=True))
+    return buffer.getvalue()
 
 
 def rows_to_columns(rows: list[dict[str, Any]], schema: Schema) -> dict[str, list[Any]]:
@@ -129,14 +153,12 @@ def read_table(path: Path, schema: Schema) -> dict[str, list[Any]]:
     return columns
 
 
-def _csv_cell(value: Any, kind: str) -> Any:
-    if value is None:
-        return ""
+def _csv_column(values: list[Any], kind: str) -> list[Any]:
+    if kind == "float":  # repr: the shortest text that reads back as the same float
+        return ["" if v is None else repr(float(v)) for v in values]
     if kind == "bool":
-        return "true" if value else "false"
-    if kind == "float":
-        return repr(float(value))
-    return value
+        return ["true" if v else "false" for v in values]
+    return ["" if v is None else v for v in values]
 
 
 def _parse(text: str | None, kind: str) -> Any:
