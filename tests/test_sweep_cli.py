@@ -247,7 +247,7 @@ def test_a_killed_worker_fails_only_its_runs(tmp_path):
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 1, err
     m = manifest(out)
-    assert 1 <= m["runs_failed"] <= 2 and m["runs_done"] == 210 - m["runs_failed"]
+    assert 1 <= m["runs_failed"] <= 2 and m["runs_done"] == 210 - m["runs_failed"], (err, m["state"])
     assert all("worker process died" in f["error"] for f in m["failures"])
     assert "Traceback" not in err and "worker process died" in err
     again = uavmon(*args, "--resume")

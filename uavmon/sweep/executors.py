@@ -117,24 +117,26 @@ class LocalExecutor:
         from multiprocessing.connection import wait
 
         queue = iter(tasks)
+        unsent: deque[RunTask] = deque()  # taken from the queue, but their worker had died
         dead_at_start = 0
 
         def feed(worker: _Worker) -> None:
             while len(worker.tasks) < TASKS_PER_LOCAL_WORKER:
-                task = next(queue, None)
+                task = unsent.popleft() if unsent else next(queue, None)
                 if task is None:
                     return
-                worker.conn.send(task)
+                try:
+                    worker.conn.send(task)
+                except OSError:  # it died since we last looked; its sentinel will say so
+                    unsent.appendleft(task)
+                    return
                 worker.tasks.append(task)
 
         for worker in self._pool:
             feed(worker)
-        while any(w.tasks for w in self._pool):
-            busy = [w for w in self._pool if w.tasks]
-            wait([w.conn for w in busy] + [w.process.sentinel for w in busy])
+        while any(w.tasks for w in self._pool) or unsent:
+            wait([handle for w in self._pool for handle in (w.conn, w.process.sentinel)])
             for index, worker in enumerate(self._pool):
-                if not worker.tasks:
-                    continue
                 outcome = _receive(worker)
                 if outcome is _NOT_YET:
                     continue
@@ -161,9 +163,9 @@ _NOT_YET = object()
 
 
 def _receive(worker: _Worker) -> Any:
-    """The worker's next outcome; _NOT_YET while it works; None when it has died."""
+    """The worker's next outcome; _NOT_YET while it works (or idles); None when it has died."""
     try:
-        if worker.conn.poll():
+        if worker.tasks and worker.conn.poll():
             return worker.conn.recv()
     except (EOFError, OSError):
         return None
