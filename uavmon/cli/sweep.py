@@ -75,8 +75,8 @@ def run(args: argparse.Namespace) -> int:
     if args.executor.strip() == "local":
         _check_local_datasets(spec)
     out = Path(args.out)
-    command = ["uavmon", *sys.argv[1:]]
-    store = SweepStore.open(out, spec, args.format, args.resume, executor.description, command)
+    options = {k: v for k, v in vars(args).items() if k not in ("func", "scenario_defaults", "command")}
+    store = SweepStore.open(out, spec, args.format, args.resume, executor.description, options)
     report = run_sweep(store, executor, bar=not args.no_progress)
 
     if report.state == INTERRUPTED:

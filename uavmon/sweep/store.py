@@ -77,7 +77,7 @@ class SweepStore:
     spec: SweepSpec
     fmt: str
     executor: str = ""
-    command: list[str] = field(default_factory=list)
+    options: dict[str, Any] = field(default_factory=dict)  # the sweep's options as parsed
     state: str = "running"
     rows: dict[tuple[str, str, int], dict[str, Any]] = field(default_factory=dict)
     failures: list[Failure] = field(default_factory=list)
@@ -99,7 +99,7 @@ class SweepStore:
     # -- opening -------------------------------------------------------------------------
     @classmethod
     def open(cls, out: Path, spec: SweepSpec, fmt: str, resume: bool, executor: str,
-             command: list[str]) -> SweepStore:
+             options: dict[str, Any]) -> SweepStore:
         """Check `out` (new or empty, or a sweep to resume in the same format) and load what is done."""
         manifest = out / MANIFEST
         if out.exists() and not out.is_dir():
@@ -116,7 +116,7 @@ class SweepStore:
             what = "a sweep" if manifest.exists() else "other files"
             raise BadInput(f"--out: {str(out)!r} already holds {what}; pass --resume to continue a sweep "
                            "or choose an empty directory")
-        store = cls(out, spec, fmt, executor, command)
+        store = cls(out, spec, fmt, executor, options)
         store._started = previous.get("started", _now())
         records, _ = read_journal(out / JOURNAL)
         wanted = {t.key for t in store.tasks()}
@@ -227,7 +227,7 @@ class SweepStore:
             "state": self.state,
             "started": self._started,
             "updated": _now(),
-            "command": self.command,
+            "options": self.options,
             "executor": self.executor,
             "format": self.fmt,
             "tables": {"runs": table_name("runs", self.fmt), "voi_curve": table_name("voi_curve", self.fmt),
