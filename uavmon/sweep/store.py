@@ -17,6 +17,7 @@ the same sweep gives the same bytes on any executor.
 from __future__ import annotations
 
 import contextlib
+import functools
 import json
 import platform
 import sys
@@ -241,6 +242,7 @@ class SweepStore:
         }
 
 
+@functools.cache
 def versions() -> dict[str, str | None]:
     found: dict[str, str | None] = {"uavmon": __version__, "python": sys.version.split()[0],
                                     "platform": platform.platform()}

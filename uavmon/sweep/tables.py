@@ -113,11 +113,10 @@ class TableBuffer:
 
 
 def _csv_text(schema: Schema, columns: dict[str, list[Any]]) -> str:
-    """The CSV lines of these rows (no header), formatted a column at a time."""
+    """The CSV lines of these rows (no header), formatted a column at a time (fast for the
+    hundreds of thousands of rows a curve table has)."""
     formatted = [_csv_column(columns[name], kind) for name, kind in schema]
-    buffer = io.StringIO()
-    csv.writer(buffer, lineterminator="\n").writerows(zip(*formatted, strict=True))
-    return buffer.getvalue()
+    return "".join(line + "\n" for line in map(",".join, zip(*formatted, strict=True)))
 
 
 def rows_to_columns(rows: list[dict[str, Any]], schema: Schema) -> dict[str, list[Any]]:
@@ -153,12 +152,22 @@ def read_table(path: Path, schema: Schema) -> dict[str, list[Any]]:
     return columns
 
 
-def _csv_column(values: list[Any], kind: str) -> list[Any]:
+def _csv_column(values: list[Any], kind: str) -> list[str]:
     if kind == "float":  # repr: the shortest text that reads back as the same float
         return ["" if v is None else repr(float(v)) for v in values]
     if kind == "bool":
         return ["true" if v else "false" for v in values]
-    return ["" if v is None else v for v in values]
+    if kind == "int":
+        return [str(int(v)) for v in values]
+    quoted = {v: _csv_quote("" if v is None else str(v)) for v in set(values)}
+    return [quoted[v] for v in values]
+
+
+def _csv_quote(text: str) -> str:
+    """RFC 4180: a field with a comma, quote or line break is quoted, its quotes doubled."""
+    if any(c in text for c in ',"\r\n'):
+        return '"' + text.replace('"', '""') + '"'
+    return text
 
 
 def _parse(text: str | None, kind: str) -> Any:
