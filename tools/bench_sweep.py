@@ -6,9 +6,10 @@ buffalo.csv (aligned starts, 700 h) = 1,260 runs. Timed, each in a fresh directo
    the compute a sweep has to distribute, without any executor.
 2. `uavmon sweep --workers 1` and `--workers 2`, as a user runs it (a new process: start-up,
    worker spawn, dataset loading, journal, tables and per-cell JSON included).
-Best of `--repeats`; the two sweeps' tables are checked to be byte-identical. The scaling
-ratio is wall(1 worker) / wall(2 workers). The machine's load average is printed: on a shared
-machine other work takes cores from the workers.
+Best of `--repeats` (by wall time; its CPU time of all the sweep's processes is shown
+beside it); the two sweeps' tables are checked to be byte-identical. The scaling ratio is
+wall(1 worker) / wall(2 workers). The load average is printed: on a shared machine other
+work takes cores from the workers, which the CPU times make visible.
 
     python tools/bench_sweep.py                 # 3 repeats
     python tools/bench_sweep.py --repeats 1 --json OUT.json
@@ -19,6 +20,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import shutil
 import subprocess
 import sys
@@ -70,8 +72,10 @@ def serial_seconds() -> tuple[float, int]:
     return time.perf_counter() - start, n
 
 
-def cli_seconds(workers: int, out: Path) -> float:
+def cli_seconds(workers: int, out: Path) -> tuple[float, float]:
+    """Wall time of one `uavmon sweep`, and the CPU time of its whole process tree."""
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(REPO_ROOT), os.environ.get("PYTHONPATH", "")]))
+    before = _children_cpu()
     start = time.perf_counter()
     proc = subprocess.run([sys.executable, "-m", "uavmon", "sweep", *sweep_args(), "--workers", str(workers),
                            "--out", str(out)], cwd=REPO_ROOT, env=env, capture_output=True, text=True)
@@ -79,7 +83,13 @@ def cli_seconds(workers: int, out: Path) -> float:
     if proc.returncode != 0:
         raise SystemExit(f"uavmon sweep --workers {workers} failed ({proc.returncode}): "
                          f"{proc.stderr.strip()}")
-    return seconds
+    return seconds, _children_cpu() - before
+
+
+def _children_cpu() -> float:
+    """CPU seconds of reaped children and theirs (the sweep joins its workers)."""
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
 
 
 def main() -> int:
@@ -92,6 +102,7 @@ def main() -> int:
 
     serial = min(serial_seconds()[0] for _ in range(args.repeats))
     walls: dict[int, float] = {}
+    cpus: dict[int, float] = {}
     with tempfile.TemporaryDirectory(prefix="bench_sweep_") as tmp:
         for workers in (1, 2):
             times = []
@@ -100,7 +111,7 @@ def main() -> int:
                 times.append(cli_seconds(workers, out))
                 if r:
                     shutil.rmtree(out)
-            walls[workers] = min(times)
+            walls[workers], cpus[workers] = min(times)
         for name in ("runs.csv", "voi_curve.csv"):
             a, b = (Path(tmp) / f"w{w}-0" / name for w in (1, 2))
             if a.read_bytes() != b.read_bytes():
@@ -113,12 +124,14 @@ def main() -> int:
         "load_average_1min": round(os.getloadavg()[0], 2),
         "serial_in_process_s": round(serial, 2), "workers_1_s": round(walls[1], 2),
         "workers_2_s": round(walls[2], 2), "scaling_1_to_2": round(ratio, 2),
+        "workers_1_cpu_s": round(cpus[1], 2), "workers_2_cpu_s": round(cpus[2], 2),
     }
     print(f"full sweep: {runs} runs (ε 6 values x grid 2..8 x {RUNS} runs x 3 datasets, MDP), best of "
           f"{args.repeats}, {figures['cores']} cores, load average {figures['load_average_1min']}")
     print(f"  serial, in process (compute only)   {serial:7.2f} s")
-    print(f"  uavmon sweep --workers 1            {walls[1]:7.2f} s")
-    print(f"  uavmon sweep --workers 2            {walls[2]:7.2f} s")
+    for workers in (1, 2):
+        print(f"  uavmon sweep --workers {workers}            {walls[workers]:7.2f} s   "
+              f"({cpus[workers]:.2f} s CPU in all its processes)")
     print(f"  scaling 1 -> 2 workers              {ratio:7.2f} x   (tables identical)")
     if args.json:
         Path(args.json).write_text(json.dumps(figures, indent=1) + "\n")

@@ -75,6 +75,7 @@ class _Worker:
         child.close()  # only the worker holds its end: if it dies, a read here ends (EOF) instead of hanging
         self.tasks: deque[RunTask] = deque()
         self.served = 0
+        self.cell: str | None = None  # the cell of its last task: its caches hold that scenario
 
     def stop(self, kill: bool) -> None:
         if not kill and self.process.is_alive():
@@ -116,25 +117,25 @@ class LocalExecutor:
     def run(self, tasks: Iterable[RunTask]) -> Iterator[RunOutcome]:
         from multiprocessing.connection import wait
 
-        queue = iter(tasks)
-        unsent: deque[RunTask] = deque()  # taken from the queue, but their worker had died
+        queue = _CellQueue(tasks)
         dead_at_start = 0
 
         def feed(worker: _Worker) -> None:
             while len(worker.tasks) < TASKS_PER_LOCAL_WORKER:
-                task = unsent.popleft() if unsent else next(queue, None)
+                task = queue.take(worker.cell, {w.cell for w in self._pool if w is not worker})
                 if task is None:
                     return
                 try:
                     worker.conn.send(task)
                 except OSError:  # it died since we last looked; its sentinel will say so
-                    unsent.appendleft(task)
+                    queue.put_back(task)
                     return
                 worker.tasks.append(task)
+                worker.cell = task.cell
 
         for worker in self._pool:
             feed(worker)
-        while any(w.tasks for w in self._pool) or unsent:
+        while any(w.tasks for w in self._pool) or queue:
             wait([handle for w in self._pool for handle in (w.conn, w.process.sentinel)])
             for index, worker in enumerate(self._pool):
                 outcome = _receive(worker)
@@ -160,6 +161,36 @@ class LocalExecutor:
 
 
 _NOT_YET = object()
+
+
+class _CellQueue:
+    """Tasks grouped by cell and handed out so that a worker keeps to one cell while it lasts,
+    then takes a cell no other worker is on: each scenario is built (and its lazy caches
+    filled) by about one worker instead of by all of them. Results do not depend on it."""
+
+    def __init__(self, tasks: Iterable[RunTask]) -> None:
+        self.groups: dict[str, deque[RunTask]] = {}
+        for task in tasks:
+            self.groups.setdefault(task.cell, deque()).append(task)
+
+    def __bool__(self) -> bool:
+        return bool(self.groups)
+
+    def take(self, cell: str | None, others: set[str | None]) -> RunTask | None:
+        if not self.groups:
+            return None
+        if cell not in self.groups:
+            cell = next((c for c in self.groups if c not in others), None)
+            if cell is None:  # every cell left has a worker on it: help the longest
+                cell = max(self.groups, key=lambda c: len(self.groups[c]))
+        group = self.groups[cell]
+        task = group.popleft()
+        if not group:
+            del self.groups[cell]
+        return task
+
+    def put_back(self, task: RunTask) -> None:
+        self.groups.setdefault(task.cell, deque()).appendleft(task)
 
 
 def _receive(worker: _Worker) -> Any:
