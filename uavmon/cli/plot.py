@@ -33,12 +33,15 @@ def run(args: argparse.Namespace) -> int:
     if out.exists() and not out.is_dir():
         raise BadInput(f"--out: {str(out)!r} exists and is not a directory")
     written = plot_tables(runs_path, out, formats)
+    if not written:
+        raise BadInput(f"{runs_path}: no parameter takes more than one value on any dataset; nothing to plot")
     for path in written:
         print(path)
     return 0
 
 
 def plot_sweep_dir(directory: Path, out: Path) -> list[Path]:
+    """The figures of a sweep directory as PNG and SVG (none when nothing was swept)."""
     return plot_tables(_runs_table(directory), out, ("png", "svg"))
 
 
@@ -52,10 +55,7 @@ def plot_tables(runs_path: Path, out: Path, formats: tuple[str, ...]) -> list[Pa
     curves_path = runs_path.with_name("voi_curve" + runs_path.suffix)
     if not curves_path.is_file():
         raise BadInput(f"{runs_path}: no {curves_path.name} beside it (the cumulative VoI of each run)")
-    written = write_sweep_figures(runs, read_table(curves_path, CURVE_COLUMNS), out, formats)
-    if not written:
-        raise BadInput(f"{runs_path}: no parameter takes more than one value on any dataset; nothing to plot")
-    return written
+    return write_sweep_figures(runs, read_table(curves_path, CURVE_COLUMNS), out, formats)
 
 
 def _runs_table(path: Path) -> Path:

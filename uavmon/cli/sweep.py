@@ -90,8 +90,9 @@ def run(args: argparse.Namespace) -> int:
     if args.plots:
         from uavmon.cli.plot import plot_sweep_dir
 
-        written = plot_sweep_dir(out, out / "plots")
-        print(f"{len(written)} figures in {out / 'plots'}")
+        written = plot_sweep_dir(out, out / "plots") if store.rows else []
+        print(f"{len(written)} figures in {out / 'plots'}" if written else
+              "no figures: no parameter takes more than one value on any dataset")
     if report.state != COMPLETE:
         raise OperationFailed(f"{report.failed} of {spec.n_runs} runs failed (listed in "
                               f"{out / 'failures.csv'}); --resume runs them again")
