@@ -253,3 +253,17 @@ def test_without_a_mission_end_it_plans_as_usual():
     tell_mission_end(make_planner("mdp", ModelParams()), 100.0)  # planners that do not ask ignore it
     p.learn(events_visit(0, 0.0, []))
     assert p.decide(0, 60.0) in range(3) and p._sweep is None
+
+
+def test_a_sweep_that_would_gather_too_little_is_not_flown():
+    legs = square_legs()
+    waiting = np.array([0, 3.0, 5.0, 0.4, 0.1, 2.0, 5.0, 0.2, 4.0])
+
+    def targets(now_s):
+        return np.arange(1, 9), np.full(9, 1 / HOUR), waiting
+
+    capped = FinalSweep(legs, end_s=HOUR, replan_s=600.0, longest_s=6 * 60.0)._fitting(0, 0.0, targets)
+    assert capped and route_seconds(0, capped, legs) <= 6 * 60.0  # the mission has an hour; the cap wins
+    picky = FinalSweep(legs, end_s=HOUR, replan_s=600.0, longest_s=6 * 60.0, min_cover=0.99)
+    assert picky._fitting(0, 0.0, targets) == []
+    assert picky.override(0, 0.0, 0, targets) is None and not picky.started

@@ -58,6 +58,8 @@ class FreshnessSettings:
     sweep_replan_min: float = 10.0  # how often the sweep route is rebuilt while hovering
     sweep_slack_legs: float = 2.0  # side legs of time the sweep keeps in hand
     sweep_busy_share: float = 0.9  # the busiest cells with this share of the events go last
+    sweep_max_share: float = 0.25  # the sweep takes at most this share of the mission
+    sweep_min_cover: float = 0.7  # no sweep if it would gather less of the waiting events
 
     def to_dict(self) -> dict[str, float | int | bool]:
         return asdict(self)
@@ -92,7 +94,8 @@ class FreshnessPlanner:
         if self.settings.sweep:
             s = self.settings
             self._sweep = FinalSweep(self.legs_s, end_s, s.sweep_replan_min * 60.0,
-                                     s.sweep_slack_legs * self._side_leg_s, s.sweep_busy_share)
+                                     s.sweep_slack_legs * self._side_leg_s, s.sweep_busy_share,
+                                     longest_s=s.sweep_max_share * end_s, min_cover=s.sweep_min_cover)
 
     def learn(self, visit: Visit) -> None:
         self.rates.observe(visit)

@@ -120,13 +120,18 @@ class FinalSweep:
     would not, the UAV follows the route to the end. The route is rebuilt on arriving in a
     new cell and every `replan_s` while hovering, so a cell found busier than believed is
     swept again later and one found empty drops out.
-    If the route no longer fits at all, the cells expected to hold least are left out.
+    If the route no longer fits in the time left, or takes longer than `longest_s`, the
+    cells expected to hold least are left out; if what is left would collect less than
+    `min_cover` of the events expected to wait, there is no sweep (yet): a partial sweep
+    on a short mission costs more than it gathers.
     """
 
     def __init__(self, legs_s: np.ndarray, end_s: float, replan_s: float, slack_s: float = 0.0,
-                 busy_share: float = 0.9) -> None:
+                 busy_share: float = 0.9, longest_s: float = np.inf, min_cover: float = 0.0) -> None:
         self.legs_s = legs_s
+        self.min_cover = min_cover
         self.busy_share = busy_share
+        self.longest_s = longest_s
         self.end_s = end_s
         self.replan_s = replan_s
         self.slack_s = slack_s
@@ -150,14 +155,18 @@ class FinalSweep:
         return route[0]
 
     def _fitting(self, cell: int, now_s: float, targets: Targets) -> list[int]:
-        """The route from `cell`; while it cannot fit, the cells expected to hold least are left
-        out (as many at once as the excess time would take at the route's mean leg)."""
+        """The route from `cell`; while it cannot fit (in the time left, and in `longest_s`), the
+        cells expected to hold least are left out (as many at once as the excess time would
+        take at the route's mean leg)."""
         cells, rates, waiting = targets(now_s)
         chosen = sorted((c for c in cells.tolist() if c != cell), key=lambda c: (waiting[c], c))
+        available = min(self.end_s - now_s, self.longest_s)
+        wanted = float(waiting[chosen].sum())
         while True:
             route = sweep_route(chosen, rates, self.legs_s, start=cell, busy_share=self.busy_share)
-            excess = now_s + route_seconds(cell, route, self.legs_s) - self.end_s
+            excess = route_seconds(cell, route, self.legs_s) - available
             if not route or excess <= 0:
-                return route
+                covered = float(waiting[route].sum()) if route else 0.0
+                return route if covered >= self.min_cover * wanted else []
             mean_leg = route_seconds(cell, route, self.legs_s) / len(route)
             chosen = chosen[max(1, int(excess / mean_leg)):]
