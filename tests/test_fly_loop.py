@@ -78,7 +78,7 @@ def test_ardupilot_flies_the_offline_run_and_every_hold_ends_on_the_beat():
 
 
 def test_px4_leaves_when_the_next_waypoint_arrives_and_keeps_its_list_short():
-    _, loop, record, offline, _ = fly_in_process("px4", "tsp")
+    _, loop, record, offline, _ = fly_in_process("px4", "freshness")  # it plans for the mission end
     assert record.complete and record.short_visits == record.late_arrivals == 0
     same_visits(record, offline)
     assert len(loop.rolling.on_board) == 3 and record.writes == record.decisions + 1

@@ -53,7 +53,7 @@ from uavmon.mavlink.errors import (
 )
 from uavmon.mavlink.flavour import FlightMode
 from uavmon.model.voi import voi
-from uavmon.planners.base import Planner, Visit
+from uavmon.planners.base import Planner, Visit, tell_mission_end
 from uavmon.sim.scenario import START_CELL, Scenario
 
 START_INDEX = 2  # [takeoff, speed, start cell]
@@ -204,6 +204,7 @@ class FlightLoop:
         start_x, start_y = scenario.grid.centres[START_CELL]
         to_start_s = math.hypot(float(east) - start_x, float(north) - start_y) / timing.cruise_mps
         self.planner.reset(scenario.grid, START_CELL, self.rng)
+        tell_mission_end(self.planner, scenario.horizon_s)  # as offline: a planner may plan for it
         self.rolling.begin([takeoff, speed, start_wp], START_INDEX)
         self._leave_return_modes()
         self.vehicle.start_mission()
