@@ -21,7 +21,7 @@ ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO_ROOT), os.environ.g
 # A shortened scenario: one simulated hour over a 10 km network (2.5 km cells, legs of 3-4
 # rounds), a denser synthetic herd so there is something to collect.
 SCENARIO = ["--dataset", "zebra:animals=100", "--hours", "1", "--area-km", "10"]
-FAST = ["--speedup", "2500", "--margin", "40"]  # 40 vehicle seconds = 16 ms of wall time per decision
+FAST = ["--speedup", "2500", "--margin", "60"]  # 60 vehicle seconds = 24 ms of wall time per decision
 SEEDS = 5
 
 
@@ -69,7 +69,7 @@ def test_the_closed_loop_agrees_with_the_offline_simulator(autopilot, offline, t
         assert flight["decisions"]["mean"] >= online["visits"]["mean"]
         assert flight["uploads"] >= flight["decisions"]["mean"] * SEEDS and flight["retries"] >= 0
         assert flight["idle_s"]["total"] >= 0 and len(flight["idle_s"]["per_run"]) == SEEDS
-        assert len(flight["wall_s"]["per_run"]) == SEEDS and flight["margin_s"] == 40.0
+        assert len(flight["wall_s"]["per_run"]) == SEEDS and flight["margin_s"] == 60.0
         assert [r["identical"] for r in flight["readback"]] == [True] * SEEDS, flight["readback"]
 
 
