@@ -21,9 +21,18 @@ vehicle left before a report at or after V_k reached the heads: the visit takes 
 offered until then, the rest stays in the head), a late arrival (the visit moves to the end
 of the round the vehicle really got there in, as offline it would have taken more rounds).
 
+Each event the heads hand over has an id; the loop counts each id once (an offer repeated or
+late repeats some), so what the heads handed over and what the flight counted can be compared.
+
+When the link fails (the heartbeat lost, a step timing out), the flight pauses and waits for
+the vehicle (`recovery`): back and still on its mission, it goes on where it was; rebooted,
+or sent home or landed by its GCS-loss failsafe, it is put back on track from `LoopState`
+(takeoff, cruise speed, the waypoint it was flying to or was about to get). A vehicle that
+does not come back within `reconnect_timeout_s` ends the flight with `VehicleLost`.
+
 The loop runs in the caller's thread; offers come from the heads' thread through a
-condition variable. It stops cleanly between steps when `should_stop()` turns true, and
-raises `VehicleLost` when the heartbeat goes; everything done so far stays in the record.
+condition variable. It stops cleanly between steps when `should_stop()` turns true;
+everything done so far stays in the record.
 """
 
 from __future__ import annotations
@@ -33,12 +42,13 @@ import math
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from uavmon.errors import OperationFailed
 from uavmon.fly.handover import EventId, Handover, HandoverSource
+from uavmon.fly.items import FlightItems
 from uavmon.fly.path import FlightClock, PathRecorder
 from uavmon.fly.recovery import LinkRecovery
 from uavmon.fly.rolling import LONG_HOLD_S, RollingMission
@@ -52,10 +62,8 @@ from uavmon.mavlink.errors import (
     VehicleLost,
 )
 from uavmon.mavlink.flavour import FlightMode
-from uavmon.mission.builder import change_speed_item, positioned_item
-from uavmon.mission.items import CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT, FRAME_GLOBAL_RELATIVE_ALT_INT
 from uavmon.model.voi import voi
-from uavmon.planners.base import Planner, Visit
+from uavmon.planners.base import Planner, Visit, tell_mission_end
 from uavmon.sim.scenario import START_CELL, Scenario
 
 START_INDEX = 2  # [takeoff, speed, start cell]
@@ -67,6 +75,7 @@ SHORT_VISIT_FRACTION = 0.8  # of the margin: when a visit without a report after
 TAKEOFF_TIMEOUT_S = 1800.0  # vehicle seconds from mission start to holding at the start cell
 LANDING_TIMEOUT_S = 4 * 3600.0
 POSITION_TIMEOUT_S = 30.0
+RATE_WAIT_WALL_S = 2.0  # how long to let the vehicle's clock show its speedup
 STALL_CHECK_WALL_S = 0.5  # while waiting for an arrival, how often to check the vehicle has not stopped
 
 
@@ -85,6 +94,34 @@ class FlyOptions:
     max_items: int = 649
     return_home: bool = True
     reconnect_timeout_s: float = 60.0  # wall seconds to wait for a lost vehicle to come back
+
+
+@dataclass
+class LoopState:
+    """Where the flight stands between visits: the next visit's cell and round, and what the
+    schedule knows about the vehicle's way there. Everything else lives on the vehicle (the
+    mission, `RollingMission.on_board`) or in the record; so a flight can carry on from here
+    after a pause (see `FlightLoop._recover`)."""
+
+    cell: int = START_CELL
+    rounds: int = 0  # the next visit ends at rounds x round_s (flight seconds)
+    reached_by_leg: bool = False  # the vehicle flies a leg to `cell` (not the start, not a stay)
+    departed_ms: float = 0.0  # when it left for `cell` (time_boot_ms, estimated)
+    item_start_ms: float | None = None  # when `cell`'s waypoint began, if known (a stay's start)
+    hold_kept_s: float = 0.0  # the hold `cell`'s waypoint has on board
+    final: bool = False  # `cell` is the leg past the horizon
+
+
+@dataclass(frozen=True)
+class Decision:
+    """A visit's outcome not yet on board: where to, and the schedule of that leg."""
+
+    target: int
+    next_rounds: int
+    final: bool
+    hold_s: float
+    hold_end_ms: float  # when the current waypoint's hold ends (idle is measured from it)
+    leave_ms: float
 
 
 @dataclass
@@ -110,11 +147,6 @@ class FlightRecord:
     late_arrivals: int = 0
     restarts: int = 0
     offers: int = 0
-    event_ids: list[EventId] = field(default_factory=list)  # every event counted, once each
-    handed_over: set[EventId] | None = None  # what the heads say the UAV acknowledged
-    repeated: int = 0  # events offered again after they were counted (not counted again)
-    recoveries: list[dict] = field(default_factory=list)  # link trouble survived (`recovery`)
-    reseats: int = 0  # times the vehicle was put back on track after it
     timing: FlightTiming | None = None
     flight_s: float = 0.0  # how far the flight got on its own clock
     complete: bool = False
@@ -123,6 +155,11 @@ class FlightRecord:
     writes: int = 0
     resends: int = 0
     readback: dict | None = None  # the mission read back at the end against what was written
+    event_ids: list[EventId] = field(default_factory=list)  # every event counted, once each
+    handed_over: set[EventId] | None = None  # what the heads say the UAV acknowledged
+    repeated: int = 0  # events offered again after they were counted (not counted again)
+    recoveries: list[dict] = field(default_factory=list)  # link trouble survived (`recovery`)
+    reseats: int = 0  # times the vehicle was put back on track after it
     path_t_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
     path_x_m: np.ndarray = field(default_factory=lambda: np.zeros(0))
     path_y_m: np.ndarray = field(default_factory=lambda: np.zeros(0))
@@ -144,9 +181,11 @@ class FlightLoop:
         self.options = options
         self.on_progress = on_progress
         self.should_stop = should_stop or (lambda: False)
+        self.state = LoopState()
         self.clock = FlightClock(vehicle.link, options.speedup_hint)
         self.path = PathRecorder(vehicle.link, area.frame)
         self.record = FlightRecord(planner.name)
+        self.items = FlightItems(area, options.alt_m, options.accept_radius_m)
         self._offers: dict[int, Handover] = {}
         self._counted: set[EventId] = set()
         self._offer_cond = threading.Condition()
@@ -154,14 +193,15 @@ class FlightLoop:
         self._events = 0
         self._last_progress_wall = -math.inf
         self.rolling: RollingMission | None = None
-        self._open_hold = False  # the waypoint on board holds until the loop sends it on
+        self._open_hold = False  # the waypoint on board holds until the loop sends the vehicle on
         self.recovery = LinkRecovery(vehicle, options.reconnect_timeout_s, self.should_stop, FlightStopped)
 
     # ---- the flight -------------------------------------------------------------------
 
     def fly(self) -> FlightRecord:
-        """Fly the whole scenario; the record is complete unless an exception ends it early
-        (then `record` holds everything so far: see `finish`)."""
+        """Fly the whole scenario. An exception (`FlightStopped`, `VehicleLost` after the
+        reconnect timeout, a refusal) ends it early; `record` then holds everything so far
+        (`collect_path` adds the path flown)."""
         started = time.monotonic()
         try:
             self._fly()
@@ -175,86 +215,121 @@ class FlightLoop:
         return self.record
 
     def _fly(self) -> None:
-        scenario, options, clock = self.scenario, self.options, self.clock
-        grid = scenario.grid
-        timing = plan_timing(scenario, clock.speedup, options.margin_s)
-        self.record.timing = timing
-        h_ms = timing.margin_s * 1000.0
-        speed = change_speed_item(timing.cruise_mps)
-        self.rolling = RollingMission(self.vehicle, clock, speed, options.max_items)
-        home_lat, home_lon = self._home_latlon()
-        takeoff = self._item(CMD_NAV_TAKEOFF, home_lat, home_lon, 0.0)
-        start_wp = self._waypoint(START_CELL, LONG_HOLD_S)
-        self.planner.reset(grid, START_CELL, self.rng)
-        self._guarded(lambda: self._take_off(takeoff, speed, start_wp))
-        epoch = self.clock.boot_ms_now() + EPOCH_LEAD_MARGINS * h_ms
-        clock.set_epoch(round(epoch))
-        self.source.start(clock.epoch_boot_ms, self._on_offer)
-
-        cell, rounds = START_CELL, 0
-        reached_by_leg = False  # the vehicle flew a leg to `cell` (not the start, not a stay)
-        departed_ms = float(clock.epoch_boot_ms)  # when it left for `cell`
-        item_start_ms: float | None = None  # when `cell`'s waypoint began (arrival, or a stay's start)
-        hold_kept_s = 0.0  # the hold `cell`'s waypoint has on board
-        distances = grid.distances
-        while True:
-            try:
-                if reached_by_leg:
-                    item_start_ms = self._observe_arrival(cell, departed_ms, timing.round_end_s(rounds))
-                    rounds = self._visit_rounds(rounds, item_start_ms)
-                    if rounds > timing.n_rounds:
-                        break  # so late it got there after the horizon: as offline, it collects nothing
-                visit_s = timing.round_end_s(rounds)
-                hold_end_ms = clock.to_boot_ms(visit_s + timing.margin_s)
-                visit = self._collect(cell, visit_s)
-            except Exception as trouble:
-                if not self._recover(trouble, cell):
-                    # Put back on track towards `cell`: the visit happens when it gets there.
-                    reached_by_leg, departed_ms, item_start_ms = True, clock.boot_ms_now(), None
-                continue
-            self.planner.learn(visit)
-            self._count(visit)
-            target = self._checked(self.planner.decide(cell, visit_s))
-            self.record.decisions += 1
-            next_rounds = rounds + timing.legs[cell][target]
-            final = next_rounds > timing.n_rounds
-            # The vehicle leaves `cell` when its hold ends (ArduPilot, after the start), or as
-            # soon as the next waypoint is on board (PX4; ArduPilot at the start and after a
-            # recovery, whose holds are open-ended): about now.
-            leave_ms = clock.boot_ms_now()
-            if self.rolling.appends and item_start_ms is not None and not self._open_hold:
-                leave_ms = max(leave_ms, item_start_ms + hold_kept_s * 1000.0)
-            arrive_ms = leave_ms + 1000.0 * timing.leg_s(float(distances[cell][target]))
-            next_end_ms = clock.to_boot_ms(timing.round_end_s(next_rounds) + timing.margin_s)
-            if not self.rolling.appends:
-                hold_s = LONG_HOLD_S
-            elif final:
-                hold_s = 0.0
-            else:
-                hold_s = float(max(0, math.ceil((next_end_ms - arrive_ms) / 1000.0 - 1e-6)))
-            if not self._write(target, hold_s, hold_end_ms):
-                # Put back on track with `target` as its waypoint: it flies there from wherever.
-                hold_s, leave_ms = LONG_HOLD_S, clock.boot_ms_now()
-                reached_by_leg = True
-            else:
-                reached_by_leg = target != cell
-            self._progress(force=False)
-            if final:
-                break
-            departed_ms = leave_ms
-            item_start_ms = None if reached_by_leg else leave_ms  # a stay begins as the hold before ends
-            cell, rounds, hold_kept_s = target, next_rounds, hold_s
+        self._guarded(self._take_off)
+        while not self._visit():
+            pass
         self._guarded(self._finish_at_horizon)
 
-    # ---- trouble on the link ------------------------------------------------------------
-
-    def _take_off(self, takeoff, speed, start_wp) -> None:
+    def _take_off(self) -> None:
+        """Upload the first list, fly to the start cell, set t = 0 and start the heads."""
+        scenario, options, clock = self.scenario, self.options, self.clock
+        home = self._home_latlon()
+        timing = plan_timing(scenario, clock.speedup, options.margin_s)
+        self.record.timing = timing
+        speed = self.items.speed(timing.cruise_mps)
+        self.rolling = RollingMission(self.vehicle, clock, speed, options.max_items)
+        takeoff = self.items.takeoff(*home)
+        start_wp = self.items.waypoint(START_CELL, LONG_HOLD_S)
+        east, north = self.area.frame.to_en(*home)
+        start_x, start_y = scenario.grid.centres[START_CELL]
+        to_start_s = math.hypot(float(east) - start_x, float(north) - start_y) / timing.cruise_mps
+        self.planner.reset(scenario.grid, START_CELL, self.rng)
+        tell_mission_end(self.planner, scenario.horizon_s)  # as offline: a planner may plan for it
         self.rolling.begin([takeoff, speed, start_wp], START_INDEX)
         self._open_hold = self.rolling.appends
         self._leave_return_modes()
         self.vehicle.start_mission()
-        self._wait_vehicle(lambda: self._holding_at(START_CELL, START_INDEX), TAKEOFF_TIMEOUT_S,
+        takeoff_s = TAKEOFF_TIMEOUT_S + 2 * to_start_s
+        self._wait_vehicle(lambda: self._holding_at(START_CELL, START_INDEX), takeoff_s,
                            "the vehicle to take off and hold over the start cell")
+        clock.set_epoch(round(clock.boot_ms_now() + EPOCH_LEAD_MARGINS * timing.margin_s * 1000.0))
+        self.state = LoopState(departed_ms=float(clock.epoch_boot_ms))
+        self.source.start(clock.epoch_boot_ms, self._on_offer)
+
+    def _visit(self) -> bool:
+        """One visit: collect, learn, decide, the next waypoint on board. True after the last
+        (or when the vehicle, put back on track after trouble, got there after the horizon)."""
+        while True:
+            try:
+                decision = self._visit_and_decide()
+                break
+            except Exception as trouble:
+                if not self._recover(trouble, self.state.cell):
+                    # Back on track towards `cell`: the visit happens when it gets there.
+                    self.state = replace(self.state, reached_by_leg=True,
+                                         departed_ms=self.clock.boot_ms_now(), item_start_ms=None)
+        if decision is None:
+            return True
+        while True:
+            try:
+                self._write(decision)
+                return decision.final
+            except Exception as trouble:
+                if not self._recover(trouble, decision.target):
+                    # Back on track with the target as its waypoint: it flies there from wherever.
+                    self.record.idle_s.append(max(0.0, (self.clock.boot_ms_now() - decision.hold_end_ms)
+                                                  / 1000.0))
+                    self.state = LoopState(cell=decision.target, rounds=decision.next_rounds,
+                                           reached_by_leg=True, departed_ms=self.clock.boot_ms_now(),
+                                           hold_kept_s=LONG_HOLD_S, final=decision.final)
+                    return decision.final
+                # on track: the same write again (the same item at the same index changes nothing)
+
+    def _visit_and_decide(self) -> Decision | None:
+        """Arrive (if it flew a leg), collect, learn, decide. None if it got there after the
+        horizon (so late, after trouble, that as offline the visit collects nothing)."""
+        timing, clock, state = self.record.timing, self.clock, self.state
+        cell = state.cell
+        if state.reached_by_leg:
+            state.item_start_ms = self._observe_arrival(cell, state.departed_ms,
+                                                        timing.round_end_s(state.rounds))
+            state.rounds = self._visit_rounds(state.rounds, state.item_start_ms)
+            if state.rounds > timing.n_rounds:
+                return None
+        visit_s = timing.round_end_s(state.rounds)
+        hold_end_ms = clock.to_boot_ms(visit_s + timing.margin_s)
+        visit = self._collect(cell, visit_s)
+        self.planner.learn(visit)
+        self._count(visit)
+        target = self._checked(self.planner.decide(cell, visit_s))
+        self.record.decisions += 1
+        next_rounds = state.rounds + timing.legs[cell][target]
+        final = next_rounds > timing.n_rounds
+        # The vehicle leaves `cell` when its hold ends (ArduPilot, after the start), or as soon
+        # as the next waypoint is on board (PX4; ArduPilot at the start and after a recovery,
+        # whose holds are open-ended): about now.
+        leave_ms = clock.boot_ms_now()
+        timed_hold = self.rolling.appends and state.item_start_ms is not None and not self._open_hold
+        if timed_hold:
+            leave_ms = max(leave_ms, state.item_start_ms + state.hold_kept_s * 1000.0)
+        arrive_ms = leave_ms + 1000.0 * timing.leg_s(float(self.scenario.grid.distances[cell][target]))
+        next_end_ms = clock.to_boot_ms(timing.round_end_s(next_rounds) + timing.margin_s)
+        if not self.rolling.appends:
+            hold_s = LONG_HOLD_S
+        elif final:
+            hold_s = 0.0
+        else:
+            hold_s = float(max(0, math.ceil((next_end_ms - arrive_ms) / 1000.0 - 1e-6)))
+        # Idle is measured against the hold the vehicle really has (ArduPilot's whole seconds).
+        if timed_hold:
+            hold_end_ms = state.item_start_ms + state.hold_kept_s * 1000.0
+        return Decision(target, next_rounds, final, hold_s, hold_end_ms, leave_ms)
+
+    def _write(self, decision: Decision) -> None:
+        """The decided waypoint on board after the current one; the state moves on to it."""
+        state = self.state
+        written = self.rolling.advance(self.items.waypoint(decision.target, decision.hold_s),
+                                       decision.hold_end_ms)
+        self._after_write(written, decision.hold_end_ms, first=self._open_hold)
+        self._open_hold = False
+        self._progress(force=False)
+        stay = decision.target == state.cell
+        self.state = LoopState(cell=decision.target, rounds=decision.next_rounds, reached_by_leg=not stay,
+                               departed_ms=decision.leave_ms,
+                               item_start_ms=decision.leave_ms if stay else None,
+                               hold_kept_s=decision.hold_s, final=decision.final)
+
+    # ---- trouble on the link ------------------------------------------------------------
 
     def _guarded(self, step: Callable[[], None]) -> None:
         """Run `step` until it gets through, recovering from link trouble in between (the
@@ -265,21 +340,6 @@ class FlightLoop:
                 return
             except Exception as trouble:
                 self._recover(trouble, None)
-
-    def _write(self, target: int, hold_s: float, hold_end_ms: float) -> bool:
-        """Put `target`'s waypoint on board after the current one. False if the vehicle had to
-        be put back on track meanwhile (`target` is then its waypoint, with an open hold)."""
-        while True:
-            try:
-                written = self.rolling.advance(self._waypoint(target, hold_s), hold_end_ms)
-                self._after_write(written, hold_end_ms, first=self._open_hold)
-                self._open_hold = False
-                return True
-            except Exception as trouble:
-                if not self._recover(trouble, target):
-                    self.record.idle_s.append(max(0.0, (self.clock.boot_ms_now() - hold_end_ms) / 1000.0))
-                    return False
-                # on track: the same write again (harmless: the same item at the same index)
 
     def _recover(self, trouble: Exception, cell: int | None) -> bool:
         """Pause until the vehicle is back, then go on in place (True) or, if it is no longer
@@ -309,9 +369,8 @@ class FlightLoop:
         state = self.vehicle.snapshot()
         spot = state.position or state.home
         lat, lon = (spot.lat_deg, spot.lon_deg) if spot is not None else self.area.centre_latlon(cell)
-        takeoff = self._item(CMD_NAV_TAKEOFF, lat, lon, 0.0)
-        self.rolling.begin([takeoff, self.rolling.speed_item, self._waypoint(cell, LONG_HOLD_S)],
-                           START_INDEX)
+        self.rolling.begin([self.items.takeoff(lat, lon), self.rolling.speed_item,
+                            self.items.waypoint(cell, LONG_HOLD_S)], START_INDEX)
         self._leave_return_modes()
         self.vehicle.start_mission()
         self._open_hold = self.rolling.appends
@@ -487,9 +546,16 @@ class FlightLoop:
             self.vehicle.set_mode(FlightMode.HOLD)
 
     def _home_latlon(self) -> tuple[float, float]:
-        """Where the vehicle takes off: its home (or position), which must be in the network."""
+        """Where the vehicle takes off: its home (or position), which must be in the network.
+        Waits for its first position report (and, with no speedup given, until its clock's
+        speed is measured: the schedule depends on it)."""
         self._wait_vehicle(lambda: self.vehicle.telemetry.position is not None, POSITION_TIMEOUT_S,
                            "the vehicle's first position report")
+        give_up = time.monotonic() + RATE_WAIT_WALL_S
+        while self.options.speedup_hint is None and self.vehicle.link.clock.rate() is None:
+            if time.monotonic() > give_up:
+                break  # a vehicle that reports no time: take it as real time
+            self._idle_wait(WAKE_WALL_S)
         state = self.vehicle.snapshot()
         spot = state.home or state.position
         if spot is None:
@@ -501,14 +567,6 @@ class FlightLoop:
                 f"{self.area.grid.width_m / 1000:g} x {self.area.grid.height_m / 1000:g} km network "
                 f"centred at {frame.lat0:.6f}, {frame.lon0:.6f} (--origin)")
         return spot.lat_deg, spot.lon_deg
-
-    def _item(self, command: int, lat: float, lon: float, hold_s: float):
-        return positioned_item(command, FRAME_GLOBAL_RELATIVE_ALT_INT, lat, lon, self.options.alt_m,
-                               p1=hold_s, p2=self.options.accept_radius_m, p4=math.nan)
-
-    def _waypoint(self, cell: int, hold_s: float):
-        lat, lon = self.area.centre_latlon(cell)
-        return self._item(CMD_NAV_WAYPOINT, lat, lon, hold_s)
 
     def _checked(self, target: object) -> int:
         n = self.scenario.grid.n_cells
