@@ -291,7 +291,8 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
         for sock in writable:
             link = owner.get(sock.fileno())
             if link is not None:
-                link.on_writable(sock)
+                with self._lock:  # a send from another thread (statustext) grows the same backlog
+                    link.on_writable(sock)
         for sock in readable:
             link = owner.get(sock.fileno())
             if link is None:
@@ -410,9 +411,10 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
         peer.link.send(peer, data)
 
     def broadcast(self, msg: mavlink.MAVLink_message, links: Iterable[Link] | None = None) -> None:
-        for link in (self.links if links is None else links):
-            for peer in list(link.peers):
-                self.send(peer, msg)
+        with self._lock:  # also called from other threads (tests, a CLI's own messages)
+            for link in (self.links if links is None else links):
+                for peer in list(link.peers):
+                    self.send(peer, msg)
 
     def statustext(self, text: str, severity: int = SEV_INFO) -> None:
         if self.on_text is not None:

@@ -126,7 +126,7 @@ def test_a_link_cut_past_the_failsafe_pauses_the_flight_which_then_resumes(tmp_p
             code, _, stderr = fly.finish()
     finally:
         mock.kill()
-    assert code == 0, stderr
+    assert code == 0, (stderr, out.read_text() if out.exists() else "")
     assert fly.wait_line("vehicle heartbeat lost", 0) - cut_at <= 3.2
     flight = completed_once_each(out)
     [recovery] = flight["recoveries"]
@@ -153,7 +153,7 @@ def test_a_vehicle_killed_mid_flight_and_restarted_with_its_store_is_rejoined(tm
         code, _, stderr = fly.finish()
     finally:
         mock.kill()
-    assert code == 0, stderr
+    assert code == 0, (stderr, out.read_text() if out.exists() else "")
     assert fly.wait_line("vehicle heartbeat lost", 0) - killed_at <= 3.2
     flight = completed_once_each(out)
     [recovery] = flight["recoveries"]

@@ -2,6 +2,7 @@
 
     python tools/bench_loss.py                      # 5 % and 20 % loss, 20 and 200 items, 5 attempts
     python tools/bench_loss.py --attempts 3 --markdown
+    python tools/bench_loss.py --no-transfers --loop 5 --markdown   # the closed loop at 10 % loss
     python tools/bench_loss.py --faults loss=0.2,duplicate=0.05,reorder=0.05,delay=10ms,jitter=5ms
 
 For each autopilot flavour a mock vehicle runs in its own process (`python -m sitl_mock`,
@@ -13,6 +14,11 @@ ground station after every transfer. An upload counts as a success when it retur
 vehicle holds exactly that mission; a failed upload must leave what the error says (the
 previous mission, or a mission it calls incomplete); anything else is *wrong* (must be 0).
 A download is a success when it returned exactly what the direct read-back sees.
+
+`--loop` adds the closed loop: `uavmon-fly --mock --mock-faults loss=R` (both of the mock's
+links, ACKs, heartbeats and position reports through the proxy) on a short scenario, a few
+seeds per flavour; a flight counts when it completed, and its events are lost if the heads
+handed over an id the flight did not count (or counted twice: both must be 0).
 """
 
 from __future__ import annotations
@@ -161,6 +167,56 @@ def download_once(vehicle: Vehicle, cell: Cell, port: int, home_offset: int) -> 
         cell.wrong += 1
 
 
+LOOP_SCENARIO = ["--dataset", "zebra:animals=100", "--hours", "1", "--area-km", "10", "--speedup", "500",
+                 "--margin", "40", "--item-timeout", "0.05", "--planner", "mdp", "--quiet"]
+
+
+def measure_loop(flavour: str, loss: float, seeds: int) -> dict[str, object]:
+    """`uavmon-fly --mock` through the lossy proxy, `seeds` flights; their event accounting."""
+    import tempfile
+
+    row: dict[str, object] = {"flavour": flavour, "loss": loss, "flights": seeds, "completed": 0,
+                              "handed_over": 0, "counted": 0, "lost": 0, "counted_twice": 0, "retries": 0,
+                              "late": 0, "idle_s": 0.0, "wall_s": []}
+    env = {**os.environ, "PYTHONPATH": str(REPO_ROOT)}
+    for seed in range(seeds):
+        with tempfile.TemporaryDirectory() as folder:
+            out = Path(folder) / "fly.json"
+            done = subprocess.run([sys.executable, "-m", "uavmon.cli.fly", "--mock", "--autopilot", flavour,
+                                   *LOOP_SCENARIO, "--mock-faults", f"loss={loss}", "--seed", str(seed),
+                                   "--json", str(out)], cwd=REPO_ROOT, env=env, capture_output=True,
+                                  text=True, timeout=600)
+            if done.returncode != 0 or not out.exists():
+                print(f"loop {flavour} {loss} seed {seed}: {done.stderr.strip()[-300:]}", file=sys.stderr)
+                continue
+            [result] = json.loads(out.read_text())
+        flight = result["flight"]
+        [events] = flight["events"]
+        row["completed"] += int(flight["runs_completed"] == 1 and not result["partial"])
+        for key in ("handed_over", "counted", "lost", "counted_twice"):
+            row[key] += events[key]
+        row["counted_twice"] += events["counted_not_handed_over"]  # an extra count either way
+        row["retries"] += flight["retries"]
+        row["late"] += flight["late_arrivals"]
+        row["idle_s"] += flight["idle_s"]["total"]
+        row["wall_s"].append(flight["wall_s"]["total"])
+    print(f"loop {flavour} loss {loss}: {row['completed']}/{seeds}, lost {row['lost']}", file=sys.stderr)
+    return row
+
+
+def loop_markdown(rows: list[dict[str, object]]) -> str:
+    lines = ["| autopilot | loss (each way, both links) | flights completed | events handed over | "
+             "counted | lost | counted twice (or never handed over) | resends | late visits | "
+             "median wall time |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for r in rows:
+        wall = f"{statistics.median(r['wall_s']):.1f} s" if r["wall_s"] else "–"
+        lines.append(f"| {r['flavour']} | {100 * r['loss']:g} % | {r['completed']} / {r['flights']} | "
+                     f"{r['handed_over']} | {r['counted']} | {r['lost']} | {r['counted_twice']} | "
+                     f"{r['retries']} | {r['late']} | {wall} |")
+    return "\n".join(lines)
+
+
 def markdown(rows: list[dict[str, object]]) -> str:
     lines = ["| autopilot | link (each way) | items | transfer | successes / attempts | median time | "
              "median resends | wrong missions |", "|---|---|---:|---|---:|---:|---:|---:|"]
@@ -181,6 +237,9 @@ def main() -> int:
     parser.add_argument("--flavours", default="ardupilot,px4")
     parser.add_argument("--speedup", type=float, default=10.0)
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--loop", type=int, default=0, metavar="SEEDS",
+                        help="also fly the closed loop through 10 %% loss, SEEDS flights per flavour")
+    parser.add_argument("--no-transfers", action="store_true", help="only the closed loop")
     parser.add_argument("--markdown", action="store_true", help="print the README table")
     parser.add_argument("--json", metavar="OUT", help="write every row (with its errors) as JSON")
     args = parser.parse_args()
@@ -188,17 +247,25 @@ def main() -> int:
     sizes = [int(s) for s in args.sizes.split(",")]
     started = time.monotonic()
     cells = []
-    for flavour in args.flavours.split(","):
-        cells += measure_flavour(flavour, settings, sizes, args.attempts, args.speedup, args.seed)
+    flavours = args.flavours.split(",")
+    if not args.no_transfers:
+        for flavour in flavours:
+            cells += measure_flavour(flavour, settings, sizes, args.attempts, args.speedup, args.seed)
     rows = [cell.row() for cell in cells]
+    loops = [measure_loop(flavour, 0.1, args.loop) for flavour in flavours] if args.loop else []
     if args.json:
         from uavmon.atomic import write_text
 
-        write_text(args.json, json.dumps(rows, indent=1) + "\n")
-    print(markdown(rows) if args.markdown else json.dumps([{k: v for k, v in r.items() if k != "errors"}
-                                                           for r in rows], indent=1))
+        write_text(args.json, json.dumps({"transfers": rows, "loop": loops}, indent=1) + "\n")
+    if args.markdown:
+        tables = [markdown(rows) if rows else "", loop_markdown(loops) if loops else ""]
+        print("\n\n".join(t for t in tables if t))
+    else:
+        print(json.dumps({"transfers": [{k: v for k, v in r.items() if k != "errors"} for r in rows],
+                          "loop": loops}, indent=1))
     print(f"({time.monotonic() - started:.0f} s)", file=sys.stderr)
-    return 0 if all(r["wrong"] == 0 for r in rows) else 1
+    ok = all(r["wrong"] == 0 for r in rows) and all(r["lost"] == 0 and r["counted_twice"] == 0 for r in loops)
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":

@@ -598,8 +598,21 @@ class FlightLoop:
         deadline = Deadline(timeout_vehicle_s, self.vehicle.link.clock)
         while not done():
             if deadline.expired():
-                raise LinkTimeout(f"timed out after {deadline.describe()} waiting for {what}")
+                raise LinkTimeout(f"timed out after {deadline.describe()} waiting for {what} "
+                                  f"({self._vehicle_summary()})")
             self._idle_wait(WAKE_WALL_S)
+
+    def _vehicle_summary(self) -> str:
+        """What the vehicle last reported, for an error that says why a wait gave up."""
+        s = self.vehicle.snapshot()
+        parts = [f"mode {s.mode_name or 'unknown'}", "armed" if s.armed else "disarmed"]
+        if s.mission_current is not None:
+            parts.append(f"mission item {s.mission_current}"
+                         + ("" if s.mission_total is None else f" of {s.mission_total}"))
+        if s.position is not None:
+            east, north = self.area.frame.to_en(s.position.lat_deg, s.position.lon_deg)
+            parts.append(f"at {float(east):.0f} m E, {float(north):.0f} m N, {s.position.rel_alt_m:.0f} m up")
+        return "the vehicle reports " + ", ".join(parts)
 
     def _idle_wait(self, wall_s: float) -> None:
         """Sleep until an offer comes or `wall_s` passes (at most WAKE_WALL_S); checks that the
