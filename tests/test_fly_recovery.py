@@ -134,27 +134,32 @@ def test_a_link_cut_past_the_failsafe_pauses_the_flight_which_then_resumes(tmp_p
     assert flight["reseats"] == 1  # it had gone into RTL: put back on its way
 
 
-def test_a_vehicle_killed_mid_flight_and_restarted_with_its_store_is_rejoined(tmp_path):
+@pytest.mark.parametrize("autopilot, down_s, noticed", [
+    ("px4", 2.0, "vehicle heartbeat lost"),  # down longer than the heartbeat timeout
+    ("ardupilot", 0.1, "the vehicle rebooted"),  # back before: its clock starting again tells
+])
+def test_a_vehicle_killed_mid_flight_and_restarted_with_its_store_is_rejoined(autopilot, down_s, noticed,
+                                                                             tmp_path):
     store, out = tmp_path / "vehicle.json", tmp_path / "fly.json"
     gcs_port, heads_port = free_udp_port(), free_udp_port()
-    vehicle_args = ("--autopilot", "px4", "--mission-store", str(store), "--link",
+    vehicle_args = ("--autopilot", autopilot, "--mission-store", str(store), "--link",
                     f"udpin:127.0.0.1:{gcs_port}", "--companion-link", f"udpin:127.0.0.1:{heads_port}")
     mock, _ = start_mock(*vehicle_args)
     try:
         fly = Process("uavmon.cli.fly", "--connect", f"udpout:127.0.0.1:{gcs_port}", "--heads-connect",
                       f"udpout:127.0.0.1:{heads_port}", *SCENARIO, "--reconnect-timeout", "30",
                       "--json", str(out))
-        fly.wait_line("connected to PX4")
+        fly.wait_line("connected to")
         time.sleep(3.5)
         mock.kill(signal.SIGKILL)  # no goodbye: the process is gone mid-flight
         killed_at = time.monotonic()
-        time.sleep(1.0)
+        time.sleep(down_s)
         mock, _ = start_mock(*vehicle_args)  # the same vehicle, rebooted, its mission from the store
         code, _, stderr = fly.finish()
     finally:
         mock.kill()
     assert code == 0, (stderr, out.read_text() if out.exists() else "")
-    assert fly.wait_line("vehicle heartbeat lost", 0) - killed_at <= 3.2
+    assert fly.wait_line(noticed, 0) - killed_at <= 3.2
     flight = completed_once_each(out)
     [recovery] = flight["recoveries"]
     assert recovery["rebooted"] and recovery["mission_on_board"] and not recovery["resumed_in_place"]

@@ -621,6 +621,8 @@ class FlightLoop:
             raise FlightStopped()
         if not self.vehicle.connected:
             raise VehicleLost("vehicle heartbeat lost during the flight")
+        if self.recovery.interrupted:
+            raise VehicleLost("the vehicle rebooted during the flight")
         with self._offer_cond:
             self._offer_cond.wait(timeout=min(max(wall_s, 0.0005), WAKE_WALL_S))
         self._progress(force=False)

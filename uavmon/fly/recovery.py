@@ -61,6 +61,7 @@ class LinkRecovery:
         self._in_place = 0
         self._regained = threading.Event()
         self._rebooted = False
+        self.interrupted = False  # the link said the vehicle was lost (or rebooted) since last handled
         vehicle.link.on_lost(self._on_lost)
         vehicle.link.on_regained(self._on_regained)
 
@@ -70,6 +71,7 @@ class LinkRecovery:
     def _on_lost(self) -> None:
         self._regained.clear()
         self._rebooted = False
+        self.interrupted = True
 
     def _on_regained(self, rebooted: bool) -> None:
         self._rebooted = self._rebooted or rebooted
@@ -87,7 +89,7 @@ class LinkRecovery:
         re-raises `cause` after too many timeouts with the vehicle present)."""
         link = self.vehicle.link
         started = time.monotonic()
-        lost = not link.vehicle_connected or isinstance(cause, VehicleLost)
+        lost = not link.vehicle_connected or isinstance(cause, VehicleLost) or self.interrupted
         if not lost:
             self._in_place += 1
             if self._in_place > RETRIES_IN_PLACE:
@@ -112,7 +114,9 @@ class LinkRecovery:
                                   f"back within {self.reconnect_timeout_s:g} s") from cause
             time.sleep(POLL_S)
         self._in_place = 0
-        return Recovery(flight_s, time.monotonic() - started, self._rebooted, None, False, str(cause))
+        self.interrupted = False
+        lost_s = max(time.monotonic() - started, 1e-3)  # > 0: it did go (a reboot may be that quick)
+        return Recovery(flight_s, lost_s, self._rebooted, None, False, str(cause))
 
     def on_track(self, recovery: Recovery, expected: Sequence) -> bool:
         """Does the vehicle still fly the loop's mission, as it was? (Reads the mission.)"""

@@ -12,7 +12,8 @@ A second thread sends our GCS HEARTBEAT (1 Hz of vehicle time, at least 1 Hz and
 10 Hz of wall time, so a sped-up vehicle still sees its ground station often enough),
 flushes the tlog, and watches the vehicle's heartbeat: losing it for `heartbeat_timeout_s`
 (on the `deadline` rule) marks the vehicle lost and calls the `on_lost` callbacks; the next
-heartbeat calls `on_regained`.
+heartbeat calls `on_regained`. A vehicle that rebooted faster than that (its clock started
+again) is announced the same way: `on_lost`, then `on_regained(rebooted=True)`.
 
 The vehicle is the first *autopilot* that sends a HEARTBEAT (autopilot not INVALID, type
 not GCS/gimbal/ADS-B/onboard controller), optionally with a given system id; other ground
@@ -310,9 +311,12 @@ class Link:
             self.downlink.update(msg.get_seq())
             boot_ms = getattr(msg, "time_boot_ms", None)
             if boot_ms is not None:
+                reboots = self.clock.reboots
                 self.clock.update(int(boot_ms))
                 if self._regained_at is not None:
                     self._announce_regained()
+                elif self.clock.reboots != reboots and self.vehicle_connected:
+                    self._announce_reboot()
         for types, callback in self._listeners:
             if types is None or mtype in types:
                 try:
@@ -349,6 +353,17 @@ class Link:
                                      wall_floor_s=HEARTBEAT_LOSS_WALL_FLOOR_S)
         self.vehicle_connected = True
         self._vehicle_seen.set()
+
+    def _announce_reboot(self) -> None:
+        """The vehicle rebooted faster than its heartbeat could be missed (its clock started
+        again): for everyone listening, it was lost and is back, rebooted."""
+        log.warning("the vehicle rebooted (its time_boot_ms started again)")
+        self._reboots_at_loss = self.clock.reboots
+        self.downlink.restart()
+        for callback in self._lost_callbacks:
+            self._safely(callback)
+        for callback in self._regained_callbacks:
+            self._safely(callback, True)
 
     def _announce_regained(self) -> None:
         self._regained_at = None
