@@ -18,7 +18,7 @@ from pathlib import Path
 
 import pytest
 
-from sitl_mock import free_udp_port
+from sitl_mock import free_tcp_port, free_udp_port
 from sitl_mock.lossy_proxy import LossyProxy
 
 pytestmark = pytest.mark.timeout(120)
@@ -73,7 +73,7 @@ class Process:
 def start_mock(*args: str) -> tuple[Process, list[int]]:
     mock = Process("sitl_mock", "--speedup", "500", "--home", f"{HOME},1800", *args)
     line = mock.popen.stdout.readline()
-    ports = [int(p) for p in re.findall(r"udpin:127\.0\.0\.1:(\d+)", line)]
+    ports = [int(p) for p in re.findall(r"(?:udpin|tcpin):127\.0\.0\.1:(\d+)", line)]
     assert len(ports) == 2, line
     return mock, ports
 
@@ -134,19 +134,22 @@ def test_a_link_cut_past_the_failsafe_pauses_the_flight_which_then_resumes(tmp_p
     assert flight["reseats"] == 1  # it had gone into RTL: put back on its way
 
 
-@pytest.mark.parametrize("autopilot, down_s, noticed", [
-    ("px4", 2.0, "vehicle heartbeat lost"),  # down longer than the heartbeat timeout
-    ("ardupilot", 0.1, "the vehicle rebooted"),  # back before: its clock starting again tells
+@pytest.mark.parametrize("autopilot, link, down_s, noticed", [
+    ("px4", "udp", 2.0, "vehicle heartbeat lost"),  # down longer than the heartbeat timeout
+    # back before that, on a new TCP connection: its clock starting again tells
+    ("ardupilot", "tcp", 0.1, "the vehicle rebooted"),
 ])
-def test_a_vehicle_killed_mid_flight_and_restarted_with_its_store_is_rejoined(autopilot, down_s, noticed,
-                                                                             tmp_path):
+def test_a_vehicle_killed_mid_flight_and_restarted_with_its_store_is_rejoined(autopilot, link, down_s,
+                                                                             noticed, tmp_path):
     store, out = tmp_path / "vehicle.json", tmp_path / "fly.json"
-    gcs_port, heads_port = free_udp_port(), free_udp_port()
+    gcs_port = free_udp_port() if link == "udp" else free_tcp_port()
+    heads_port = free_udp_port()
     vehicle_args = ("--autopilot", autopilot, "--mission-store", str(store), "--link",
-                    f"udpin:127.0.0.1:{gcs_port}", "--companion-link", f"udpin:127.0.0.1:{heads_port}")
+                    f"{link}in:127.0.0.1:{gcs_port}", "--companion-link", f"udpin:127.0.0.1:{heads_port}")
     mock, _ = start_mock(*vehicle_args)
+    connect = f"udpout:127.0.0.1:{gcs_port}" if link == "udp" else f"tcp:127.0.0.1:{gcs_port}"
     try:
-        fly = Process("uavmon.cli.fly", "--connect", f"udpout:127.0.0.1:{gcs_port}", "--heads-connect",
+        fly = Process("uavmon.cli.fly", "--connect", connect, "--heads-connect",
                       f"udpout:127.0.0.1:{heads_port}", *SCENARIO, "--reconnect-timeout", "30",
                       "--json", str(out))
         fly.wait_line("connected to")

@@ -48,6 +48,16 @@ def assert_no_key(text: str) -> None:
         assert key not in text.lower() and key[:16] not in text.lower()
 
 
+def wrong_key_from_the_command_line(connect: str) -> None:
+    wrong = uavmon("mission", "upload", str(TSP_WAYPOINTS), "--connect", connect, "--timeout", "2",
+                   "--signing-key", WRONG_HEX)
+    assert wrong.returncode == 1 and "Traceback" not in wrong.stderr
+    last = wrong.stderr.strip().splitlines()[-1]
+    assert last.startswith(f"uavmon: error: no heartbeat from a vehicle on {connect} within 2 s; ")
+    assert "had a wrong signature (is the key the vehicle's?)" in last
+    assert_no_key(wrong.stderr + wrong.stdout)
+
+
 @pytest.mark.parametrize("flavour", ["ardupilot", "px4"])
 def test_a_wrong_or_missing_key_cannot_upload_a_mission_or_arm(flavour, caplog):
     caplog.set_level(logging.DEBUG)
@@ -56,14 +66,8 @@ def test_a_wrong_or_missing_key_cannot_upload_a_mission_or_arm(flavour, caplog):
                      signing_key=KEY_HEX) as mock:
         connect = f"udpout:127.0.0.1:{mock.port()}"
         before = mock.mission_items()
-        wrong = uavmon("mission", "upload", str(TSP_WAYPOINTS), "--connect", connect, "--timeout", "2",
-                       "--signing-key", WRONG_HEX)
-        assert wrong.returncode == 1 and "Traceback" not in wrong.stderr
-        last = wrong.stderr.strip().splitlines()[-1]
-        assert last.startswith(f"uavmon: error: no heartbeat from a vehicle on {connect} within 2 s; ")
-        assert "had a wrong signature (is the key the vehicle's?)" in last
-        assert_no_key(wrong.stderr + wrong.stdout)
-
+        if flavour == "ardupilot":  # the command line's side, once
+            wrong_key_from_the_command_line(connect)
         # A ground station without the key sees the vehicle but is refused, and told why.
         quick = dict(transfer=TransferSettings(0.25), command_settings=CommandSettings(timeout_s=0.25))
         with Vehicle.connect(connect, timeout_s=10, **quick) as stranger:
