@@ -148,6 +148,7 @@ ROWS: list[tuple[str, str, str]] = [
     ("uavmon", f"{UP} --item-timeout 0",
      "--item-timeout: '0' is out of range"),
     ("uavmon", f"{UP} --retries -1", "--retries: '-1' is out of range"),
+    ("uavmon", f"{UP} --max-retries lots", "--max-retries: expected a whole number, got 'lots'"),
     ("uavmon", f"{UP} --signing-key {KEY[:-2]}",
      "--signing-key: expected 64 hex digits (a 32-byte key), got 62"),
     ("uavmon", f"{UP} --signing-key {KEY[:-1]}g",

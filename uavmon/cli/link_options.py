@@ -1,9 +1,9 @@
 """Options every command that talks to a vehicle shares, and turning them into a `Vehicle`.
 
 `add_link_arguments(parser)` adds --connect, --timeout, --sysid, --target-system, --tlog,
---signing-key / --signing-key-file, --item-timeout and --retries; `link_options_from(args)`
-checks them all (one-line `BadInput`, exit 2) before anything touches the network, and
-`connect(options, say)` opens the link and waits for the vehicle.
+--signing-key / --signing-key-file, --item-timeout, --retries and --max-retries;
+`link_options_from(args)` checks them all (one-line `BadInput`, exit 2) before anything
+touches the network, and `connect(options, say)` opens the link and waits for the vehicle.
 """
 
 from __future__ import annotations
@@ -39,7 +39,10 @@ def add_link_arguments(parser: argparse.ArgumentParser, *, connect_required: boo
     g.add_argument("--item-timeout", default="0.5", metavar="S",
                    help="seconds to wait for each step of a mission transfer (default: %(default)s)")
     g.add_argument("--retries", default="5", metavar="N",
-                   help="resends per transfer step before giving up (default: %(default)s)")
+                   help="resends per transfer step before giving up on a clean link (default: "
+                        "%(default)s); a link measured to lose packets gets more, up to --max-retries")
+    g.add_argument("--max-retries", default="30", metavar="N",
+                   help="the most resends per transfer step on a lossy link (default: %(default)s)")
 
 
 @dataclass(frozen=True)
@@ -52,6 +55,7 @@ class LinkOptions:
     signing_key: object | None  # uavmon.mavlink.signing.SigningKey
     item_timeout_s: float
     retries: int
+    max_retries: int = 30
 
 
 def _number(option: str, text: str, kind: type, low: float, high: float):
@@ -88,6 +92,7 @@ def link_options_from(args: argparse.Namespace) -> LinkOptions:
         signing_key=key_from_options(args.signing_key, args.signing_key_file),
         item_timeout_s=_number("--item-timeout", args.item_timeout, float, 0.01, 60),
         retries=_number("--retries", args.retries, int, 0, 50),
+        max_retries=_number("--max-retries", args.max_retries, int, 0, 100),
     )
 
 
@@ -99,6 +104,7 @@ def connect(options: LinkOptions, say: Callable[[str], None]):
     vehicle = Vehicle.connect(options.connection, timeout_s=options.timeout_s,
                               source_system=options.sysid, target_system=options.target_system,
                               tlog=options.tlog, signing_key=options.signing_key,
-                              transfer=TransferSettings(options.item_timeout_s, options.retries))
+                              transfer=TransferSettings(options.item_timeout_s, options.retries,
+                                                        max(options.retries, options.max_retries)))
     say(f"connected to {vehicle.description}")
     return vehicle
