@@ -244,16 +244,12 @@ class MissionProtocol:
                             progress(len(items), len(items))
                         return
                     continue  # stale: not every item was sent yet
-                if newest < first and msg.type == mavlink.MAV_MISSION_ERROR and \
-                        retries < self.budget():
-                    # Busy: a download of ours may still be open on the vehicle because our
-                    # closing ACK was lost (PX4 then refuses a MISSION_COUNT until its own
-                    # timeout). Close it and ask again.
-                    retries += 1
-                    self.resends += 1
-                    self._send_ack(mission_type)
-                    open_transfer()
-                    deadline.restart()
+                if newest < first and msg.type == mavlink.MAV_MISSION_ERROR:
+                    # Busy: a transfer of ours may still be open on the vehicle (a download
+                    # whose closing ACK was lost, an upload we gave up on): PX4 refuses a
+                    # MISSION_COUNT until its own timeout. Close it; the next timeout asks again.
+                    self.cancel(mission_type)
+                    pending_nack = msg.type
                     continue
                 if newest < first or msg.type in FINAL_NACKS:
                     stage = "count" if newest < first else "item"

@@ -226,6 +226,8 @@ class Missions:
         except MissionTransferFailed as failure:
             if failure.stage == "ack" and self._matches_on_board(items, mission_type):
                 return  # the ACK was lost, the mission arrived
+            if failure.stage == "item":
+                self.protocol.cancel(mission_type)  # the vehicle may still wait for items: end it
             # A refusal's STATUSTEXT ("Only 650 items are supported") may trail its NACK.
             said = self.telemetry.reason_since(started, REASON_GRACE_S if failure.result else 0.0)
             raise self._after_failure(failure, mission_type, in_place, previous, home, said) from None
