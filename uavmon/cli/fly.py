@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 from uavmon.cli.link_options import LinkOptions, add_link_arguments, link_options_from
+from uavmon.cli.parser import OneLineParser
 from uavmon.cli.scenario import add_scenario_arguments, positive_float, positive_int, scenario_options
 from uavmon.errors import EXIT_FAILED, BadInput, UavmonError
 
@@ -38,14 +39,8 @@ MAX_SPEEDUP = 100_000.0
 DEFAULT_PLANNER = "mdp"
 HEADS_REPORTS_PER_MARGIN = 8.0  # position reports the heads get within one decision margin
 EXIT_INTERRUPTED = 130
-MOCK_HOME_ALT_M = 1800.0  # the mock's home altitude AMSL (Nanyuki's plateau)
-
-
-class OneLineParser(argparse.ArgumentParser):
-    """argparse whose usage errors are `BadInput` (one line, exit status 2)."""
-
-    def error(self, message: str) -> None:  # type: ignore[override]
-        raise BadInput(message)
+MOCK_HOME_ALT_M = 1800.0
+DEFAULT_RECONNECT_TIMEOUT_S = 60.0  # the mock's home altitude AMSL (Nanyuki's plateau)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -60,6 +55,9 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--speedup", default=None, metavar="K",
                    help=f"the mock's simulated seconds per wall second (default: {DEFAULT_SPEEDUP:g}, less "
                         "when the cells are so small that a decision would get under 20 ms)")
+    v.add_argument("--mock-faults", default=None, metavar="SPEC",
+                   help="with --mock: relay both of the mock's links through a lossy radio, e.g. "
+                        "loss=0.1 or loss=5%%,duplicate=0.01,reorder=0.01,delay=20ms,jitter=5ms")
     v.add_argument("--heads-connect", default=None, metavar="CONN",
                    help="with --connect: a second link to the vehicle for the cluster heads' position "
                         "reports (default: they listen on the ground station's link)")
@@ -80,6 +78,9 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--margin", default=None, metavar="S",
                    help="vehicle seconds the UAV stays at a cell after its round ends, for the decision "
                         "(default: from the speedup)")
+    f.add_argument("--reconnect-timeout", default=None, metavar="S",
+                   help="wall seconds to wait for a lost vehicle to come back before the flight ends "
+                        "(default: 60); the flight pauses meanwhile and resumes when it does")
     f.add_argument("--json", default=None, metavar="OUT.json", help="write the results as JSON (atomically)")
     f.add_argument("--quiet", action="store_true", help="no progress on stderr")
     return p
@@ -94,6 +95,7 @@ class FlyPlan:
     speedup: float | None
     link: LinkOptions
     heads_connect: object | None
+    mock_faults: object | None  # sitl_mock.link_faults.Faults
     scenario: object  # ScenarioOptions
     planners: list[str]
     runs: int
@@ -102,12 +104,14 @@ class FlyPlan:
     alt_limit_m: float
     range_m: float
     margin_s: float | None
+    reconnect_timeout_s: float
     json_path: Path | None
     quiet: bool
 
 
 def plan_from(args: argparse.Namespace) -> FlyPlan:
     """Check every option before anything starts (BadInput names the first bad one)."""
+    from uavmon.atomic import check_output_file
     from uavmon.geo.frame import DEFAULT_ORIGIN, parse_latlon
     from uavmon.mavlink.connstr import parse_connection
     from uavmon.model.params import ModelParams
@@ -119,6 +123,13 @@ def plan_from(args: argparse.Namespace) -> FlyPlan:
         raise BadInput(f"--autopilot: expected ardupilot or px4, got {args.autopilot!r}")
     if not args.mock and args.speedup is not None:
         raise BadInput("--speedup is for --mock; an external vehicle runs at its own speed (measured)")
+    mock_faults = None
+    if args.mock_faults is not None:
+        if not args.mock:
+            raise BadInput("--mock-faults is for --mock; a real vehicle's radio has faults of its own")
+        from sitl_mock.link_faults import parse_faults
+
+        mock_faults = parse_faults(args.mock_faults, "--mock-faults")
     if args.mock and args.heads_connect is not None:
         raise BadInput("--heads-connect is for --connect; with --mock the heads get a link of their own")
     speedup = None
@@ -137,18 +148,18 @@ def plan_from(args: argparse.Namespace) -> FlyPlan:
         raise BadInput(f"--alt: {alt:g} m is above the altitude limit of {alt_limit:g} m (--alt-limit)")
     range_m = defaults.collect_range_m if args.range is None else positive_float("--range", args.range)
     margin = None if args.margin is None else positive_float("--margin", args.margin)
-    json_path = None
-    if args.json is not None:
-        json_path = Path(args.json)
-        if not args.json.strip() or json_path.is_dir():
-            raise BadInput(f"--json: {args.json!r} is a directory, not a file")
+    reconnect = (DEFAULT_RECONNECT_TIMEOUT_S if args.reconnect_timeout is None
+                 else positive_float("--reconnect-timeout", args.reconnect_timeout))
+    json_path = None if args.json is None else check_output_file(args.json, "--json")
     return FlyPlan(
         mock=args.mock, autopilot=args.autopilot, speedup=speedup, link=link,
         heads_connect=None if args.heads_connect is None else parse_connection(args.heads_connect),
+        mock_faults=mock_faults,
         scenario=scenario_options(args), planners=parse_planner_list(args.planner),
         runs=positive_int("--runs", args.runs, maximum=10_000),
         origin=DEFAULT_ORIGIN if args.origin is None else parse_latlon(args.origin),
-        alt_m=alt, alt_limit_m=alt_limit, range_m=range_m, margin_s=margin, json_path=json_path,
+        alt_m=alt, alt_limit_m=alt_limit, range_m=range_m, margin_s=margin,
+        reconnect_timeout_s=reconnect, json_path=json_path,
         quiet=bool(args.quiet))
 
 
@@ -205,10 +216,11 @@ def _mock_speedup(plan: FlyPlan, scenario) -> float:
 def _fly_all(plan: FlyPlan, scenario, area, stop: StopRequest) -> int:
     from uavmon.cli.fly_progress import FlyProgress
     from uavmon.cli.mock_process import MockProcess, MockSpec
+    from uavmon.cli.mock_radio import MockRadio
     from uavmon.fly.schedule import plan_timing
 
     with FlyProgress(enabled=not plan.quiet) as view:
-        mock = None
+        mock = radio = None
         if plan.mock:
             timing = plan_timing(scenario, plan.speedup, plan.margin_s)
             heads_hz = HEADS_REPORTS_PER_MARGIN / timing.margin_s
@@ -216,32 +228,39 @@ def _fly_all(plan: FlyPlan, scenario, area, stop: StopRequest) -> int:
             mock = MockProcess(MockSpec(plan.autopilot, plan.speedup, (lat, lon, MOCK_HOME_ALT_M),
                                         companion_stream_hz=heads_hz * plan.speedup * 1.25 + 10.0,
                                         signing_key=_key_bytes(plan.link.signing_key)))
+            try:
+                radio = MockRadio(mock, plan.mock_faults, plan.scenario.seed)
+            except BaseException:
+                mock.stop()
+                raise
             view.say(f"started the mock {plan.autopilot} vehicle (pid {mock.process.pid}) at "
                      f"{plan.speedup:g}x: ground station link {mock.gcs_address}, cluster heads' link "
-                     f"{mock.companion_address}")
+                     f"{mock.companion_address}{radio.describe()}")
         try:
-            return _fly_vehicle(plan, scenario, area, stop, view, mock)
+            return _fly_vehicle(plan, scenario, area, stop, view, mock, radio)
         finally:
+            if radio is not None:
+                radio.close()
             if mock is not None:
                 mock.stop()
 
 
-def _fly_vehicle(plan: FlyPlan, scenario, area, stop: StopRequest, view, mock) -> int:
+def _fly_vehicle(plan: FlyPlan, scenario, area, stop: StopRequest, view, mock, radio) -> int:
     from uavmon.cli.link_options import connect
     from uavmon.mavlink.connstr import parse_connection
 
     link = plan.link
     if mock is not None:
-        link = replace(link, connection=parse_connection(mock.connect_string(mock.gcs_address)))
+        link = replace(link, connection=parse_connection(radio.gcs_connect))
     with connect(link, view.say) as vehicle:
-        heads, close_heads = _cluster_heads(plan, scenario, area, vehicle, mock)
+        heads, close_heads = _cluster_heads(plan, scenario, area, vehicle, mock, radio)
         try:
-            return _fly_runs(plan, scenario, area, stop, view, vehicle, heads, mock)
+            return _fly_runs(plan, scenario, area, stop, view, vehicle, heads, mock, radio)
         finally:
             close_heads()
 
 
-def _cluster_heads(plan: FlyPlan, scenario, area, vehicle, mock):
+def _cluster_heads(plan: FlyPlan, scenario, area, vehicle, mock, radio):
     """The simulated heads, fed by a link of their own or the ground station's; and how to
     stop feeding them."""
     from sitl_mock.cluster_heads import ClusterHeads, HeadsRadio
@@ -251,9 +270,9 @@ def _cluster_heads(plan: FlyPlan, scenario, area, vehicle, mock):
     key = _key_bytes(plan.link.signing_key)
     if mock is not None:
         timing = plan_timing(scenario, plan.speedup, plan.margin_s)
-        radio = HeadsRadio(heads, mock.connect_string(mock.companion_address),
-                           HEADS_REPORTS_PER_MARGIN / timing.margin_s, vehicle.identity.sysid, key)
-        return heads, radio.close
+        heads_radio = HeadsRadio(heads, radio.heads_connect, HEADS_REPORTS_PER_MARGIN / timing.margin_s,
+                                 vehicle.identity.sysid, key)
+        return heads, heads_radio.close
     if plan.heads_connect is not None:
         timing = plan_timing(scenario, _measured_speedup(vehicle), plan.margin_s)
         radio = HeadsRadio(heads, plan.heads_connect.pymavlink_device,
@@ -282,7 +301,8 @@ def _key_bytes(key) -> bytes | None:
     return None if key is None else bytes(key.secret)
 
 
-def _fly_runs(plan: FlyPlan, scenario, area, stop: StopRequest, view, vehicle, heads, mock) -> int:
+def _fly_runs(plan: FlyPlan, scenario, area, stop: StopRequest, view, vehicle, heads, mock,
+              radio) -> int:
     from uavmon.cli.scenario import scenario_parameters
     from uavmon.fly.loop import FlightLoop, FlightStopped, FlyOptions
     from uavmon.fly.result import planner_result
@@ -290,12 +310,14 @@ def _fly_runs(plan: FlyPlan, scenario, area, stop: StopRequest, view, vehicle, h
     from uavmon.planners import make_planner
     from uavmon.sim.batch import run_seed
 
-    options = FlyOptions(alt_m=plan.alt_m, margin_s=plan.margin_s, speedup_hint=plan.speedup)
+    options = FlyOptions(alt_m=plan.alt_m, margin_s=plan.margin_s, speedup_hint=plan.speedup,
+                         reconnect_timeout_s=plan.reconnect_timeout_s)
     parameters = scenario_parameters(plan.scenario, scenario) | {
         "runs": plan.runs, "planners": plan.planners, "origin": list(plan.origin), "alt_m": plan.alt_m,
         "alt_limit_m": plan.alt_limit_m, "range_m": plan.range_m}
     records: dict[str, list] = {name: [] for name in plan.planners}
     ended_by = ""
+    lost_reason = "the vehicle's heartbeat was lost during the flight"
     for name in plan.planners:
         for k in range(plan.runs):
             view.begin_run(f"{name} run {k + 1}/{plan.runs}", scenario.horizon_s / 3600.0)
@@ -307,8 +329,8 @@ def _fly_runs(plan: FlyPlan, scenario, area, stop: StopRequest, view, vehicle, h
                 record = loop.fly()
             except FlightStopped:
                 record, ended_by = loop.record, "interrupted"
-            except VehicleLost:
-                record, ended_by = loop.record, "vehicle lost"
+            except VehicleLost as lost:
+                record, ended_by, lost_reason = loop.record, "vehicle lost", str(lost)
             finally:
                 stop.flying = False
             if ended_by:
@@ -322,7 +344,7 @@ def _fly_runs(plan: FlyPlan, scenario, area, stop: StopRequest, view, vehicle, h
             break
     if ended_by == "interrupted" and mock is None:
         _send_home(vehicle, view)
-    info = _vehicle_info(plan, vehicle, mock)
+    info = _vehicle_info(plan, vehicle, mock, radio)
     results = [planner_result(name, recs, scenario, parameters, info)
                for name, recs in records.items() if recs]
     _report(results, parameters, plan)
@@ -330,8 +352,8 @@ def _fly_runs(plan: FlyPlan, scenario, area, stop: StopRequest, view, vehicle, h
         print(f"{PROG}: interrupted; results so far{_written(plan)} (marked partial)", file=sys.stderr)
         return EXIT_INTERRUPTED
     if ended_by:
-        print(f"{PROG}: error: the vehicle's heartbeat was lost during the flight; results so far"
-              f"{_written(plan)} (marked partial)", file=sys.stderr)
+        print(f"{PROG}: error: {lost_reason}; results so far{_written(plan)} (marked partial)",
+              file=sys.stderr)
         return EXIT_FAILED
     return 0
 
@@ -356,9 +378,10 @@ def _send_home(vehicle, view) -> None:
         view.say(f"{PROG}: could not send the vehicle home: {exc}")
 
 
-def _vehicle_info(plan: FlyPlan, vehicle, mock) -> dict[str, Any]:
+def _vehicle_info(plan: FlyPlan, vehicle, mock, radio) -> dict[str, Any]:
     rate = vehicle.link.clock.rate()
     return {
+        "radio": None if radio is None else radio.report(),
         "autopilot": vehicle.flavour.name, "vehicle": vehicle.description, "mock": mock is not None,
         "connection": vehicle.link.spec.text,
         "speedup": plan.speedup if plan.speedup is not None else (None if rate is None else round(rate, 1)),
@@ -405,12 +428,7 @@ def print_flight_table(results: list[dict[str, Any]]) -> None:
 def main(argv: Sequence[str] | None = None) -> int:
     from uavmon.cli.main import run_command
 
-    parser = build_parser()
-    try:
-        args = parser.parse_args(argv)
-    except BadInput as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
-        return exc.exit_status
+    args = build_parser().parse_args(argv)
     return run_command(run, args, PROG)
 
 

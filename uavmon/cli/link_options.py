@@ -1,15 +1,16 @@
 """Options every command that talks to a vehicle shares, and turning them into a `Vehicle`.
 
 `add_link_arguments(parser)` adds --connect, --timeout, --sysid, --target-system, --tlog,
---signing-key / --signing-key-file, --item-timeout and --retries; `link_options_from(args)`
-checks them all (one-line `BadInput`, exit 2) before anything touches the network, and
-`connect(options, say)` opens the link and waits for the vehicle.
+--signing-key / --signing-key-file, --item-timeout, --retries and --max-retries;
+`link_options_from(args)` checks them all (one-line `BadInput`, exit 2) before anything
+touches the network, and `connect(options, say)` opens the link and waits for the vehicle.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import os
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -38,7 +39,10 @@ def add_link_arguments(parser: argparse.ArgumentParser, *, connect_required: boo
     g.add_argument("--item-timeout", default="0.5", metavar="S",
                    help="seconds to wait for each step of a mission transfer (default: %(default)s)")
     g.add_argument("--retries", default="5", metavar="N",
-                   help="resends per transfer step before giving up (default: %(default)s)")
+                   help="resends per transfer step before giving up on a clean link (default: "
+                        "%(default)s); a link measured to lose packets gets more, up to --max-retries")
+    g.add_argument("--max-retries", default="30", metavar="N",
+                   help="the most resends per transfer step on a lossy link (default: %(default)s)")
 
 
 @dataclass(frozen=True)
@@ -51,6 +55,7 @@ class LinkOptions:
     signing_key: object | None  # uavmon.mavlink.signing.SigningKey
     item_timeout_s: float
     retries: int
+    max_retries: int = 30
 
 
 def _number(option: str, text: str, kind: type, low: float, high: float):
@@ -66,11 +71,19 @@ def _number(option: str, text: str, kind: type, low: float, high: float):
 
 def link_options_from(args: argparse.Namespace) -> LinkOptions:
     """Validate the link options (no network yet)."""
+    from uavmon.atomic import check_output_file
     from uavmon.mavlink.connstr import parse_connection
     from uavmon.mavlink.signing import key_from_options
 
+    if args.tlog is not None:
+        check_output_file(args.tlog, "--tlog")
+    connection = parse_connection(args.connect)
+    if connection.scheme == "serial" and connection.device.startswith("/dev/") and \
+            not os.path.exists(connection.device):
+        raise BadInput(f"--connect: there is no serial device {connection.device!r} "
+                       "(is the radio plugged in?)")
     return LinkOptions(
-        connection=parse_connection(args.connect),
+        connection=connection,
         timeout_s=_number("--timeout", args.timeout, float, 0.1, 3600),
         sysid=_number("--sysid", args.sysid, int, 1, 255),
         target_system=None if args.target_system is None else
@@ -79,6 +92,7 @@ def link_options_from(args: argparse.Namespace) -> LinkOptions:
         signing_key=key_from_options(args.signing_key, args.signing_key_file),
         item_timeout_s=_number("--item-timeout", args.item_timeout, float, 0.01, 60),
         retries=_number("--retries", args.retries, int, 0, 50),
+        max_retries=_number("--max-retries", args.max_retries, int, 0, 100),
     )
 
 
@@ -90,6 +104,7 @@ def connect(options: LinkOptions, say: Callable[[str], None]):
     vehicle = Vehicle.connect(options.connection, timeout_s=options.timeout_s,
                               source_system=options.sysid, target_system=options.target_system,
                               tlog=options.tlog, signing_key=options.signing_key,
-                              transfer=TransferSettings(options.item_timeout_s, options.retries))
+                              transfer=TransferSettings(options.item_timeout_s, options.retries,
+                                                        max(options.retries, options.max_retries)))
     say(f"connected to {vehicle.description}")
     return vehicle

@@ -21,9 +21,18 @@ vehicle left before a report at or after V_k reached the heads: the visit takes 
 offered until then, the rest stays in the head), a late arrival (the visit moves to the end
 of the round the vehicle really got there in, as offline it would have taken more rounds).
 
+Each event the heads hand over has an id; the loop counts each id once (an offer repeated or
+late repeats some), so what the heads handed over and what the flight counted can be compared.
+
+When the link fails (the heartbeat lost, a step timing out), the flight pauses and waits for
+the vehicle (`recovery`): back and still on its mission, it goes on where it was; rebooted,
+or sent home or landed by its GCS-loss failsafe, it is put back on track from `LoopState`
+(takeoff, cruise speed, the waypoint it was flying to or was about to get). A vehicle that
+does not come back within `reconnect_timeout_s` ends the flight with `VehicleLost`.
+
 The loop runs in the caller's thread; offers come from the heads' thread through a
-condition variable. It stops cleanly between steps when `should_stop()` turns true, and
-raises `VehicleLost` when the heartbeat goes; everything done so far stays in the record.
+condition variable. It stops cleanly between steps when `should_stop()` turns true;
+everything done so far stays in the record.
 """
 
 from __future__ import annotations
@@ -33,14 +42,15 @@ import math
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from uavmon.errors import OperationFailed
-from uavmon.fly.handover import Handover, HandoverSource
+from uavmon.fly.handover import EventId, Handover, HandoverSource
 from uavmon.fly.items import FlightItems
 from uavmon.fly.path import FlightClock, PathRecorder
+from uavmon.fly.recovery import LinkRecovery
 from uavmon.fly.rolling import LONG_HOLD_S, RollingMission
 from uavmon.fly.schedule import FlightTiming, plan_timing
 from uavmon.geo.network import NetworkArea
@@ -66,6 +76,7 @@ TAKEOFF_TIMEOUT_S = 1800.0  # vehicle seconds from mission start to holding at t
 LANDING_TIMEOUT_S = 4 * 3600.0
 POSITION_TIMEOUT_S = 30.0
 RATE_WAIT_WALL_S = 2.0  # how long to let the vehicle's clock show its speedup
+STALL_CHECK_WALL_S = 0.5  # while waiting for an arrival, how often to check the vehicle has not stopped
 
 
 class FlightStopped(Exception):
@@ -82,6 +93,7 @@ class FlyOptions:
     speedup_hint: float | None = None  # the vehicle's speedup if known (the mock's)
     max_items: int = 649
     return_home: bool = True
+    reconnect_timeout_s: float = 60.0  # wall seconds to wait for a lost vehicle to come back
 
 
 @dataclass
@@ -89,7 +101,7 @@ class LoopState:
     """Where the flight stands between visits: the next visit's cell and round, and what the
     schedule knows about the vehicle's way there. Everything else lives on the vehicle (the
     mission, `RollingMission.on_board`) or in the record; so a flight can carry on from here
-    after a pause (see `FlightLoop.on_vehicle_lost`)."""
+    after a pause (see `FlightLoop._recover`)."""
 
     cell: int = START_CELL
     rounds: int = 0  # the next visit ends at rounds x round_s (flight seconds)
@@ -98,6 +110,18 @@ class LoopState:
     item_start_ms: float | None = None  # when `cell`'s waypoint began, if known (a stay's start)
     hold_kept_s: float = 0.0  # the hold `cell`'s waypoint has on board
     final: bool = False  # `cell` is the leg past the horizon
+
+
+@dataclass(frozen=True)
+class Decision:
+    """A visit's outcome not yet on board: where to, and the schedule of that leg."""
+
+    target: int
+    next_rounds: int
+    final: bool
+    hold_s: float
+    hold_end_ms: float  # when the current waypoint's hold ends (idle is measured from it)
+    leave_ms: float
 
 
 @dataclass
@@ -131,6 +155,11 @@ class FlightRecord:
     writes: int = 0
     resends: int = 0
     readback: dict | None = None  # the mission read back at the end against what was written
+    event_ids: list[EventId] = field(default_factory=list)  # every event counted, once each
+    handed_over: set[EventId] | None = None  # what the heads say the UAV acknowledged
+    repeated: int = 0  # events offered again after they were counted (not counted again)
+    recoveries: list[dict] = field(default_factory=list)  # link trouble survived (`recovery`)
+    reseats: int = 0  # times the vehicle was put back on track after it
     path_t_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
     path_x_m: np.ndarray = field(default_factory=lambda: np.zeros(0))
     path_y_m: np.ndarray = field(default_factory=lambda: np.zeros(0))
@@ -142,8 +171,7 @@ class FlightLoop:
     def __init__(self, vehicle, scenario: Scenario, area: NetworkArea, planner: Planner,
                  rng: np.random.Generator, source: HandoverSource, options: FlyOptions = FlyOptions(),
                  on_progress: Callable[[FlightProgress], None] | None = None,
-                 should_stop: Callable[[], bool] | None = None,
-                 on_vehicle_lost: Callable[[FlightLoop], bool] | None = None) -> None:
+                 should_stop: Callable[[], bool] | None = None) -> None:
         self.vehicle = vehicle
         self.scenario = scenario
         self.area = area
@@ -153,42 +181,44 @@ class FlightLoop:
         self.options = options
         self.on_progress = on_progress
         self.should_stop = should_stop or (lambda: False)
-        # Called in the loop's thread when the heartbeat is lost; True once the flight may go
-        # on from `state` (the vehicle back, its mission checked), False to end it (VehicleLost).
-        self.on_vehicle_lost = on_vehicle_lost
         self.state = LoopState()
         self.clock = FlightClock(vehicle.link, options.speedup_hint)
         self.path = PathRecorder(vehicle.link, area.frame)
         self.record = FlightRecord(planner.name)
         self.items = FlightItems(area, options.alt_m, options.accept_radius_m)
         self._offers: dict[int, Handover] = {}
+        self._counted: set[EventId] = set()
         self._offer_cond = threading.Condition()
         self._voi = 0.0
         self._events = 0
         self._last_progress_wall = -math.inf
         self.rolling: RollingMission | None = None
+        self._open_hold = False  # the waypoint on board holds until the loop sends the vehicle on
+        self.recovery = LinkRecovery(vehicle, options.reconnect_timeout_s, self.should_stop, FlightStopped)
 
     # ---- the flight -------------------------------------------------------------------
 
     def fly(self) -> FlightRecord:
-        """Fly the whole scenario. An exception (`FlightStopped`, `VehicleLost`, a failed
-        transfer) ends it early; `record` then holds everything so far (`collect_path` adds the
-        path flown)."""
+        """Fly the whole scenario. An exception (`FlightStopped`, `VehicleLost` after the
+        reconnect timeout, a refusal) ends it early; `record` then holds everything so far
+        (`collect_path` adds the path flown)."""
         started = time.monotonic()
         try:
             self._fly()
             self.record.complete = True
         finally:
             self.record.wall_s = time.monotonic() - started
+            self.record.handed_over = self.source.handed_over()
             self.source.stop()
             self.path.close()
+            self.recovery.close()
         return self.record
 
     def _fly(self) -> None:
-        self._take_off()
+        self._guarded(self._take_off)
         while not self._visit():
             pass
-        self._finish_at_horizon()
+        self._guarded(self._finish_at_horizon)
 
     def _take_off(self) -> None:
         """Upload the first list, fly to the start cell, set t = 0 and start the heads."""
@@ -206,6 +236,7 @@ class FlightLoop:
         self.planner.reset(scenario.grid, START_CELL, self.rng)
         tell_mission_end(self.planner, scenario.horizon_s)  # as offline: a planner may plan for it
         self.rolling.begin([takeoff, speed, start_wp], START_INDEX)
+        self._open_hold = self.rolling.appends
         self._leave_return_modes()
         self.vehicle.start_mission()
         takeoff_s = TAKEOFF_TIMEOUT_S + 2 * to_start_s
@@ -216,13 +247,45 @@ class FlightLoop:
         self.source.start(clock.epoch_boot_ms, self._on_offer)
 
     def _visit(self) -> bool:
-        """One visit: collect, learn, decide, the next waypoint on board. True after the last."""
+        """One visit: collect, learn, decide, the next waypoint on board. True after the last
+        (or when the vehicle, put back on track after trouble, got there after the horizon)."""
+        while True:
+            try:
+                decision = self._visit_and_decide()
+                break
+            except Exception as trouble:
+                if not self._recover(trouble, self.state.cell):
+                    # Back on track towards `cell`: the visit happens when it gets there.
+                    self.state = replace(self.state, reached_by_leg=True,
+                                         departed_ms=self.clock.boot_ms_now(), item_start_ms=None)
+        if decision is None:
+            return True
+        while True:
+            try:
+                self._write(decision)
+                return decision.final
+            except Exception as trouble:
+                if not self._recover(trouble, decision.target):
+                    # Back on track with the target as its waypoint: it flies there from wherever.
+                    self.record.idle_s.append(max(0.0, (self.clock.boot_ms_now() - decision.hold_end_ms)
+                                                  / 1000.0))
+                    self.state = LoopState(cell=decision.target, rounds=decision.next_rounds,
+                                           reached_by_leg=True, departed_ms=self.clock.boot_ms_now(),
+                                           hold_kept_s=LONG_HOLD_S, final=decision.final)
+                    return decision.final
+                # on track: the same write again (the same item at the same index changes nothing)
+
+    def _visit_and_decide(self) -> Decision | None:
+        """Arrive (if it flew a leg), collect, learn, decide. None if it got there after the
+        horizon (so late, after trouble, that as offline the visit collects nothing)."""
         timing, clock, state = self.record.timing, self.clock, self.state
         cell = state.cell
         if state.reached_by_leg:
             state.item_start_ms = self._observe_arrival(cell, state.departed_ms,
                                                         timing.round_end_s(state.rounds))
             state.rounds = self._visit_rounds(state.rounds, state.item_start_ms)
+            if state.rounds > timing.n_rounds:
+                return None
         visit_s = timing.round_end_s(state.rounds)
         hold_end_ms = clock.to_boot_ms(visit_s + timing.margin_s)
         visit = self._collect(cell, visit_s)
@@ -233,9 +296,11 @@ class FlightLoop:
         next_rounds = state.rounds + timing.legs[cell][target]
         final = next_rounds > timing.n_rounds
         # The vehicle leaves `cell` when its hold ends (ArduPilot, after the start), or as soon
-        # as the next waypoint is on board (PX4; ArduPilot at the start): about now.
+        # as the next waypoint is on board (PX4; ArduPilot at the start and after a recovery,
+        # whose holds are open-ended): about now.
         leave_ms = clock.boot_ms_now()
-        if self.rolling.appends and state.item_start_ms is not None:
+        timed_hold = self.rolling.appends and state.item_start_ms is not None and not self._open_hold
+        if timed_hold:
             leave_ms = max(leave_ms, state.item_start_ms + state.hold_kept_s * 1000.0)
         arrive_ms = leave_ms + 1000.0 * timing.leg_s(float(self.scenario.grid.distances[cell][target]))
         next_end_ms = clock.to_boot_ms(timing.round_end_s(next_rounds) + timing.margin_s)
@@ -245,16 +310,72 @@ class FlightLoop:
             hold_s = 0.0
         else:
             hold_s = float(max(0, math.ceil((next_end_ms - arrive_ms) / 1000.0 - 1e-6)))
-        written = self.rolling.advance(self.items.waypoint(target, hold_s), hold_end_ms)
         # Idle is measured against the hold the vehicle really has (ArduPilot's whole seconds).
-        if self.rolling.appends and state.item_start_ms is not None:
+        if timed_hold:
             hold_end_ms = state.item_start_ms + state.hold_kept_s * 1000.0
-        self._after_write(written, hold_end_ms, first=self.record.decisions == 1)
+        return Decision(target, next_rounds, final, hold_s, hold_end_ms, leave_ms)
+
+    def _write(self, decision: Decision) -> None:
+        """The decided waypoint on board after the current one; the state moves on to it."""
+        state = self.state
+        written = self.rolling.advance(self.items.waypoint(decision.target, decision.hold_s),
+                                       decision.hold_end_ms)
+        self._after_write(written, decision.hold_end_ms, first=self._open_hold)
+        self._open_hold = False
         self._progress(force=False)
-        stay = target == cell
-        self.state = LoopState(cell=target, rounds=next_rounds, reached_by_leg=not stay, departed_ms=leave_ms,
-                               item_start_ms=leave_ms if stay else None, hold_kept_s=hold_s, final=final)
-        return final
+        stay = decision.target == state.cell
+        self.state = LoopState(cell=decision.target, rounds=decision.next_rounds, reached_by_leg=not stay,
+                               departed_ms=decision.leave_ms,
+                               item_start_ms=decision.leave_ms if stay else None,
+                               hold_kept_s=decision.hold_s, final=decision.final)
+
+    # ---- trouble on the link ------------------------------------------------------------
+
+    def _guarded(self, step: Callable[[], None]) -> None:
+        """Run `step` until it gets through, recovering from link trouble in between (the
+        takeoff before the flight's epoch, and the end after its horizon, are run again)."""
+        while True:
+            try:
+                step()
+                return
+            except Exception as trouble:
+                self._recover(trouble, None)
+
+    def _recover(self, trouble: Exception, cell: int | None) -> bool:
+        """Pause until the vehicle is back, then go on in place (True) or, if it is no longer
+        flying the loop's mission, put it back on track towards `cell` (False). Anything
+        that is not link trouble, or a vehicle that does not come back, ends the flight."""
+        recovery = self.recovery
+        if isinstance(trouble, FlightStopped) or not recovery.is_trouble(trouble):
+            raise trouble
+        flight_s = self.clock.now_s() if self.clock.epoch_boot_ms is not None else None
+        self.source.suspend()
+        try:
+            back = recovery.wait_back(trouble, flight_s)
+            if back.lost_s == 0.0:
+                return True  # the vehicle never went: try the step again
+            if recovery.on_track(back, self.rolling.on_board if self.rolling else []):
+                return True
+            if cell is not None:
+                self._reseat(cell)
+            return False
+        finally:
+            self.source.resume(self.vehicle.link.clock.boot_offset_ms)
+            self.record.recoveries = [r.as_dict() for r in recovery.records]
+
+    def _reseat(self, cell: int) -> None:
+        """[takeoff, cruise speed, `cell` with an open hold] from where the vehicle is (on the
+        ground after a reboot or a failsafe landing, or in the air after a failsafe RTL)."""
+        state = self.vehicle.snapshot()
+        spot = state.position or state.home
+        lat, lon = (spot.lat_deg, spot.lon_deg) if spot is not None else self.area.centre_latlon(cell)
+        self.rolling.begin([self.items.takeoff(lat, lon), self.rolling.speed_item,
+                            self.items.waypoint(cell, LONG_HOLD_S)], START_INDEX)
+        self._leave_return_modes()
+        self.vehicle.start_mission()
+        self._open_hold = self.rolling.appends
+        self.record.reseats += 1
+        self.record.writes = self.rolling.writes
 
     # ---- visits -----------------------------------------------------------------------
 
@@ -276,12 +397,14 @@ class FlightLoop:
         target = tuple(self.scenario.grid.centres[cell])
         radius = max(self.options.accept_radius_m, 1.0) * 1.5
         found: list[float] = []
+        restarted_wall = [time.monotonic()]
 
         def arrived() -> bool:
             got = self.path.arrival_ms(target, radius, departed_ms)
             if got is not None:
                 found.append(got)
                 return True
+            self._restart_if_stalled(restarted_wall)
             return False
 
         self._wait_vehicle(arrived, TAKEOFF_TIMEOUT_S + planned_s, f"the vehicle to reach cell {cell}")
@@ -305,11 +428,23 @@ class FlightLoop:
         if offer is None or cutoff == -math.inf:
             times, irs = np.zeros(0), np.zeros(0)
         else:
-            times, irs = offer.up_to(cutoff)
+            times, irs = self._new_events(offer, cutoff)
             self.source.acknowledge(cell, cutoff)
         with self._offer_cond:
             self._offers.pop(cell, None)
         return Visit(cell, visit_s, times, irs)
+
+    def _new_events(self, offer: Handover, cutoff_s: float) -> tuple[np.ndarray, np.ndarray]:
+        """The offered events up to `cutoff_s` that this flight has not counted yet, by id: an
+        offer made before the last acknowledgement (late, or repeated) repeats some."""
+        n = offer.count_up_to(cutoff_s)
+        ids = [(offer.cell, offer.first_index + k) for k in range(n)]
+        fresh = [k for k, event_id in enumerate(ids) if event_id not in self._counted]
+        self.record.repeated += n - len(fresh)
+        for k in fresh:
+            self._counted.add(ids[k])
+            self.record.event_ids.append(ids[k])
+        return offer.event_times_s[fresh], offer.event_irs[fresh]
 
     def _on_offer(self, offer: Handover) -> None:
         with self._offer_cond:
@@ -346,6 +481,19 @@ class FlightLoop:
         self.record.idle_s.append(max(0.0, (onboard_ms - hold_end_ms) / 1000.0))
         self.record.writes = rolling.writes
         self.record.resends = rolling.resends
+
+    def _restart_if_stalled(self, restarted_wall: list[float]) -> None:
+        """On a lossy link the report that the vehicle ended its list before the next
+        waypoint came may arrive after the write looked for it: look again while waiting."""
+        rolling = self.rolling
+        if rolling is None or not rolling.appends:
+            return
+        if time.monotonic() - restarted_wall[0] < STALL_CHECK_WALL_S:
+            return
+        restarted_wall[0] = time.monotonic()
+        if self._ended_list(rolling.current_index):
+            rolling.restart_at(rolling.current_index)
+            self.record.restarts += 1
 
     def _ended_list(self, new_index: int) -> bool:
         """Did the vehicle finish its list before `new_index` was on board?"""
@@ -450,16 +598,31 @@ class FlightLoop:
         deadline = Deadline(timeout_vehicle_s, self.vehicle.link.clock)
         while not done():
             if deadline.expired():
-                raise LinkTimeout(f"timed out after {deadline.describe()} waiting for {what}")
+                raise LinkTimeout(f"timed out after {deadline.describe()} waiting for {what} "
+                                  f"({self._vehicle_summary()})")
             self._idle_wait(WAKE_WALL_S)
+
+    def _vehicle_summary(self) -> str:
+        """What the vehicle last reported, for an error that says why a wait gave up."""
+        s = self.vehicle.snapshot()
+        parts = [f"mode {s.mode_name or 'unknown'}", "armed" if s.armed else "disarmed"]
+        if s.mission_current is not None:
+            parts.append(f"mission item {s.mission_current}"
+                         + ("" if s.mission_total is None else f" of {s.mission_total}"))
+        if s.position is not None:
+            east, north = self.area.frame.to_en(s.position.lat_deg, s.position.lon_deg)
+            parts.append(f"at {float(east):.0f} m E, {float(north):.0f} m N, {s.position.rel_alt_m:.0f} m up")
+        return "the vehicle reports " + ", ".join(parts)
 
     def _idle_wait(self, wall_s: float) -> None:
         """Sleep until an offer comes or `wall_s` passes (at most WAKE_WALL_S); checks that the
         flight may go on."""
         if self.should_stop():
             raise FlightStopped()
-        if not self.vehicle.connected and (self.on_vehicle_lost is None or not self.on_vehicle_lost(self)):
+        if not self.vehicle.connected:
             raise VehicleLost("vehicle heartbeat lost during the flight")
+        if self.recovery.interrupted:
+            raise VehicleLost("the vehicle rebooted during the flight")
         with self._offer_cond:
             self._offer_cond.wait(timeout=min(max(wall_s, 0.0005), WAKE_WALL_S))
         self._progress(force=False)

@@ -12,7 +12,8 @@ A second thread sends our GCS HEARTBEAT (1 Hz of vehicle time, at least 1 Hz and
 10 Hz of wall time, so a sped-up vehicle still sees its ground station often enough),
 flushes the tlog, and watches the vehicle's heartbeat: losing it for `heartbeat_timeout_s`
 (on the `deadline` rule) marks the vehicle lost and calls the `on_lost` callbacks; the next
-heartbeat calls `on_regained`.
+heartbeat calls `on_regained`. A vehicle that rebooted faster than that (its clock started
+again) is announced the same way: `on_lost`, then `on_regained(rebooted=True)`.
 
 The vehicle is the first *autopilot* that sends a HEARTBEAT (autopilot not INVALID, type
 not GCS/gimbal/ADS-B/onboard controller), optionally with a given system id; other ground
@@ -34,6 +35,7 @@ from uavmon.errors import OperationFailed
 from uavmon.mavlink.connstr import ConnectionSpec, parse_connection
 from uavmon.mavlink.deadline import Deadline, VehicleClock, wall_now
 from uavmon.mavlink.errors import LinkTimeout
+from uavmon.mavlink.link_quality import LossMeter
 from uavmon.mavlink.signing import SigningKey, setup_signing, signing_rejections
 from uavmon.mavlink.tlog import TlogWriter
 from uavmon.mavlink.wire import mavlink, mavutil
@@ -124,6 +126,7 @@ class Link:
         self.heartbeat_timeout_s = heartbeat_timeout_s
         self.clock = VehicleClock()
         self.stats = LinkStats()
+        self.downlink = LossMeter()  # the vehicle's frames lost on the way to us
         self.vehicle: VehicleIdentity | None = None
         self.vehicle_connected = False
         self.last_heartbeat = None
@@ -268,6 +271,11 @@ class Link:
         """`callback(rebooted)` when heartbeats come back after a loss."""
         self._regained_callbacks.append(callback)
 
+    def remove_callbacks(self, *callbacks: Callable) -> None:
+        """Forget these `on_lost` / `on_regained` callbacks."""
+        self._lost_callbacks = [c for c in self._lost_callbacks if c not in callbacks]
+        self._regained_callbacks = [c for c in self._regained_callbacks if c not in callbacks]
+
     def add_periodic(self, callback: Callable[[], None]) -> None:
         """Call `callback()` about every 0.1 s from the heartbeat thread (keep it quick)."""
         self._periodic.append(callback)
@@ -300,11 +308,15 @@ class Link:
         if mtype == "HEARTBEAT":
             self._on_heartbeat(msg)
         if self.from_vehicle(msg):
+            self.downlink.update(msg.get_seq())
             boot_ms = getattr(msg, "time_boot_ms", None)
             if boot_ms is not None:
+                reboots = self.clock.reboots
                 self.clock.update(int(boot_ms))
                 if self._regained_at is not None:
                     self._announce_regained()
+                elif self.clock.reboots != reboots and self.vehicle_connected:
+                    self._announce_reboot()
         for types, callback in self._listeners:
             if types is None or mtype in types:
                 try:
@@ -342,6 +354,17 @@ class Link:
         self.vehicle_connected = True
         self._vehicle_seen.set()
 
+    def _announce_reboot(self) -> None:
+        """The vehicle rebooted faster than its heartbeat could be missed (its clock started
+        again): for everyone listening, it was lost and is back, rebooted."""
+        log.warning("the vehicle rebooted (its time_boot_ms started again)")
+        self._reboots_at_loss = self.clock.reboots
+        self.downlink.restart()
+        for callback in self._lost_callbacks:
+            self._safely(callback)
+        for callback in self._regained_callbacks:
+            self._safely(callback, True)
+
     def _announce_regained(self) -> None:
         self._regained_at = None
         rebooted = self.clock.reboots != self._reboots_at_loss
@@ -364,6 +387,7 @@ class Link:
                 self.vehicle_connected = False
                 self._reboots_at_loss = self.clock.reboots
                 self.clock.mark_loss()
+                self.downlink.restart()
                 log.warning("vehicle heartbeat lost for %s", deadline.describe())
                 for callback in self._lost_callbacks:
                     self._safely(callback)

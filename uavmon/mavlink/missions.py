@@ -20,9 +20,10 @@ Never a half mission the caller believes is on board:
   not a difference (`Flavour.unkept_fields`, `kept_value`).
 
 Appending: ArduPilot takes MISSION_WRITE_PARTIAL_LIST, one new item per write (it accepts
-end_index at most equal to its current count), without touching the items before; PX4 has
-no partial writes, so the whole mission is uploaded again with the `current` flag on the
-item it is flying, so it carries on from there.
+end_index at most equal to its current count), without touching the items before (a write
+whose ACK was lost is settled by reading the count and that one item back); PX4 has no
+partial writes, so the whole mission is uploaded again with the `current` flag on the item it
+is flying, so it carries on from there.
 """
 
 from __future__ import annotations
@@ -43,6 +44,8 @@ from uavmon.mission.items import CMD_NAV_WAYPOINT, FRAME_GLOBAL, MissionItem, Mi
 
 _SAME_FRAMES = {5: 0, 6: 3, 11: 10}  # the _INT frames mean the same as the plain ones
 STALE_MARGIN_S = 0.5  # a MISSION_CURRENT this long after our transfer reflects it
+PARTIAL_WRITE_ATTEMPTS = 3  # a timed-out append is tried this often in all
+REASON_GRACE_S = 0.3  # how long a refusal's explanation may trail the refusal
 
 
 @dataclass(frozen=True)
@@ -207,7 +210,14 @@ class Missions:
         in_place = self.flavour.writes_in_place(mission_type)
         previous = None
         if in_place and restore_on_failure:
-            previous = self._known_or_download(mission_type)
+            try:
+                previous = self._known_or_download(mission_type)
+            except MissionTransferFailed as failure:
+                raise MissionTransferFailed(
+                    f"upload of {len(items)} {type_name(mission_type)} items",
+                    f"reading the vehicle's {type_name(mission_type)} first, to put it back if the "
+                    f"upload fails, did not work ({failure})", stage="count",
+                    vehicle_state=f"the vehicle kept its previous {type_name(mission_type)}") from None
         self._known.pop(mission_type, None)
         started = self.telemetry.link.clock.now_s()
         try:
@@ -216,7 +226,10 @@ class Missions:
         except MissionTransferFailed as failure:
             if failure.stage == "ack" and self._matches_on_board(items, mission_type):
                 return  # the ACK was lost, the mission arrived
-            said = self.telemetry.reason_since(started)
+            if failure.stage == "item":
+                self.protocol.cancel(mission_type)  # the vehicle may still wait for items: end it
+            # A refusal's STATUSTEXT ("Only 650 items are supported") may trail its NACK.
+            said = self.telemetry.reason_since(started, REASON_GRACE_S if failure.result else 0.0)
             raise self._after_failure(failure, mission_type, in_place, previous, home, said) from None
         except KeyboardInterrupt:
             # Ctrl-C half-way: end the vehicle's side of the transfer, put back what was
@@ -234,6 +247,32 @@ class Missions:
             return list_difference(items, self.download(mission_type).items, self.flavour) is None
         except MissionTransferFailed:
             return False
+
+    def _write_one(self, wire_item: MissionItem, mission_type: int, offset: int) -> None:
+        """One partial write, settled and retried: a lost ACK is settled by reading the item
+        back; a write that timed out (no NACK) is sent again, which is harmless since it
+        writes the same item at the same index."""
+        for attempt in range(PARTIAL_WRITE_ATTEMPTS):
+            try:
+                self.protocol.write_partial(wire_item.seq, [wire_item], mission_type,
+                                            seq_offset=offset, ack_resends=1)
+                return
+            except MissionTransferFailed as failure:
+                if failure.stage == "ack" and self._landed(wire_item, mission_type, offset):
+                    return
+                if failure.result is not None or attempt == PARTIAL_WRITE_ATTEMPTS - 1 or \
+                        not self.telemetry.link.vehicle_connected:
+                    raise
+
+    def _landed(self, wire_item: MissionItem, mission_type: int, offset: int) -> bool:
+        """After a partial write whose ACK was lost: is the item there, and nothing after it?
+        (Reads the count and that one item, not the whole list.)"""
+        try:
+            count, got = self.protocol.read_items(mission_type, [wire_item.seq], seq_offset=offset)
+        except MissionTransferFailed:
+            return False  # e.g. DENIED: the vehicle is still waiting for the item
+        return (count == wire_item.seq + 1 and len(got) == 1
+                and item_difference(wire_item, got[0], self.flavour) is None)
 
     def _after_failure(self, failure: MissionTransferFailed, mission_type: int, in_place: bool,
                        previous: list[MissionItem] | None, home: MissionItem | None,
@@ -262,15 +301,21 @@ class Missions:
                  home: MissionItem | None) -> str:
         name = type_name(mission_type)
         offset = self.flavour.home_offset(mission_type)
+        incomplete = (f"the vehicle's {name} is now INCOMPLETE ({self.flavour.name} writes items as "
+                      f"they arrive) and restoring the previous {len(previous)} items")
         try:
             self.protocol.upload(self._wire(previous, mission_type, home), mission_type,
                                  seq_offset=offset)
         except MissionTransferFailed as again:
-            return (f"the vehicle's {name} is now INCOMPLETE ({self.flavour.name} writes items as "
-                    f"they arrive) and restoring the previous {len(previous)} items failed too "
-                    f"({again}); clear it or upload again before flying")
+            if again.stage != "ack" or not self._matches_on_board(previous, mission_type):
+                return f"{incomplete} failed too ({again}); clear it or upload again before flying"
+        else:
+            # A late frame of the failed upload may have slipped into the restore: read it back.
+            if not self._matches_on_board(previous, mission_type):
+                return (f"{incomplete} could not be confirmed by reading it back; clear it or "
+                        "upload again before flying")
         self._remember(mission_type, previous)
-        return f"the previous {name} ({len(previous)} items) was restored on the vehicle"
+        return f"the previous {name} ({len(previous)} items) was restored on the vehicle and read back"
 
     def verify(self, items: Sequence[MissionItem], mission_type: int = MissionType.MISSION) -> None:
         """Read back and compare with `items`; `MissionTransferFailed(stage='verify')` if not."""
@@ -312,8 +357,7 @@ class Missions:
         if self.flavour.partial_writes:
             for i, item in enumerate(items):
                 wire_seq = offset + len(on_board)
-                self.protocol.write_partial(wire_seq, _for_wire([item], mission_type, wire_seq),
-                                            mission_type, seq_offset=offset)
+                self._write_one(_for_wire([item], mission_type, wire_seq)[0], mission_type, offset)
                 on_board.append(replace(item, seq=len(on_board), mission_type=mission_type))
                 self._remember(mission_type, on_board)
                 if progress is not None:
