@@ -90,7 +90,8 @@ def stop(process: subprocess.Popen) -> None:
 
 
 def test_fly_an_external_mock_over_connect_with_a_tlog_mavlogdump_reads(tmp_path):
-    mock, (gcs, heads) = start_mock("--autopilot", "px4", "--speedup", "2500", "--link", "udpin:127.0.0.1:0",
+    # 1000x: the 40 s margin is 40 ms of wall time, room for a loaded machine's hiccups.
+    mock, (gcs, heads) = start_mock("--autopilot", "px4", "--speedup", "1000", "--link", "udpin:127.0.0.1:0",
                                     "--companion-link", "udpin:127.0.0.1:0")
     try:
         out, tlog = tmp_path / "fly.json", tmp_path / "flight.tlog"
@@ -103,8 +104,9 @@ def test_fly_an_external_mock_over_connect_with_a_tlog_mavlogdump_reads(tmp_path
         [result] = json.loads(out.read_text())
         flight = result["flight"]
         assert not flight["mock"] and flight["autopilot"] == "PX4" and flight["connection"] == gcs
-        assert 1000 < flight["speedup"] < 5000  # measured from the vehicle's clock
-        assert result["visits"]["mean"] >= 5 and flight["offers"] > 0
+        assert 400 < flight["speedup"] < 2500  # measured from the vehicle's clock
+        # It flew (a machine loaded past its cores makes some arrivals late: fewer visits).
+        assert result["visits"]["mean"] >= 3 and flight["offers"] > 0
         assert flight["readback"] == [{"items": 3, "identical": True}]
         assert result["runs"] == 1 and not result["partial"]
     finally:

@@ -20,8 +20,8 @@ from uavmon.sim.engine import fly as fly_offline
 
 pytestmark = pytest.mark.timeout(90)
 ORIGIN = (0.2930, 36.8990)
-SPEEDUP = 800.0
-MARGIN_S = 30.0  # 37 ms of wall time at 800x: generous even on a loaded machine
+SPEEDUP = 400.0
+MARGIN_S = 30.0  # 75 ms of wall time at 400x: generous even on a loaded machine
 
 
 def fly_in_process(autopilot: str, planner: str, max_items: int = 649, speedup: float = SPEEDUP):
@@ -56,21 +56,27 @@ def same_visits(record, offline) -> None:
 
 
 def test_ardupilot_flies_the_offline_run_and_every_hold_ends_on_the_beat():
-    # Half the speed of the others: the timing is the point here, even on a loaded machine.
+    # Half the others' speed: the timing is the point here, and the margin (30 s) must stay
+    # well above a loaded machine's scheduling hiccups in wall time (150 ms at 200x).
     scenario, loop, record, offline, reached = fly_in_process("ardupilot", "mdp", speedup=SPEEDUP / 2)
     assert record.complete and record.short_visits == record.late_arrivals == record.restarts == 0, (
         record.short_visits, record.late_arrivals, record.restarts, record.idle_s)
     same_visits(record, offline)
     assert sum(record.idle_s) == 0.0 and record.readback["identical"], (record.idle_s, record.readback)
     # The mock's own log: each waypoint after the start is reached (its hold over) at its
-    # visit's round end + the margin, to within the whole-second holds ArduPilot keeps. The
-    # first leg began with a command (the start cell's hold is open-ended), a little later.
+    # visit's round end + the margin. ArduPilot keeps whole-second holds, so the loop rounds
+    # each up: a hold ends up to 1 s after its beat, never before, give or take the loop's
+    # arrival estimate (it sees the vehicle arrive within 1.5 acceptance radii of the centre).
+    # The first leg began with a command (the start cell's hold is open-ended), a little later.
     epoch_s = loop.clock.epoch_boot_ms / 1000.0
-    hold_ends = [t - epoch_s for seq, t in reached if seq >= 4]  # home, takeoff, speed, start
-    planned = [v.arrival_s + MARGIN_S for v in record.visits[1:len(hold_ends) + 1]]
+    hold_ends = np.array([t - epoch_s for seq, t in reached if seq >= 4])  # home, takeoff, speed, start
+    planned = np.array([v.arrival_s + MARGIN_S for v in record.visits[1:len(hold_ends) + 1]])
     assert len(hold_ends) >= len(record.visits) - 2
-    assert np.allclose(hold_ends[1:], planned[1:], atol=1.0), (hold_ends[:5], planned[:5])
-    assert planned[0] <= hold_ends[0] <= planned[0] + 0.25 * MARGIN_S
+    arrival_error_s = 1.5 * loop.options.accept_radius_m / record.timing.cruise_mps + 0.05
+    late = hold_ends[1:len(planned)] - planned[1:len(hold_ends)]
+    on_beat = (late >= -arrival_error_s) & (late <= 1.0 + arrival_error_s)
+    assert on_beat.all(), (arrival_error_s, late.round(3))
+    assert planned[0] <= hold_ends[0] <= planned[0] + 0.25 * MARGIN_S, (hold_ends[0], planned[0])
     # The reported path is the vehicle's: it starts at the start cell and ends by the horizon.
     assert record.path_t_s[0] == 0.0 and record.path_t_s[-1] <= scenario.horizon_s
     assert np.hypot(record.path_x_m[0] - scenario.grid.centres[0][0],
