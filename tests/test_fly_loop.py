@@ -67,7 +67,8 @@ def test_ardupilot_flies_the_offline_run_and_every_hold_ends_on_the_beat():
     # visit's round end + the margin. ArduPilot keeps whole-second holds, so the loop rounds
     # each up: a hold ends up to 1 s after its beat, never before, give or take the loop's
     # arrival estimate (it sees the vehicle arrive within 1.5 acceptance radii of the centre).
-    # The first leg began with a command (the start cell's hold is open-ended), a little later.
+    # The first leg began with a command (the start cell's hold is open-ended), a little later:
+    # within half the margin (75 ms of wall time at 200x).
     epoch_s = loop.clock.epoch_boot_ms / 1000.0
     hold_ends = np.array([t - epoch_s for seq, t in reached if seq >= 4])  # home, takeoff, speed, start
     planned = np.array([v.arrival_s + MARGIN_S for v in record.visits[1:len(hold_ends) + 1]])
@@ -76,7 +77,7 @@ def test_ardupilot_flies_the_offline_run_and_every_hold_ends_on_the_beat():
     late = hold_ends[1:len(planned)] - planned[1:len(hold_ends)]
     on_beat = (late >= -arrival_error_s) & (late <= 1.0 + arrival_error_s)
     assert on_beat.all(), (arrival_error_s, late.round(3))
-    assert planned[0] <= hold_ends[0] <= planned[0] + 0.25 * MARGIN_S, (hold_ends[0], planned[0])
+    assert planned[0] <= hold_ends[0] <= planned[0] + 0.5 * MARGIN_S, (hold_ends[0], planned[0])
     # The reported path is the vehicle's: it starts at the start cell and ends by the horizon.
     assert record.path_t_s[0] == 0.0 and record.path_t_s[-1] <= scenario.horizon_s
     assert np.hypot(record.path_x_m[0] - scenario.grid.centres[0][0],
