@@ -323,7 +323,7 @@ def _fly_runs(plan: FlyPlan, scenario, area, stop: StopRequest, view, vehicle, h
             view.begin_run(f"{name} run {k + 1}/{plan.runs}", scenario.horizon_s / 3600.0)
             loop = FlightLoop(vehicle, scenario, area, make_planner(name, scenario.params), run_seed(
                 plan.scenario.seed, k), heads, options, on_progress=view.update,
-                should_stop=lambda: stop.requested)
+                should_stop=lambda: stop.requested, say=view.say)
             stop.flying = True
             try:
                 record = loop.fly()

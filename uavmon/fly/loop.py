@@ -50,6 +50,7 @@ from uavmon.errors import OperationFailed
 from uavmon.fly.handover import EventId, Handover, HandoverSource
 from uavmon.fly.items import FlightItems
 from uavmon.fly.path import FlightClock, PathRecorder
+from uavmon.fly.preflight import Preflight
 from uavmon.fly.recovery import LinkRecovery
 from uavmon.fly.rolling import LONG_HOLD_S, RollingMission
 from uavmon.fly.schedule import FlightTiming, plan_timing
@@ -75,6 +76,7 @@ SHORT_VISIT_FRACTION = 0.8  # of the margin: when a visit without a report after
 TAKEOFF_TIMEOUT_S = 1800.0  # vehicle seconds from mission start to holding at the start cell
 LANDING_TIMEOUT_S = 4 * 3600.0
 POSITION_TIMEOUT_S = 30.0
+ARM_TIMEOUT_S = 120.0  # vehicle seconds for the pre-arm checks to pass after the EKF has position
 RATE_WAIT_WALL_S = 2.0  # how long to let the vehicle's clock show its speedup
 STALL_CHECK_WALL_S = 0.5  # while waiting for an arrival, how often to check the vehicle has not stopped
 
@@ -171,7 +173,8 @@ class FlightLoop:
     def __init__(self, vehicle, scenario: Scenario, area: NetworkArea, planner: Planner,
                  rng: np.random.Generator, source: HandoverSource, options: FlyOptions = FlyOptions(),
                  on_progress: Callable[[FlightProgress], None] | None = None,
-                 should_stop: Callable[[], bool] | None = None) -> None:
+                 should_stop: Callable[[], bool] | None = None,
+                 say: Callable[[str], None] | None = None) -> None:
         self.vehicle = vehicle
         self.scenario = scenario
         self.area = area
@@ -195,6 +198,7 @@ class FlightLoop:
         self.rolling: RollingMission | None = None
         self._open_hold = False  # the waypoint on board holds until the loop sends the vehicle on
         self.recovery = LinkRecovery(vehicle, options.reconnect_timeout_s, self.should_stop, FlightStopped)
+        self.preflight = Preflight(vehicle, say, self._idle_wait)
 
     # ---- the flight -------------------------------------------------------------------
 
@@ -235,10 +239,11 @@ class FlightLoop:
         to_start_s = math.hypot(float(east) - start_x, float(north) - start_y) / timing.cruise_mps
         self.planner.reset(scenario.grid, START_CELL, self.rng)
         tell_mission_end(self.planner, scenario.horizon_s)  # as offline: a planner may plan for it
-        self.rolling.begin([takeoff, speed, start_wp], START_INDEX)
+        self.preflight.upload_when_storage_ready(
+            lambda: self.rolling.begin([takeoff, speed, start_wp], START_INDEX))
         self._open_hold = self.rolling.appends
         self._leave_return_modes()
-        self.vehicle.start_mission()
+        self.vehicle.start_mission(arm_timeout_s=ARM_TIMEOUT_S, on_wait=self.preflight.say)
         takeoff_s = TAKEOFF_TIMEOUT_S + 2 * to_start_s
         self._wait_vehicle(lambda: self._holding_at(START_CELL, START_INDEX), takeoff_s,
                            "the vehicle to take off and hold over the start cell")
@@ -372,7 +377,7 @@ class FlightLoop:
         self.rolling.begin([self.items.takeoff(lat, lon), self.rolling.speed_item,
                             self.items.waypoint(cell, LONG_HOLD_S)], START_INDEX)
         self._leave_return_modes()
-        self.vehicle.start_mission()
+        self.vehicle.start_mission(arm_timeout_s=ARM_TIMEOUT_S, on_wait=self.preflight.say)
         self._open_hold = self.rolling.appends
         self.record.reseats += 1
         self.record.writes = self.rolling.writes
@@ -547,19 +552,19 @@ class FlightLoop:
 
     def _home_latlon(self) -> tuple[float, float]:
         """Where the vehicle takes off: its home (or position), which must be in the network.
-        Waits for its first position report (and, with no speedup given, until its clock's
-        speed is measured: the schedule depends on it)."""
+        Waits until it reports a position it navigates by (a vehicle just booted reports 0, 0
+        until its EKF uses GPS; `preflight`), and, with no speedup given, until its clock's
+        speed is measured: the schedule depends on it."""
         self._wait_vehicle(lambda: self.vehicle.telemetry.position is not None, POSITION_TIMEOUT_S,
                            "the vehicle's first position report")
+        spot = self.preflight.wait_position()
         give_up = time.monotonic() + RATE_WAIT_WALL_S
         while self.options.speedup_hint is None and self.vehicle.link.clock.rate() is None:
             if time.monotonic() > give_up:
                 break  # a vehicle that reports no time: take it as real time
             self._idle_wait(WAKE_WALL_S)
         state = self.vehicle.snapshot()
-        spot = state.home or state.position
-        if spot is None:
-            raise OperationFailed("the vehicle reports no home or position; cannot plan its takeoff")
+        spot = state.home or spot
         if not bool(self.area.contains_latlon(spot.lat_deg, spot.lon_deg)):
             frame = self.area.frame
             raise OperationFailed(

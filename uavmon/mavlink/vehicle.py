@@ -20,7 +20,7 @@ here block the calling thread only. Use one thread for transfers and commands at
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 from uavmon.geo.frame import LocalFrame
 from uavmon.mavlink.commands import Commands, CommandSettings
@@ -176,11 +176,12 @@ class Vehicle:
             return "it has no position estimate yet"
         return None
 
-    def arm(self, timeout_s: float = 60.0) -> None:
+    def arm(self, timeout_s: float = 60.0, on_wait: Callable[[str], None] | None = None) -> None:
         """Arm, waiting (vehicle time) until the vehicle is ready and accepts.
 
         A refusal is retried every second of vehicle time until `timeout_s`; the error then
-        carries the vehicle's last reason (its STATUSTEXT).
+        carries the vehicle's last reason (its STATUSTEXT). `on_wait` hears, once per new
+        reason, why the vehicle is not armed yet (for a person watching).
         """
         if self.telemetry.armed:
             return
@@ -189,6 +190,7 @@ class Vehicle:
         result = "not ready"
         attempts = 0
         since = self.vehicle_time_s
+        told = None
         while True:
             waiting_for = self.not_ready_reason()
             if waiting_for is None:
@@ -206,6 +208,9 @@ class Vehicle:
                         reason = "it accepted the command but did not report armed"
             else:
                 reason = waiting_for
+            if on_wait is not None and reason and reason != told:
+                on_wait(f"waiting to arm: {reason}")
+                told = reason
             if deadline.expired():
                 texts = [t.text for t in self.telemetry.statustexts_since(since)
                          if t.severity <= mavlink.MAV_SEVERITY_WARNING]
@@ -280,14 +285,17 @@ class Vehicle:
             return s.position.alt_amsl_m - s.position.rel_alt_m
         raise LinkTimeout("no home or position yet to compute the takeoff altitude above sea level")
 
-    def start_mission(self, from_seq: int | None = None, *, arm_timeout_s: float = 60.0) -> None:
-        """Fly the uploaded mission (from item `from_seq` if given), arming first if needed."""
+    def start_mission(self, from_seq: int | None = None, *, arm_timeout_s: float = 60.0,
+                      on_wait: Callable[[str], None] | None = None) -> None:
+        """Fly the uploaded mission (from item `from_seq` if given), arming first if needed
+        (ArduCopter: in GUIDED, since AUTO is not an armable mode; MISSION_START then takes
+        off from the mission's NAV_TAKEOFF)."""
         if from_seq is not None:
             self.set_current(from_seq)
         if not self.telemetry.armed:
             if isinstance(self.flavour, ArduPilot):
                 self.set_mode(FlightMode.GUIDED)  # AUTO is not an armable mode on ArduCopter
-            self.arm(arm_timeout_s)
+            self.arm(arm_timeout_s, on_wait)
         if self.flavour.start_mission_with_command:
             self.commands.long(mavlink.MAV_CMD_MISSION_START, [0.0, 0.0])
             if isinstance(self.flavour, ArduPilot):
