@@ -25,19 +25,21 @@ from typing import Protocol
 
 from sitl_mock.clock import SimClock, Timer
 from sitl_mock.flavour import Flavour
-from sitl_mock.item_rules import (
-    MAV_MISSION_ACCEPTED,
-    MAV_MISSION_DENIED,
-    MAV_MISSION_ERROR,
-    MAV_MISSION_INVALID_SEQUENCE,
-    MAV_MISSION_NO_SPACE,
-    MAV_MISSION_OPERATION_CANCELLED,
-    MAV_MISSION_UNSUPPORTED,
-    check_item,
-    stored_form,
-)
+from sitl_mock.item_rules import check_item, stored_form
 from sitl_mock.mission_store import MissionStore
 from sitl_mock.transport import Peer
+from uavmon.mavlink.codec import (
+    ACCEPTED,
+    DENIED,
+    ERROR,
+    INVALID,
+    INVALID_SEQUENCE,
+    NO_SPACE,
+    OPERATION_CANCELLED,
+    UNSUPPORTED,
+    item_from_message,
+    item_message,
+)
 from uavmon.mavlink.wire import mavlink
 from uavmon.mission.items import MissionItem, MissionType
 
@@ -88,19 +90,6 @@ class Download:
     count: int
     next_seq: int = 0
     timeout: Timer | None = None
-
-
-def item_from_msg(msg: mavlink.MAVLink_message) -> MissionItem:
-    """MISSION_ITEM_INT as is; legacy MISSION_ITEM's float degrees converted to int 1e7."""
-    is_int = msg.get_msgId() == mavlink.MAVLINK_MSG_ID_MISSION_ITEM_INT
-    x = int(msg.x) if is_int else round(msg.x * 1e7)
-    y = int(msg.y) if is_int else round(msg.y * 1e7)
-    if not is_int and msg.frame == 2:  # MAV_FRAME_MISSION: x/y are plain params
-        x, y = round(msg.x), round(msg.y)
-    return MissionItem(seq=msg.seq, frame=msg.frame, command=msg.command, param1=msg.param1,
-                       param2=msg.param2, param3=msg.param3, param4=msg.param4, x=x, y=y, z=msg.z,
-                       current=msg.current, autocontinue=msg.autocontinue,
-                       mission_type=getattr(msg, "mission_type", 0))
 
 
 def is_mavlink1(msg: mavlink.MAVLink_message) -> bool:
@@ -177,11 +166,11 @@ class MissionProtocol:
     def _mission_type_ok(self, peer: Peer, msg: mavlink.MAVLink_message) -> int | None:
         mission_type = getattr(msg, "mission_type", 0)
         if mission_type not in (MissionType.MISSION, MissionType.FENCE, MissionType.RALLY):
-            self._ack_to(peer, msg, MAV_MISSION_UNSUPPORTED if not self.is_px4 else 5, mission_type)
+            self._ack_to(peer, msg, UNSUPPORTED if not self.is_px4 else INVALID, mission_type)
             return None
         if mission_type != MissionType.MISSION and is_mavlink1(msg) and not self.is_px4:
             self.host.statustext("Need mavlink2 for item transfer", SEV_WARNING)
-            self._ack_to(peer, msg, MAV_MISSION_UNSUPPORTED, mission_type)
+            self._ack_to(peer, msg, UNSUPPORTED, mission_type)
             return None
         return mission_type
 
@@ -208,12 +197,12 @@ class MissionProtocol:
         up = self.upload
         if up is not None and up.mission_type == mission_type:
             if not self._same_partner(msg):
-                self._ack_to(peer, msg, MAV_MISSION_DENIED, mission_type)
+                self._ack_to(peer, msg, DENIED, mission_type)
                 return
             self.upload = None  # the same GCS restarts its upload
         limit = self.flavour.item_limits[mission_type]
         if msg.count > limit:
-            self._ack_to(peer, msg, MAV_MISSION_NO_SPACE, mission_type)
+            self._ack_to(peer, msg, NO_SPACE, mission_type)
             self.host.statustext(f"Only {limit} items are supported", SEV_WARNING)
             return
         if self.truncating_upload and mission_type == MissionType.MISSION:
@@ -228,21 +217,21 @@ class MissionProtocol:
         up = self.upload
         if self.downloads.get(peer.link.index) is not None:
             self.host.statustext("WPM: IGN MISSION_COUNT: Busy", SEV_CRITICAL)
-            self._ack_to(peer, msg, MAV_MISSION_ERROR, mission_type)
+            self._ack_to(peer, msg, ERROR, mission_type)
             return
         if up is not None:
             if not self._same_partner(msg) or up.peer.link is not peer.link:
-                self._ack_to(peer, msg, MAV_MISSION_ERROR, mission_type)
+                self._ack_to(peer, msg, ERROR, mission_type)
                 return
             if up.expected == 0:  # our first request was lost: ask again
                 self._touch(up)
                 self._request(up)
                 return
             self.host.statustext("WPM: REJ. CMD: Busy", SEV_CRITICAL)
-            self._ack(up.peer, up.sysid, up.compid, MAV_MISSION_ERROR, mission_type)
+            self._ack(up.peer, up.sysid, up.compid, ERROR, mission_type)
             return
         if msg.count > self.flavour.item_limits[mission_type]:
-            self._ack_to(peer, msg, MAV_MISSION_NO_SPACE, mission_type)
+            self._ack_to(peer, msg, NO_SPACE, mission_type)
             return
         if msg.count == 0:
             self._finish_upload_empty(peer, msg, mission_type)
@@ -258,7 +247,7 @@ class MissionProtocol:
         self._commit(mission_type, self._empty_list(mission_type), None, None)
         if mission_type == MissionType.MISSION and not self.is_px4:
             self.host.statustext("Flight plan received")
-        self._ack_to(peer, msg, MAV_MISSION_ACCEPTED, mission_type)
+        self._ack_to(peer, msg, ACCEPTED, mission_type)
 
     def _start_upload(self, peer: Peer, msg: mavlink.MAVLink_message, mission_type: int,
                       first: int, last: int, partial: bool) -> None:
@@ -292,7 +281,7 @@ class MissionProtocol:
                 self.host.statustext("REJ. MIS ITEM: partner id mismatch", SEV_CRITICAL)
                 return
             if mission_type != up.mission_type:
-                self._ack(up.peer, up.sysid, up.compid, MAV_MISSION_ERROR, up.mission_type)
+                self._ack(up.peer, up.sysid, up.compid, ERROR, up.mission_type)
                 return
             self._touch(up)
             if msg.seq != up.expected:
@@ -301,22 +290,22 @@ class MissionProtocol:
             if mission_type != up.mission_type:
                 return  # another list's protocol is idle (ArduPilot: no link, no answer)
             if msg.seq != up.expected:
-                self._ack_to(peer, msg, MAV_MISSION_INVALID_SEQUENCE, mission_type)
+                self._ack_to(peer, msg, INVALID_SEQUENCE, mission_type)
                 return
             if not self._same_partner(msg):
-                self._ack_to(peer, msg, MAV_MISSION_DENIED, mission_type)
+                self._ack_to(peer, msg, DENIED, mission_type)
                 return
-        self._accept_item(up, item_from_msg(msg))
+        self._accept_item(up, item_from_message(msg))
 
     def _item_outside_transfer(self, peer: Peer, msg: mavlink.MAVLink_message, mission_type: int) -> None:
         if not self.is_px4:
             return  # ArduPilot ignores items when it is not receiving
         done = self.last_completed
         if done is not None and done == (msg.get_srcSystem(), msg.get_srcComponent(), mission_type, msg.seq):
-            self._ack_to(peer, msg, MAV_MISSION_ACCEPTED, mission_type)  # the GCS missed our ACK
+            self._ack_to(peer, msg, ACCEPTED, mission_type)  # the GCS missed our ACK
             return
         self.host.statustext("IGN MISSION_ITEM: No transfer", SEV_CRITICAL)
-        self._ack_to(peer, msg, MAV_MISSION_ERROR, mission_type)
+        self._ack_to(peer, msg, ERROR, mission_type)
 
     def _abort(self, up: Upload, result: int, text: str | None) -> None:
         if text:
@@ -332,12 +321,12 @@ class MissionProtocol:
             item = self.host.home_item()
         else:
             result = check_item(item, self.flavour, up.mission_type)
-            if result != MAV_MISSION_ACCEPTED:
+            if result != ACCEPTED:
                 self._abort(up, result, "IGN MISSION_ITEM: Invalid item" if self.is_px4 else None)
                 return
             refusal = self.host.limit_check(item, up.mission_type)
             if refusal is not None:
-                self._abort(up, MAV_MISSION_DENIED, refusal)
+                self._abort(up, DENIED, refusal)
                 return
             if item.current and up.mission_type == MissionType.MISSION:
                 up.current = seq
@@ -379,7 +368,7 @@ class MissionProtocol:
         if up.mission_type == MissionType.MISSION and not self.is_px4:
             self.host.statustext("Flight plan received")
         self.last_completed = (up.sysid, up.compid, up.mission_type, up.last)
-        self._ack(up.peer, up.sysid, up.compid, MAV_MISSION_ACCEPTED, up.mission_type)
+        self._ack(up.peer, up.sysid, up.compid, ACCEPTED, up.mission_type)
 
     def _commit(self, mission_type: int, items: list[MissionItem], current: int | None,
                 changed: tuple[int, int] | None) -> None:
@@ -397,11 +386,11 @@ class MissionProtocol:
         start, end = msg.start_index, msg.end_index  # ArduPilot compares them unsigned: -1 is huge
         if start > count or end > count or end < start or start < 0:
             self.host.statustext("Flight plan update rejected", SEV_WARNING)
-            self._ack_to(peer, msg, MAV_MISSION_ERROR, mission_type)
+            self._ack_to(peer, msg, ERROR, mission_type)
             return
         up = self.upload
         if up is not None and up.mission_type == mission_type and not self._same_partner(msg):
-            self._ack_to(peer, msg, MAV_MISSION_DENIED, mission_type)
+            self._ack_to(peer, msg, DENIED, mission_type)
             return
         self._start_upload(peer, msg, mission_type, start, end, partial=True)
 
@@ -430,7 +419,7 @@ class MissionProtocol:
             dl.timeout = self._timer(self.flavour.transfer_timeout_s, self.timeout_floor_s)
             self.downloads[peer.link.index] = dl
         elif self.upload is not None and self.upload.mission_type == mission_type:
-            self._ack_to(peer, msg, MAV_MISSION_DENIED, mission_type)
+            self._ack_to(peer, msg, DENIED, mission_type)
             return
         self.host.send(peer, mavlink.MAVLink_mission_count_message(
             msg.get_srcSystem(), msg.get_srcComponent(), len(items), mission_type))
@@ -441,7 +430,7 @@ class MissionProtocol:
         mission_type = getattr(msg, "mission_type", 0)
         as_int = msg.get_msgId() == mavlink.MAVLINK_MSG_ID_MISSION_REQUEST_INT
         if self.upload is not None and not self.is_px4 and self.upload.mission_type == mission_type:
-            self._ack_to(peer, msg, MAV_MISSION_DENIED, mission_type)
+            self._ack_to(peer, msg, DENIED, mission_type)
             return
         items = self.list_for_download(mission_type)
         if self.is_px4 and not self._px4_download_step(peer, msg, mission_type):
@@ -450,7 +439,7 @@ class MissionProtocol:
             if not self.is_px4:
                 self.host.send(peer, mavlink.MAVLink_mission_count_message(
                     msg.get_srcSystem(), msg.get_srcComponent(), len(items), mission_type))
-            self._ack_to(peer, msg, MAV_MISSION_ERROR, mission_type)
+            self._ack_to(peer, msg, ERROR, mission_type)
             return
         self.host.send(peer, self._item_message(items[msg.seq], msg, as_int))
 
@@ -471,7 +460,7 @@ class MissionProtocol:
         if msg.seq == dl.next_seq - 1:
             return True
         del self.downloads[peer.link.index]
-        self._ack_to(peer, msg, MAV_MISSION_ERROR, mission_type)
+        self._ack_to(peer, msg, ERROR, mission_type)
         self.host.statustext("WPM: REJ. CMD: Req. WP was unexpected", SEV_CRITICAL)
         return False
 
@@ -486,18 +475,8 @@ class MissionProtocol:
             # ArduPilot compares the item's *command id* with the current nav index
             # (MissionItemProtocol_Waypoints::get_item); a ground station sees exactly that.
             current = 1 if item.command == (executing if executing is not None else 0xFFFF) else 0
-        sysid, compid = request.get_srcSystem(), request.get_srcComponent()
-        if as_int:
-            return mavlink.MAVLink_mission_item_int_message(
-                sysid, compid, item.seq, item.frame, item.command, current, item.autocontinue,
-                item.param1, item.param2, item.param3, item.param4, item.x, item.y, item.z,
-                item.mission_type)
-        positional = item.frame != 2
-        x = item.x / 1e7 if positional else float(item.x)
-        y = item.y / 1e7 if positional else float(item.y)
-        return mavlink.MAVLink_mission_item_message(
-            sysid, compid, item.seq, item.frame, item.command, current, item.autocontinue,
-            item.param1, item.param2, item.param3, item.param4, x, y, item.z, item.mission_type)
+        return item_message(item, request.get_srcSystem(), request.get_srcComponent(),
+                            legacy=not as_int, current=current)
 
     def _on_ack(self, peer: Peer, msg: mavlink.MAVLink_message) -> None:
         if not self.is_px4:
@@ -507,7 +486,7 @@ class MissionProtocol:
             del self.downloads[peer.link.index]
             return
         up = self.upload
-        if (up is not None and msg.type == MAV_MISSION_OPERATION_CANCELLED and self._same_partner(msg)):
+        if (up is not None and msg.type == OPERATION_CANCELLED and self._same_partner(msg)):
             self.upload = None  # the GCS gave up
 
     # ----------------------------------------------------------------- clear / timers
@@ -517,18 +496,18 @@ class MissionProtocol:
         mission_type = getattr(msg, "mission_type", 0)
         kinds = list(MissionType) if mission_type == 255 else [mission_type]
         if any(k not in (0, 1, 2) for k in kinds):
-            self._ack_to(peer, msg, MAV_MISSION_ERROR, mission_type)
+            self._ack_to(peer, msg, ERROR, mission_type)
             return
         busy = self.upload is not None and (self.is_px4 or self.upload.mission_type in kinds)
         if busy:
             if self.is_px4:
                 self.host.statustext("WPM: IGN CLEAR CMD: Busy", SEV_CRITICAL)
                 return
-            self._ack_to(peer, msg, MAV_MISSION_ERROR, mission_type)
+            self._ack_to(peer, msg, ERROR, mission_type)
             return
         for kind in kinds:
             self._commit(kind, self._empty_list(kind), None, None)
-        self._ack_to(peer, msg, MAV_MISSION_ACCEPTED, mission_type)
+        self._ack_to(peer, msg, ACCEPTED, mission_type)
 
     def update(self) -> None:
         """Re-request lost items; abandon transfers that went silent."""
@@ -540,7 +519,7 @@ class MissionProtocol:
                 if self.is_px4:
                     self.host.statustext("Operation timeout", SEV_CRITICAL)
                 else:
-                    self._ack(up.peer, up.sysid, up.compid, MAV_MISSION_OPERATION_CANCELLED, up.mission_type)
+                    self._ack(up.peer, up.sysid, up.compid, OPERATION_CANCELLED, up.mission_type)
                     self.host.statustext("Mission upload timeout", SEV_WARNING)
             elif up.rerequest is not None and up.rerequest.expired():
                 self._request(up)

@@ -24,12 +24,12 @@ The flavour comes from HEARTBEAT.autopilot: 3 ArduPilot, 12 PX4, anything else *
 from __future__ import annotations
 
 import enum
-import math
 from dataclasses import dataclass
 
 from uavmon.mavlink.errors import ModeUnavailable
+from uavmon.mavlink.storage import StorageKind, kind_for
 from uavmon.mavlink.wire import mavlink
-from uavmon.mission.items import CMD_NAV_RETURN_TO_LAUNCH, CMD_NAV_WAYPOINT, MissionItem, MissionType
+from uavmon.mission.items import MissionType
 
 
 class FlightMode(enum.Enum):
@@ -71,17 +71,10 @@ class Flavour:
         """True if a failed upload can leave a mix of old and new items on board."""
         return False
 
-    # What a read-back may differ in without anything being wrong: the autopilot keeps
-    # only some fields of some items, at its own resolution (used by verification).
-    alt_tolerance_m = 0.0
-
-    def unkept_fields(self, item: MissionItem) -> frozenset[str]:
-        """Fields of `item` the autopilot does not store (a read-back returns anything)."""
-        return frozenset()
-
-    def kept_value(self, item: MissionItem, name: str) -> float:
-        """The value of field `name` the autopilot stores for `item` as sent."""
-        return getattr(item, name)
+    @property
+    def storage_kind(self) -> StorageKind:
+        """Which firmware storage model a read-back follows (`uavmon.mavlink.storage`)."""
+        return StorageKind.GENERIC
 
     def mode_numbers(self, mode: FlightMode) -> ModeNumbers:
         raise ModeUnavailable(f"a {self.name} autopilot has no known number for mode "
@@ -147,19 +140,9 @@ class ArduPilot(Flavour):
     def home_offset(self, mission_type: int) -> int:
         return 1 if mission_type == MissionType.MISSION else 0
 
-    alt_tolerance_m = 0.0101  # AP_Mission keeps altitudes in whole centimetres
-
-    def unkept_fields(self, item: MissionItem) -> frozenset[str]:
-        if item.command == CMD_NAV_WAYPOINT:  # copter: hold time only, no radius/pass/yaw
-            return frozenset({"param2", "param3", "param4"})
-        if item.command == CMD_NAV_RETURN_TO_LAUNCH:  # no location, no parameters
-            return frozenset({"param1", "param2", "param3", "param4", "x", "y", "z"})
-        return frozenset()
-
-    def kept_value(self, item: MissionItem, name: str) -> float:
-        if item.command == CMD_NAV_WAYPOINT and name == "param1" and math.isfinite(item.param1):
-            return float(min(max(int(item.param1), 0), 65535))  # whole seconds, uint16
-        return getattr(item, name)
+    @property
+    def storage_kind(self) -> StorageKind:
+        return kind_for(mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA, self.mav_type)
 
     def writes_in_place(self, mission_type: int) -> bool:
         # AP_Mission and AP_Rally store each item as it arrives; fences are staged.
@@ -208,13 +191,9 @@ class PX4(Flavour):
     takeoff_altitude_is_amsl = True
     start_mission_with_command = False
 
-    def unkept_fields(self, item: MissionItem) -> frozenset[str]:
-        return frozenset({"param3"}) if item.command == CMD_NAV_WAYPOINT else frozenset()
-
-    def kept_value(self, item: MissionItem, name: str) -> float:
-        if item.command == CMD_NAV_WAYPOINT and name == "param4" and math.isfinite(item.param4):
-            return item.param4 % 360.0  # yaw, wrapped to [0, 360)
-        return getattr(item, name)
+    @property
+    def storage_kind(self) -> StorageKind:
+        return StorageKind.PX4
 
     def mode_numbers(self, mode: FlightMode) -> ModeNumbers:
         return ModeNumbers(PX4_MAIN["AUTO"], PX4_AUTO_SUB[_PX4_NEUTRAL[mode]])

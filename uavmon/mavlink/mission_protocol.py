@@ -28,8 +28,9 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
+from uavmon.mavlink.codec import item_from_message, item_message
 from uavmon.mavlink.deadline import Deadline
 from uavmon.mavlink.errors import MissionTransferFailed
 from uavmon.mavlink.link import Link
@@ -72,18 +73,6 @@ class TransferSettings:
     retries: int = 5
     max_retries: int = 30
     step_failure: float = 1e-6
-
-
-def item_from_message(msg) -> MissionItem:
-    """A MissionItem from MISSION_ITEM_INT (exact) or legacy MISSION_ITEM (float degrees)."""
-    if msg.get_type() == "MISSION_ITEM":
-        x, y = round(msg.x * 1e7), round(msg.y * 1e7)
-    else:
-        x, y = int(msg.x), int(msg.y)
-    return MissionItem(seq=msg.seq, frame=msg.frame, command=msg.command, param1=msg.param1,
-                       param2=msg.param2, param3=msg.param3, param4=msg.param4, x=x, y=y,
-                       z=msg.z, current=msg.current, autocontinue=msg.autocontinue,
-                       mission_type=getattr(msg, "mission_type", 0))
 
 
 class MissionProtocol:
@@ -132,10 +121,8 @@ class MissionProtocol:
 
     def _send_item(self, item: MissionItem, wire_seq: int, mission_type: int) -> None:
         sysid, compid = self._target()
-        self.link.send(self.link.mav.mission_item_int_encode(
-            sysid, compid, wire_seq, item.frame, item.command, item.current, item.autocontinue,
-            item.param1, item.param2, item.param3, item.param4, item.x, item.y, item.z,
-            mission_type))
+        self.link.send(item_message(replace(item, seq=wire_seq, mission_type=mission_type),
+                                    sysid, compid))
 
     # ---- upload -----------------------------------------------------------------------
 

@@ -14,10 +14,11 @@ Never a half mission the caller believes is on board:
   downloading it), and if the upload fails after the vehicle may have started writing, we
   upload that previous list back. The error then says whether the restore worked.
 * If the final ACK is lost the outcome is unknown: a read-back settles it.
-* `verify=True` downloads what was uploaded and compares it item by item: frames that mean
-  the same (3 and 6) are equal, floats compare at the wire's float32 precision, and what the
-  flavour does not store (ArduPilot: a copter waypoint's radius, altitudes below 1 cm) is
-  not a difference (`Flavour.unkept_fields`, `kept_value`).
+* `verify=True` downloads what was uploaded and compares it item by item with what the
+  vehicle's firmware stores of it (`uavmon.mavlink.storage.stored_form`, measured on SITL:
+  ArduPilot drops a copter waypoint's radius and yaw, keeps altitudes in whole centimetres,
+  returns commands without a location in frame 0): every field it keeps must match at the
+  wire's float32 precision (NaN equals NaN); frames that mean the same (3 and 6) are equal.
 
 Appending: ArduPilot takes MISSION_WRITE_PARTIAL_LIST, one new item per write (it accepts
 end_index at most equal to its current count), without touching the items before (a write
@@ -29,20 +30,20 @@ is flying, so it carries on from there.
 from __future__ import annotations
 
 import math
-import struct
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
+from uavmon.mavlink.codec import plain_frame
 from uavmon.mavlink.commands import Commands
 from uavmon.mavlink.deadline import wall_now
 from uavmon.mavlink.errors import CommandRejected, LinkTimeout, MissionTransferFailed
 from uavmon.mavlink.flavour import Flavour
 from uavmon.mavlink.mission_protocol import MissionProtocol, Progress, type_name
+from uavmon.mavlink.storage import f32, stored_form
 from uavmon.mavlink.telemetry import Telemetry
 from uavmon.mavlink.wire import mavlink
-from uavmon.mission.items import CMD_NAV_WAYPOINT, FRAME_GLOBAL, MissionItem, MissionType, wire_float
+from uavmon.mission.items import CMD_NAV_WAYPOINT, FRAME_GLOBAL, MissionItem, MissionType
 
-_SAME_FRAMES = {5: 0, 6: 3, 11: 10}  # the _INT frames mean the same as the plain ones
 STALE_MARGIN_S = 0.5  # a MISSION_CURRENT this long after our transfer reflects it
 PARTIAL_WRITE_ATTEMPTS = 3  # a timed-out append is tried this often in all
 REASON_GRACE_S = 0.3  # how long a refusal's explanation may trail the refusal
@@ -56,42 +57,42 @@ class MissionDownload:
     home: MissionItem | None = None
 
 
-def _f32(value: float) -> float:
-    try:
-        return wire_float(value)
-    except (OverflowError, struct.error):
-        return value
-
-
-def _same_float(a: float, b: float, tolerance: float = 0.0) -> bool:
-    a32, b32 = _f32(a), _f32(b)
+def _same_float(a: float, b: float) -> bool:
+    a32, b32 = f32(a), f32(b)
     if math.isnan(a32) or math.isnan(b32):
         return math.isnan(a32) and math.isnan(b32)
-    return abs(a32 - b32) <= tolerance if tolerance else a32 == b32
+    return a32 == b32
 
 
 def item_difference(sent: MissionItem, got: MissionItem, flavour: Flavour | None = None) -> str | None:
-    """The first field in which `got` differs from `sent` (None if the same on the wire).
+    """The first field in which `got` differs from what the vehicle stores of `sent`
+    (None if they are the same on the wire).
 
-    With a `flavour`, what that autopilot does not store or stores at a coarser resolution
-    (ArduPilot: a waypoint's radius, altitudes in centimetres) is not a difference.
+    What is expected is `stored_form(sent)` for the flavour's storage model: a field the
+    firmware does not keep is expected as the firmware returns it (0), a field it keeps must
+    match exactly. Without a flavour, items are compared as sent.
     """
-    flavour = flavour or Flavour()
-    unkept = flavour.unkept_fields(sent)
-    if sent.command != got.command:
+    kind = (flavour or Flavour()).storage_kind
+    expected = stored_form(sent, kind)
+    if expected.command != got.command:
         return f"command: sent {sent.command}, vehicle has {got.command}"
-    if _SAME_FRAMES.get(sent.frame, sent.frame) != _SAME_FRAMES.get(got.frame, got.frame):
-        return f"frame: sent {sent.frame}, vehicle has {got.frame}"
+    if plain_frame(expected.frame) != plain_frame(got.frame):
+        return _what("frame", sent.frame, expected.frame, got.frame)
     for name in ("x", "y"):
-        if name not in unkept and flavour.kept_value(sent, name) != getattr(got, name):
-            return f"{name}: sent {getattr(sent, name)}, vehicle has {getattr(got, name)}"
+        if getattr(expected, name) != getattr(got, name):
+            return _what(name, getattr(sent, name), getattr(expected, name), getattr(got, name))
     for name in ("param1", "param2", "param3", "param4", "z"):
-        if name in unkept:
-            continue
-        tolerance = flavour.alt_tolerance_m if name == "z" else 0.0
-        if not _same_float(flavour.kept_value(sent, name), getattr(got, name), tolerance):
-            return f"{name}: sent {getattr(sent, name)!r}, vehicle has {getattr(got, name)!r}"
+        if not _same_float(getattr(expected, name), getattr(got, name)):
+            return _what(name, getattr(sent, name), getattr(expected, name), getattr(got, name))
     return None
+
+
+def _what(name: str, sent: float, expected: float, got: float) -> str:
+    """'param2: sent 2.0, vehicle has 0.0' (and what it should have kept, if not that)."""
+    same = sent == expected or (isinstance(sent, float) and math.isnan(sent)
+                                and isinstance(expected, float) and math.isnan(expected))
+    kept = "" if same else f" (it keeps {expected!r})"
+    return f"{name}: sent {sent!r}{kept}, vehicle has {got!r}"
 
 
 def list_difference(sent: Sequence[MissionItem], got: Sequence[MissionItem],
