@@ -9,6 +9,7 @@ wrapped to [0, 360) and zeroes params it does not use.
 
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 
 from sitl_mock.flavour import Flavour
@@ -18,7 +19,7 @@ from uavmon.mavlink.wire import mavlink
 from uavmon.mission.items import FRAME_MISSION, MissionItem, MissionType
 
 MAV_TYPE_QUADROTOR = mavlink.MAV_TYPE_QUADROTOR  # what the mock vehicle is
-NAV_COMMANDS = frozenset({16, 17, 18, 19, 20, 21, 22, 31, 82, 84, 85, 92, 93, 94})
+NAV_COMMANDS = frozenset({16, 17, 18, 19, 20, 21, 22, 30, 31, 82, 84, 85, 92, 93, 94})
 MISSION_COMMANDS = NAV_COMMANDS | frozenset({
     112, 113, 114, 115, 177, 178, 179, 181, 183, 184, 189, 194, 195, 197, 201, 202, 203, 205,
     206, 211, 214, 218, 222, 2000, 2001, 2500, 2501, 1000, 1001})
@@ -37,8 +38,13 @@ PX4_MISSION_FRAME_COMMANDS = frozenset({20, 80, 93, 112, 114, 177, 178, 179, 187
                                         1000, 1001, 2000, 2001, 2500, 2501, 3000, 42600})
 
 
-def check_item(item: MissionItem, flavour: Flavour, mission_type: int) -> int:
-    """MAV_MISSION_RESULT for one uploaded item, judged as the flavour does."""
+# ArduPilot (AP_Mission::sanity_check_params) takes NaN only in param4 of these commands.
+ARDUPILOT_NAN_PARAM4 = frozenset({16, 17, 21, 22, 84})
+
+
+def check_item(item: MissionItem, flavour: Flavour, mission_type: int, last_seq: int | None = None) -> int:
+    """MAV_MISSION_RESULT for one uploaded item, judged as the flavour does (`last_seq`: the
+    last seq of the upload it belongs to)."""
     commands = COMMANDS_BY_TYPE.get(mission_type)
     if commands is None:
         return mavlink.MAV_MISSION_INVALID
@@ -50,10 +56,26 @@ def check_item(item: MissionItem, flavour: Flavour, mission_type: int) -> int:
         if item.command not in commands or item.command not in by_frame:
             return mavlink.MAV_MISSION_UNSUPPORTED
         return mavlink.MAV_MISSION_ACCEPTED
+    return _ardupilot_check(item, flavour, commands, last_seq)
+
+
+def _ardupilot_check(item: MissionItem, flavour: Flavour, commands: frozenset[int],
+                     last_seq: int | None) -> int:
+    """As measured on ArduCopter SITL (tests/fixtures/storage/arducopter.json): NaN params
+    first, then the command, then a located command's frame (MAV_FRAME_MISSION included),
+    then a DO_JUMP's target (not 0, not past the upload)."""
+    for n, value in enumerate(item.params):
+        nan_allowed = n == 3 and item.command in ARDUPILOT_NAN_PARAM4
+        if math.isinf(value) or (math.isnan(value) and not nan_allowed):
+            return mavlink.MAV_MISSION_INVALID_PARAM1 + n
     if item.command not in commands:
         return mavlink.MAV_MISSION_UNSUPPORTED
-    if item.command in POSITIONAL and item.frame not in flavour.supported_frames - {FRAME_MISSION}:
+    if item.command in POSITIONAL and item.frame not in flavour.supported_frames:
         return mavlink.MAV_MISSION_UNSUPPORTED_FRAME
+    if item.command == mavlink.MAV_CMD_DO_JUMP:
+        target = storage.stored_form(item, storage.StorageKind.ARDUCOPTER).param1
+        if target == 0 or (last_seq is not None and target > last_seq):
+            return mavlink.MAV_MISSION_ERROR
     return mavlink.MAV_MISSION_ACCEPTED
 
 

@@ -15,13 +15,15 @@ from dataclasses import fields, replace
 from pathlib import Path
 
 import pytest
+from mission_samples import area_4x4
 
 from sitl_mock import MockVehicle
 from sitl_mock.raw_gcs import RawGcs
+from uavmon.fly.items import FlightItems
 from uavmon.mavlink import MissionTransferFailed, Vehicle
 from uavmon.mavlink.codec import item_from_message, item_message
 from uavmon.mavlink.flavour import flavour_for
-from uavmon.mavlink.missions import item_difference
+from uavmon.mavlink.missions import item_difference, list_difference
 from uavmon.mavlink.storage import StorageKind, f32, kind_for, stored_form
 from uavmon.mavlink.wire import mavlink
 from uavmon.mission.files import read_mission
@@ -151,6 +153,24 @@ def test_codec_decodes_both_messages_the_same_way():
     assert round_trip(plain, legacy=True) == plain
 
 
+def test_a_mission_file_verifies_against_what_arducopter_gave_back_and_the_mock_agrees():
+    """missions/tsp_4x4_nanyuki.waypoints as uploaded to ArduCopter SITL and downloaded back
+    (recorded in /work/shared/sitl, copied to the fixtures): verification passes, and the
+    ArduPilot mock gives back the same items."""
+    sent = read_mission(REPO_ROOT / "missions" / "tsp_4x4_nanyuki.waypoints").items
+    firmware = read_mission(FIXTURES / "tsp_4x4_nanyuki.as-arducopter-stores.waypoints").items
+    copter = flavour_for(mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA, mavlink.MAV_TYPE_QUADROTOR)
+    assert list_difference(sent, firmware, copter) is None
+    mock = MockVehicle(links=["udpin:127.0.0.1:0"], autopilot="ardupilot", speedup=50.0,
+                       prearm_s=0.5).start()
+    try:
+        with Vehicle.connect(f"udpout:127.0.0.1:{mock.port()}", timeout_s=10) as vehicle:
+            vehicle.upload_mission(sent, verify=True)
+            assert vehicle.download_mission().items == list(firmware)
+    finally:
+        mock.stop()
+
+
 @pytest.mark.parametrize("flavour", ["ardupilot", "px4"])
 @pytest.mark.parametrize("path", MISSION_FILES, ids=lambda p: p.name)
 def test_uavmons_own_mission_files_verify_against_the_mock(flavour, path):
@@ -166,3 +186,18 @@ def test_uavmons_own_mission_files_verify_against_the_mock(flavour, path):
             assert len(vehicle.download_mission().items) == len(mission.items)
     finally:
         mock.stop()
+
+
+@pytest.mark.parametrize("kind", list(StorageKind))
+def test_flight_items_carry_only_what_the_target_keeps(kind):
+    area = area_4x4(side_m=4000.0)
+    items = FlightItems(area, alt_m=100.0, accept_radius_m=2.0, storage=kind)
+    lat, lon = area.centre_latlon(0)
+    flown = [items.takeoff(lat, lon), items.speed(8.0), items.waypoint(5, 30.0)]
+    for item in flown:
+        assert stored_form(item, kind) == item, item  # nothing the vehicle would drop
+    takeoff, _speed, waypoint = flown
+    assert takeoff.param2 == 0.0  # MAVLink's NAV_TAKEOFF param2 is empty, whatever the flavour
+    plane, copter = kind is StorageKind.ARDUPLANE, kind is StorageKind.ARDUCOPTER
+    assert waypoint.param1 == (0.0 if plane else 30.0)  # ArduPlane stores no hold
+    assert waypoint.param2 == (0.0 if copter else 2.0)  # ArduCopter stores no radius

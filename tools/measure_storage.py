@@ -13,6 +13,8 @@ checks `uavmon.mavlink.storage.stored_form` against it, so the model is measured
 The ground station here is bare pymavlink (no uavmon transfer code): only the one codec is
 shared, for MISSION_ITEM_INT, which carries every field unchanged. `current` is recorded as
 0: it is a download-time flag (ArduPilot sets it from the item being flown), not storage.
+No probe puts a value beyond int32 into a field the firmware stores as an integer: SITL
+traps the conversion ("Floating point exception - aborting", seen with a hold of 1e10 s).
 Non-finite floats are written as the strings "NaN", "Infinity", "-Infinity" (strict JSON).
 """
 
@@ -41,7 +43,7 @@ PROBES: list[tuple[int, int, tuple[float, float, float, float], int, int, float]
     (16, 6, (12.7, 2.0, 0.0, NAN), LAT, LON, 100.004),
     (16, 3, (-5.0, 300.6, -7.5, 370.0), LAT + 1, LON - 1, 25.678),
     (16, 0, (70000.0, 3.9, 260.0, -90.0), -LAT, -LON, 1850.129),
-    (16, 2, (1e10, 0.4, 255.9, 45.0), LAT, LON, -3.333),
+    (16, 2, (65536.7, 0.4, 255.9, 45.0), LAT, LON, -3.333),
     (16, 5, (0.4, 255.9, 1.5, 45.0), LAT, LON, 0.005),
     (16, 11, (3.0, 0.0, 0.0, NAN), LAT, LON, 50.0),
     (16, 6, (1.0, NAN, 0.0, 0.0), LAT, LON, 10.0),
@@ -65,8 +67,10 @@ PROBES: list[tuple[int, int, tuple[float, float, float, float], int, int, float]
     (82, 6, (4.2, 1.0, 1.0, 1.0), LAT, LON, 30.0),
     (112, 2, (7.25, 1.0, 1.0, 1.0), 0, 0, 0.0),
     (115, 2, (90.5, 20.25, -1.0, 1.0), 0, 0, 0.0),
-    (177, 2, (2.0, -1.0, 0.0, 0.0), 0, 0, 0.0),
-    (177, 0, (3.9, 70000.0, 5.0, 6.0), 1234, 5678, 9.0),
+    (177, 2, (1.0, -1.0, 0.0, 0.0), 0, 0, 0.0),
+    (177, 0, (1.9, 70000.0, 5.0, 6.0), 1234, 5678, 9.0),
+    (177, 2, (0.0, 1.0, 0.0, 0.0), 0, 0, 0.0),
+    (177, 2, (2.0, 1.0, 0.0, 0.0), 0, 0, 0.0),
     (178, 2, (1.0, 16.666666, -1.0, 0.0), 0, 0, 0.0),
     (178, 6, (2.7, 12.5, 55.5, 9.0), LAT, LON, 30.0),
     (178, 2, (1.0, NAN, -1.0, 0.0), 0, 0, 0.0),
