@@ -3,6 +3,14 @@
 Takeoff where the vehicle stands, the cruise speed, and one waypoint per visit at its cell's
 centre (param1 the hold in seconds, param2 the acceptance radius, yaw left to the autopilot),
 in MAV_FRAME_GLOBAL_RELATIVE_ALT_INT as every mission uavmon writes.
+
+Each item is sent as the target firmware stores it (`uavmon.mavlink.storage.stored_form`):
+what a vehicle does not keep is not sent as if it mattered. On ArduCopter a waypoint carries
+its hold only (the firmware has no per-item radius: WPNAV_RADIUS decides, so the radius is
+uavmon's own arrival test alone) and yaw 0 where NaN would be dropped anyway; on PX4 and a
+generic vehicle the items are as MAVLink defines them. So what uavmon holds of the mission
+is, field for field, what the vehicle reports back. NAV_TAKEOFF's param2 is "empty" in
+MAVLink for every flavour: the acceptance radius never goes there.
 """
 
 from __future__ import annotations
@@ -11,6 +19,7 @@ import math
 from dataclasses import dataclass
 
 from uavmon.geo.network import NetworkArea
+from uavmon.mavlink.storage import StorageKind, stored_form
 from uavmon.mission.builder import change_speed_item, positioned_item
 from uavmon.mission.items import CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT, FRAME_GLOBAL_RELATIVE_ALT_INT, MissionItem
 
@@ -20,18 +29,19 @@ class FlightItems:
     area: NetworkArea
     alt_m: float
     accept_radius_m: float
+    storage: StorageKind = StorageKind.GENERIC  # the target's (`Flavour.storage_kind`)
 
-    def _at(self, command: int, lat: float, lon: float, hold_s: float) -> MissionItem:
-        return positioned_item(command, FRAME_GLOBAL_RELATIVE_ALT_INT, lat, lon, self.alt_m,
-                               p1=hold_s, p2=self.accept_radius_m, p4=math.nan)
+    def _at(self, command: int, lat: float, lon: float, p1: float, p2: float) -> MissionItem:
+        item = positioned_item(command, FRAME_GLOBAL_RELATIVE_ALT_INT, lat, lon, self.alt_m,
+                               p1=p1, p2=p2, p4=math.nan)
+        return stored_form(item, self.storage)
 
     def takeoff(self, lat: float, lon: float) -> MissionItem:
-        return self._at(CMD_NAV_TAKEOFF, lat, lon, 0.0)
+        return self._at(CMD_NAV_TAKEOFF, lat, lon, 0.0, 0.0)
 
     def waypoint(self, cell: int, hold_s: float) -> MissionItem:
         lat, lon = self.area.centre_latlon(cell)
-        return self._at(CMD_NAV_WAYPOINT, lat, lon, hold_s)
+        return self._at(CMD_NAV_WAYPOINT, lat, lon, hold_s, self.accept_radius_m)
 
-    @staticmethod
-    def speed(mps: float) -> MissionItem:
-        return change_speed_item(mps)
+    def speed(self, mps: float) -> MissionItem:
+        return stored_form(change_speed_item(mps), self.storage)

@@ -185,7 +185,8 @@ class FlightLoop:
         self.clock = FlightClock(vehicle.link, options.speedup_hint)
         self.path = PathRecorder(vehicle.link, area.frame)
         self.record = FlightRecord(planner.name)
-        self.items = FlightItems(area, options.alt_m, options.accept_radius_m)
+        self.items = FlightItems(area, options.alt_m, options.accept_radius_m,
+                                 vehicle.flavour.storage_kind)
         self._offers: dict[int, Handover] = {}
         self._counted: set[EventId] = set()
         self._offer_cond = threading.Condition()
