@@ -22,7 +22,7 @@ import threading
 import time
 from collections.abc import Callable
 
-from uavmon.mavlink.mission_protocol import item_from_message
+from uavmon.mavlink.codec import item_from_message
 from uavmon.mavlink.wire import mavlink, mavutil
 from uavmon.mission.items import MissionItem
 

@@ -4,7 +4,10 @@
 (one item uploaded, downloaded back): `stored_form(sent)` must be exactly what came back, so
 a change of the model that the firmware does not share fails here. The mock stores with the
 same model: uploading the recorded items to it must give back the same, and refuse the same.
-uavmon's own mission files upload with verification on to the mock of both flavours.
+uavmon's own mission files upload with verification on to the mock of both flavours, and the
+ArduPilot mock gives back what ArduCopter SITL gave back for them (`arducopter-downloads/`:
+`uavmon mission upload FILE --connect tcp:127.0.0.1:5770` with verification on, then
+`uavmon mission download`, against `arducopter -w --home 0.29,36.90,1800,0`).
 """
 
 from __future__ import annotations
@@ -183,9 +186,13 @@ def test_uavmons_own_mission_files_verify_against_the_mock(flavour, path):
                 vehicle.upload_mission(mission.items, verify=True)
             except MissionTransferFailed as failure:
                 pytest.fail(f"{path.name} on the {flavour} mock: {failure}")
-            assert len(vehicle.download_mission().items) == len(mission.items)
+            got = vehicle.download_mission().items
     finally:
         mock.stop()
+    assert len(got) == len(mission.items)
+    if flavour == "ardupilot":  # what ArduCopter SITL gave back for the same file
+        recorded = read_mission(FIXTURES / "arducopter-downloads" / f"{path.name}.waypoints")
+        assert got == list(recorded.items)
 
 
 @pytest.mark.parametrize("kind", list(StorageKind))

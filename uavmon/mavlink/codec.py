@@ -70,11 +70,6 @@ def result_name(code: int) -> str:
     return entry.name if entry is not None else f"MAV_MISSION_RESULT {code}"
 
 
-def is_item_message(msg: Message) -> bool:
-    return msg.get_msgId() in (mavlink.MAVLINK_MSG_ID_MISSION_ITEM_INT,
-                               mavlink.MAVLINK_MSG_ID_MISSION_ITEM)
-
-
 def item_from_message(msg: Message) -> MissionItem:
     """A MissionItem from MISSION_ITEM_INT (exact) or legacy MISSION_ITEM (float degrees)."""
     legacy = msg.get_msgId() == mavlink.MAVLINK_MSG_ID_MISSION_ITEM

@@ -30,7 +30,7 @@ import logging
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 
-from uavmon.mavlink.codec import item_from_message, item_message
+from uavmon.mavlink.codec import item_from_message, item_message, result_name
 from uavmon.mavlink.deadline import Deadline
 from uavmon.mavlink.errors import MissionTransferFailed
 from uavmon.mavlink.link import Link
@@ -49,12 +49,6 @@ AMBIGUOUS_NACKS = frozenset({mavlink.MAV_MISSION_INVALID_SEQUENCE, mavlink.MAV_M
 FINAL_NACKS = frozenset({mavlink.MAV_MISSION_NO_SPACE, mavlink.MAV_MISSION_DENIED,
                          mavlink.MAV_MISSION_UNSUPPORTED, mavlink.MAV_MISSION_OPERATION_CANCELLED})
 _REQUESTS = ("MISSION_REQUEST", "MISSION_REQUEST_INT")
-
-
-def result_name(code: int) -> str:
-    """MAV_MISSION_RESULT by name, e.g. 'MAV_MISSION_NO_SPACE'."""
-    entry = mavlink.enums["MAV_MISSION_RESULT"].get(code)
-    return entry.name if entry is not None else f"MAV_MISSION_RESULT {code}"
 
 
 def type_name(mission_type: int) -> str:

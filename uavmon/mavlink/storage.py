@@ -200,12 +200,6 @@ _ARDUPILOT_PARAMS: dict[int, _ParamRule] = {
 }
 
 
-def modelled_commands(kind: StorageKind) -> frozenset[int]:
-    """The commands whose storage this module knows for `kind` (all, if not ArduPilot)."""
-    return frozenset(_ARDUPILOT_PARAMS) if kind in (StorageKind.ARDUCOPTER,
-                                                     StorageKind.ARDUPLANE) else frozenset()
-
-
 def _ardupilot_alt(z: float) -> float:
     """Altitude through AP_Mission's int32 centimetres and back (`z * 100.0f`, `alt * 0.01f`)."""
     cm = int(np.float32(z) * np.float32(100.0))
