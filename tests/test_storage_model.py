@@ -47,8 +47,7 @@ def _item(record: dict) -> MissionItem:
 
 def _fixture(name: str) -> dict:
     path = FIXTURES / f"{name}.json"
-    if not path.exists():
-        pytest.skip(f"{path.name} not recorded (tools/measure_storage.py against {name} SITL)")
+    assert path.exists(), f"{path.name} missing: record it with tools/measure_storage.py on {name} SITL"
     return json.loads(path.read_text(encoding="utf-8"))
 
 

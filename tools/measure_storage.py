@@ -197,9 +197,12 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         probe = Probe(args.connect)
-    except (OSError, ValueError) as exc:
-        print(f"error: cannot connect to {args.connect}: {exc}", file=sys.stderr)
+    except ValueError as exc:
+        print(f"error: --connect {args.connect}: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:
+        print(f"error: cannot connect to {args.connect}: {exc}", file=sys.stderr)
+        return 1
     except RuntimeError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
