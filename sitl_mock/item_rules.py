@@ -42,9 +42,10 @@ PX4_MISSION_FRAME_COMMANDS = frozenset({20, 80, 93, 112, 114, 177, 178, 179, 187
 ARDUPILOT_NAN_PARAM4 = frozenset({16, 17, 21, 22, 84})
 
 
-def check_item(item: MissionItem, flavour: Flavour, mission_type: int, last_seq: int | None = None) -> int:
+def check_item(item: MissionItem, flavour: Flavour, mission_type: int, last_seq: int | None = None,
+               on_board: int = 0) -> int:
     """MAV_MISSION_RESULT for one uploaded item, judged as the flavour does (`last_seq`: the
-    last seq of the upload it belongs to)."""
+    last seq of the upload it belongs to; `on_board`: the items kept around a partial write)."""
     commands = COMMANDS_BY_TYPE.get(mission_type)
     if commands is None:
         return mavlink.MAV_MISSION_INVALID
@@ -56,14 +57,14 @@ def check_item(item: MissionItem, flavour: Flavour, mission_type: int, last_seq:
         if item.command not in commands or item.command not in by_frame:
             return mavlink.MAV_MISSION_UNSUPPORTED
         return mavlink.MAV_MISSION_ACCEPTED
-    return _ardupilot_check(item, flavour, commands, last_seq)
+    return _ardupilot_check(item, flavour, commands, last_seq, on_board)
 
 
 def _ardupilot_check(item: MissionItem, flavour: Flavour, commands: frozenset[int],
-                     last_seq: int | None) -> int:
+                     last_seq: int | None, on_board: int) -> int:
     """As measured on ArduCopter SITL (tests/fixtures/storage/arducopter.json): NaN params
     first, then the command, then a located command's frame (MAV_FRAME_MISSION included),
-    then a DO_JUMP's target (not 0, not past the upload)."""
+    then a DO_JUMP's target (not 0, and on board or within the upload)."""
     for n, value in enumerate(item.params):
         nan_allowed = n == 3 and item.command in ARDUPILOT_NAN_PARAM4
         if math.isinf(value) or (math.isnan(value) and not nan_allowed):
@@ -74,7 +75,7 @@ def _ardupilot_check(item: MissionItem, flavour: Flavour, commands: frozenset[in
         return mavlink.MAV_MISSION_UNSUPPORTED_FRAME
     if item.command == mavlink.MAV_CMD_DO_JUMP:
         target = storage.stored_form(item, storage.StorageKind.ARDUCOPTER).param1
-        if target == 0 or (last_seq is not None and target > last_seq):
+        if target == 0 or (last_seq is not None and target > last_seq and target >= on_board):
             return mavlink.MAV_MISSION_ERROR
     return mavlink.MAV_MISSION_ACCEPTED
 

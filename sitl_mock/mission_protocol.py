@@ -320,7 +320,8 @@ class MissionProtocol:
         if ignored_home:
             item = self.host.home_item()
         else:
-            result = check_item(item, self.flavour, up.mission_type, up.last)
+            on_board = len(self.store.items(up.mission_type)) if up.partial else 0
+            result = check_item(item, self.flavour, up.mission_type, up.last, on_board)
             if result != ACCEPTED:
                 self._abort(up, result, "IGN MISSION_ITEM: Invalid item" if self.is_px4 else None)
                 return

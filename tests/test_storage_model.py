@@ -207,3 +207,20 @@ def test_flight_items_carry_only_what_the_target_keeps(kind):
     plane, copter = kind is StorageKind.ARDUPLANE, kind is StorageKind.ARDUCOPTER
     assert waypoint.param1 == (0.0 if plane else 30.0)  # ArduPlane stores no hold
     assert waypoint.param2 == (0.0 if copter else 2.0)  # ArduCopter stores no radius
+
+
+def test_the_ardupilot_mock_takes_a_partial_write_of_a_jump_to_an_item_on_board(ardupilot_mock):
+    """ArduPilot refuses a DO_JUMP whose target is neither on board nor in the upload: in a
+    partial write, a target among the items kept is fine (MissionItemProtocol_Waypoints)."""
+    here = MissionItem(0, 3, 16, x=2905000, y=369005000, z=20.0)
+    gcs = RawGcs(ardupilot_mock.port())
+    try:
+        assert gcs.upload([replace(here, seq=n) for n in range(4)]) == mavlink.MAV_MISSION_ACCEPTED
+        for target, result in ((3, mavlink.MAV_MISSION_ACCEPTED), (4, mavlink.MAV_MISSION_ERROR)):
+            gcs.mav.mission_write_partial_list_send(1, 1, 1, 1, 0)
+            assert gcs.wait("MISSION_REQUEST", where=lambda m: m.seq == 1) is not None
+            gcs.send_item(MissionItem(1, 2, mavlink.MAV_CMD_DO_JUMP, float(target), 1.0))
+            ack = gcs.wait("MISSION_ACK")
+            assert ack is not None and ack.type == result, target
+    finally:
+        gcs.close()
