@@ -108,3 +108,23 @@ def test_output_paths_are_checked_before_running(tmp_path, capsys):
     assert main(["simulate", "--plots", str(tmp_path / "file")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 2 and "--json" in err[0] and "--plots" in err[1]
+
+
+def test_the_cruise_speed_is_an_option_and_slower_legs_take_more_rounds(tmp_path):
+    """--speed: a real copter flies slower than the paper's 1 km per round; the legs between
+    cells then take more whole rounds, and the run says which speed it used."""
+    import json
+    import subprocess
+    import sys
+
+    def run(speed: str) -> dict:
+        out = tmp_path / f"s{speed}.json"
+        subprocess.run([sys.executable, "-m", "uavmon", "simulate", "--area-km", "4", "--hours", "2",
+                        "--planner", "tsp", "--runs", "1", "--speed", speed, "--json", str(out)],
+                       check=True, capture_output=True)
+        return json.loads(out.read_text())
+
+    paper, slow = run("16.67")[0], run("5")[0]
+    assert slow["parameters"]["speed_mps"] == 5.0
+    assert paper["parameters"]["speed_mps"] == 16.67
+    assert slow["visits"]["mean"] < paper["visits"]["mean"]  # each leg takes more rounds

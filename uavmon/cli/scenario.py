@@ -22,6 +22,8 @@ from uavmon.sim.scenario import Scenario, prepare_scenario
 DEFAULT_DATASET = "zebra"
 MAX_CELLS = 2500  # 50 x 50: the leg tables grow with the square of the cell count
 MAX_HOURS = 100_000.0  # about 11 years of rounds
+PAPER_SPEED_MPS = ModelParams().speed_mps  # Table 1: 1 km per 60-s round
+MAX_SPEED_MPS = 340.0  # the speed of sound: anything above is a typo
 
 
 @dataclass(frozen=True)
@@ -41,11 +43,12 @@ class ScenarioOptions:
     true_scale: bool = False
     keep_aspect: bool = False
     dt_stay_min: float = 60.0
+    speed_mps: float = PAPER_SPEED_MPS
 
     def params(self) -> ModelParams:
         return ModelParams(area_w_m=self.area_w_km * 1000.0, area_h_m=self.area_h_km * 1000.0,
                            rows=self.rows, cols=self.cols, epsilon=self.epsilon, gamma=self.gamma,
-                           dt_stay_s=self.dt_stay_min * 60.0)
+                           dt_stay_s=self.dt_stay_min * 60.0, speed_mps=self.speed_mps)
 
     def tracks_source(self) -> TracksSource:
         """What the tracks depend on (not the grid nor the planner's parameters)."""
@@ -102,6 +105,10 @@ def add_scenario_arguments(parser: argparse.ArgumentParser, many_datasets: bool 
     g.add_argument("--keep-aspect", action="store_true", help="fit the bounding box without stretching it")
     g.add_argument("--dt-stay", default="60", metavar="MIN",
                    help="an animal staying in a cell makes one event every MIN minutes (default: 60)")
+    g.add_argument("--speed", default=f"{PAPER_SPEED_MPS:.4g}", metavar="M/S",
+                   help="the UAV's cruise speed; legs take whole rounds at it (default: the paper's "
+                        "1 km per 60-s round). A real copter flies slower (ArduCopter SITL tops out "
+                        "near 11 m/s): plan a flight at a speed it keeps")
 
 
 def scenario_options(args: argparse.Namespace) -> ScenarioOptions:
@@ -122,7 +129,17 @@ def scenario_options(args: argparse.Namespace) -> ScenarioOptions:
         hours=hours, area_w_km=width, area_h_km=height, seed=seed_value(args.seed),
         align_starts=bool(args.align_starts), true_scale=bool(args.true_scale),
         keep_aspect=bool(args.keep_aspect), dt_stay_min=positive_float("--dt-stay", args.dt_stay),
+        speed_mps=_speed(getattr(args, "speed", None)),
     )
+
+
+def _speed(text: str | None) -> float:
+    if text is None:
+        return PAPER_SPEED_MPS
+    speed = positive_float("--speed", text)
+    if speed > MAX_SPEED_MPS:
+        raise BadInput(f"--speed: at most {MAX_SPEED_MPS:g} m/s, got {text!r}")
+    return speed
 
 
 def build_scenario(options: ScenarioOptions) -> Scenario:
@@ -161,6 +178,7 @@ def scenario_parameters(options: ScenarioOptions, scenario: Scenario) -> dict[st
         "grid": f"{options.rows}x{options.cols}",
         "area_km": [options.area_w_km, options.area_h_km],
         "dt_stay_min": options.dt_stay_min,
+        "speed_mps": options.speed_mps,
         "align_starts": options.align_starts,
         "true_scale": options.true_scale,
         "keep_aspect": options.keep_aspect,
