@@ -18,6 +18,8 @@ from sitl_mock.flavour import (
     BEHAVIOUR_MISSION,
     BEHAVIOUR_RTL,
     BEHAVIOUR_TAKEOFF,
+    ID_HEARTBEAT,
+    ID_HOME_POSITION,
     ID_MISSION_CURRENT,
     MAV_RESULT_ACCEPTED,
     MAV_RESULT_DENIED,
@@ -28,6 +30,8 @@ from sitl_mock.flavour import (
 from sitl_mock.kinematics import Vec3, hold
 from sitl_mock.mission_protocol import SEV_CRITICAL, SEV_WARNING
 from sitl_mock.mission_runner import (
+    CMD_DO_JUMP,
+    CMD_WAYPOINT,
     MISSION_STATE_COMPLETE,
     MISSION_STATE_NOT_STARTED,
 )
@@ -38,6 +42,13 @@ from uavmon.mavlink.wire import mavlink
 from uavmon.mission.items import FRAME_GLOBAL, FRAME_GLOBAL_INT, MissionItem, MissionType
 
 ABSOLUTE_FRAMES = (FRAME_GLOBAL, FRAME_GLOBAL_INT)
+# AP_Mission::Mission_Command::type(): the names in "Mission: 3 WP".
+COMMAND_NAMES = {16: "WP", 17: "LoitUnlim", 18: "LoitTurns", 19: "LoitTime", 20: "RTL", 21: "Land",
+                 22: "Takeoff", 30: "ContinueAndChangeAlt", 31: "LoitAltitude", 82: "SplineWP",
+                 84: "VTOLTakeoff", 85: "VTOLLand", 93: "Delay", 112: "CondDelay", 114: "CondDist",
+                 115: "CondYaw", 178: "ChangeSpeed", 179: "SetHome", 181: "SetRelay", 183: "SetServo",
+                 189: "LandStart", 197: "SetROINone", 201: "SetROI", 205: "MountControl",
+                 206: "SetCamTrigDst", 207: "FenceEnable", 211: "Gripper"}
 
 
 class AutopilotBehaviour:
@@ -80,6 +91,26 @@ class AutopilotBehaviour:
         uploaded = fence.zones_from_items(self.store.items(MissionType.FENCE),
                                           lambda it: self._item_enu(it)[:2])
         self._zones = self._fixed_zones + uploaded
+
+    # ================================================================== boot (ArduCopter)
+    def _advance_boot(self, now: float) -> None:
+        """Announce the boot stages reached by `now` as ArduCopter does (sitl_mock.readiness)."""
+        if now <= self._boot_checked_t:
+            return
+        stages = self.readiness.stages_between(self._boot_checked_t, now)
+        self._boot_checked_t = now
+        if not self.flavour.staged_boot:
+            return
+        for stage in stages:
+            if stage == "init":
+                if self.mode != self.flavour.boot_mode:  # init_ardupilot sets the initial mode
+                    self._enter_mode(self.flavour.boot_mode, now)
+                self.statustext("ArduPilot Ready")
+            elif stage == "origin":
+                self.statustext("EKF3 IMU0 origin set")
+                self.broadcast(build(ID_HOME_POSITION, self.snapshot()))
+            elif stage == "position":
+                self.statustext("EKF3 IMU0 is using GPS")
 
     # ================================================================== mission host hooks
     def executing_seq(self) -> int | None:
@@ -124,6 +155,9 @@ class AutopilotBehaviour:
     # ================================================================== runner events
     def _on_reached(self, seq: int, t: float) -> None:
         self.reached_log.append((seq, t))
+        if self.flavour.name == "ardupilot":
+            self._copter_reached(seq, t)
+            return
         self.broadcast(mavlink.MAVLink_mission_item_reached_message(seq))
         if self.flavour.reached_repeats:
             self._reached_repeats = [[seq, self.flavour.reached_repeats]]
@@ -141,18 +175,41 @@ class AutopilotBehaviour:
         else:
             self._next_reached_repeat = now + 1.0
 
+    def _copter_reached(self, seq: int, t: float) -> None:
+        """ArduCopter keeps one pending MISSION_ITEM_REACHED per link and sends the latest: of
+        the items done in one instant (a takeoff already at height and the DO item after it)
+        only the last is reported."""
+        pending = self._reached_pending
+        if pending is not None and abs(pending[1] - t) > 1e-9:
+            self._flush_reached()
+        self._reached_pending = (seq, t)
+        items = self.runner.items
+        if seq < len(items) and items[seq].command == CMD_WAYPOINT:
+            self.statustext(f"Reached command #{seq}")
+
+    def _flush_reached(self) -> None:
+        pending, self._reached_pending = self._reached_pending, None
+        if pending is not None:
+            self.broadcast(mavlink.MAVLink_mission_item_reached_message(pending[0]))
+
+    def _on_item_started(self, seq: int, item: MissionItem) -> None:
+        if self.flavour.name == "ardupilot" and item.command != CMD_DO_JUMP:
+            self.statustext(f"Mission: {seq} {COMMAND_NAMES.get(item.command, str(item.command))}")
+
     def _on_current_changed(self, seq: int) -> None:
+        self._flush_reached()
         self.store.current_seq = seq
         snap = self.snapshot()
         self.broadcast(build(ID_MISSION_CURRENT, snap))
 
     def _on_mission_complete(self, t: float) -> None:
+        self._flush_reached()
         if self.flavour.name == "ardupilot":
-            self.statustext("Mission complete" if not self.flight.landed else "Mission complete, disarming")
+            # ModeAuto::exit_mission: on the ground disarm, in the air loiter in AUTO (no text).
             if self.flight.landed:
                 self._disarm_now("Disarming motors")
             else:
-                self.flight.stop(t, "hold")  # ArduCopter loiters in AUTO
+                self.flight.stop(t, "hold")
         else:
             if self.flight.landed:
                 self._start_disarm_timer(self.params["COM_DISARM_LAND"], 0.0)
@@ -163,6 +220,8 @@ class AutopilotBehaviour:
 
     def _on_touchdown(self, t: float) -> None:
         if self.flavour.name == "ardupilot":
+            if self.runner.running:
+                return  # the mission's last item: it completes, then exit_mission disarms
             self._disarm_now("Disarming motors")
         else:
             self._start_disarm_timer(self.params["COM_DISARM_LAND"], 0.0)
@@ -178,6 +237,11 @@ class AutopilotBehaviour:
     def _behaviour(self, mode: str | None = None) -> str:
         return self.flavour.mode_behaviour.get(mode or self.mode, BEHAVIOUR_HOLD)
 
+    def _heartbeat_now(self) -> None:
+        """ArduCopter sends a HEARTBEAT at once when its mode or arming state changes."""
+        if self.flavour.name == "ardupilot":
+            self.broadcast(build(ID_HEARTBEAT, self.snapshot()))
+
     def set_mode_number(self, custom_mode: int) -> int:
         name = self.flavour.mode_name(int(custom_mode))
         if name is None:
@@ -186,21 +250,43 @@ class AutopilotBehaviour:
 
     def set_mode_name(self, name: str) -> int:
         now = self.clock.now()
-        refusal = self._mode_refusal(name)
-        if refusal is not None:
-            self.statustext(refusal, SEV_WARNING)
-            return MAV_RESULT_FAILED if self.flavour.name == "ardupilot" else MAV_RESULT_TEMPORARILY_REJECTED
+        if self.flavour.name == "ardupilot":
+            if name == self.mode:
+                return MAV_RESULT_ACCEPTED  # Copter::set_mode: already there, nothing re-run
+            refusals = self._copter_mode_refusals(name)
+            for text, severity in refusals:
+                self.statustext(text, severity)
+            if refusals:
+                return MAV_RESULT_FAILED
+        else:
+            refusal = self._mode_refusal(name)
+            if refusal is not None:
+                self.statustext(refusal, SEV_WARNING)
+                return MAV_RESULT_TEMPORARILY_REJECTED
         self._enter_mode(name, now)
         return MAV_RESULT_ACCEPTED
 
+    def _copter_mode_refusals(self, name: str) -> list[tuple[str, int]]:
+        """Copter::set_mode: disarmed, every mode is accepted (the arming checks guard later);
+        armed, a mode that needs a position needs one, and AUTO needs a mission that, on the
+        ground, starts with a takeoff. Measured on SITL: ACK FAILED and these texts."""
+        if not self.armed:
+            return []
+        if name in self.flavour.position_modes and not self._ekf_ready():
+            return [(f"Mode change to {name} failed: requires position", SEV_WARNING)]
+        if self._behaviour(name) == BEHAVIOUR_MISSION:
+            failed = (f"Mode change to {name} failed: init failed", SEV_WARNING)
+            if not self.runner.has_mission:
+                return [failed]
+            if self.flight.landed and not self.runner.starts_with_takeoff():
+                return [("Auto: Missing Takeoff Cmd", SEV_CRITICAL), failed]
+        return []
+
     def _mode_refusal(self, name: str) -> str | None:
+        """PX4 commander's refusals."""
         behaviour = self._behaviour(name)
         if behaviour == BEHAVIOUR_MISSION and not self.runner.has_mission:
-            return "Mode change to AUTO failed: no mission" if self.flavour.name == "ardupilot" \
-                else "Mode change to Mission rejected: no valid mission"
-        if (self.flavour.name == "ardupilot" and behaviour == BEHAVIOUR_MISSION and self.armed
-                and self.flight.landed and not self.runner.starts_with_takeoff()):
-            return "Auto: Missing Takeoff Cmd"
+            return "Mode change to Mission rejected: no valid mission"
         if behaviour in (BEHAVIOUR_RTL, BEHAVIOUR_LAND, BEHAVIOUR_TAKEOFF) and not self._ekf_ready():
             return "Mode change failed: need position estimate"
         return None
@@ -225,13 +311,20 @@ class AutopilotBehaviour:
                 self._takeoff_px4(now, self.params["MIS_TAKEOFF_ALT"])
         else:
             self.flight.stop(now, "hold")
+        self._heartbeat_now()
 
     def _maybe_start_mission(self, now: float) -> None:
-        """Fly the mission if allowed: armed, and for ArduCopter on the ground, auto-armed."""
-        if not self.armed or self.runner.running:
+        """Fly the mission if allowed: armed, and for ArduCopter on the ground, auto-armed.
+        ArduCopter runs its mission as soon as it is in AUTO, even disarmed: it holds the first
+        nav command ("Mission: 1 Takeoff") until it may fly."""
+        if self.runner.running:
             return
-        if self.flavour.name == "ardupilot" and self.flight.landed and not self.auto_armed:
-            return  # ArduCopter waits for MISSION_START (no throttle stick here)
+        copter = self.flavour.name == "ardupilot"
+        if copter and (not self.armed or (self.flight.landed and not self.auto_armed)):
+            self.runner.begin(now)  # waits for arming and MISSION_START (no throttle stick here)
+            return
+        if not self.armed:
+            return
         self.runner.start(now)
 
     def _update_auto_state(self, now: float) -> None:
@@ -240,18 +333,37 @@ class AutopilotBehaviour:
 
     # ================================================================== commands
     def _ekf_ready(self) -> bool:
-        return self.clock.now() >= self.prearm_s
+        """The EKF has an absolute position (PX4: all pre-arm checks pass)."""
+        return self.readiness.position_ok(self.clock.now())
+
+    def needs_position(self, mode: str | None = None) -> bool:
+        return (mode or self.mode) in self.flavour.position_modes
+
+    def prearm_ok(self, t: float) -> bool:
+        """The SYS_STATUS pre-arm bit at vehicle time `t`, for the mode the vehicle is in."""
+        return self.readiness.prearm_ok(t, self.needs_position() or self.flavour.name == "px4")
+
+    def _copter_arm_refusal(self) -> str | None:
+        """AP_Arming_Copter: pre-arm checks first, then whether the mode allows arming."""
+        why = self.readiness.arm_refusal(self.clock.now(), self.needs_position())
+        if why is None and self.mode not in self.flavour.armable_modes:
+            why = f"Arm: {self.mode} mode not armable"
+        return why
 
     def arm(self, force: bool = False) -> int:
         if self.armed:
             return MAV_RESULT_ACCEPTED
-        if not force:
+        if not force and self.flavour.name == "ardupilot":
+            why = self._copter_arm_refusal()
+            if why is not None:
+                self.statustext(why, SEV_CRITICAL)
+                return self.flavour.arm_refused_result
+        elif not force:
             if not self._ekf_ready():
                 self.statustext(self.flavour.arm_refused_text, SEV_CRITICAL)
                 return self.flavour.arm_refused_result
             if self.mode not in self.flavour.armable_modes:
-                self.statustext("Arm: Mode not armable" if self.flavour.name == "ardupilot"
-                                else "Arming denied: not allowed in this mode", SEV_CRITICAL)
+                self.statustext("Arming denied: not allowed in this mode", SEV_CRITICAL)
                 return self.flavour.arm_refused_result
         now = self.clock.now()
         self.armed = True
@@ -260,6 +372,9 @@ class AutopilotBehaviour:
         self._start_disarm_timer(self.params["DISARM_DELAY"] if self.flavour.name == "ardupilot"
                                  else self.params["COM_DISARM_PRFLT"], self.timing.disarm_floor_s)
         self.statustext("Arming motors" if self.flavour.name == "ardupilot" else "Armed by external command")
+        if self.flavour.name == "ardupilot":  # home is reset to where it arms, and sent
+            self.broadcast(build(ID_HOME_POSITION, self.snapshot()))
+            self._heartbeat_now()
         if self._behaviour() == BEHAVIOUR_MISSION and self.flavour.name == "px4":
             self._maybe_start_mission(now)
         return MAV_RESULT_ACCEPTED
@@ -279,16 +394,22 @@ class AutopilotBehaviour:
         now = self.clock.now()
         if not self.armed:
             return
+        self._flush_reached()
         self.armed = False
         self.auto_armed = False
         self._disarm_timer.stop()
         self.runner.pause(now)
+        if self.flavour.name == "ardupilot":
+            self.runner.reset()  # AP_Arming_Copter::disarm resets the mission
         if not self.flight.landed:  # forced disarm in the air: it falls
             e, n, _ = self.flight.position(now)
             self.flight.leg = hold(now, (e, n, 0.0))
             self.flight.landed = True
         self.flight.stop(now)
         self.statustext(text)
+        if self.flavour.name == "ardupilot":
+            self.broadcast(build(ID_MISSION_CURRENT, self.snapshot()))
+            self._heartbeat_now()
 
     def _check_auto_disarm(self, now: float) -> None:
         if not self.armed or not self.flight.landed or self.flight.activity == "takeoff":
@@ -301,9 +422,10 @@ class AutopilotBehaviour:
     def takeoff_command(self, alt: float) -> int:
         now = self.clock.now()
         if not self.armed:
-            self.statustext("Takeoff: vehicle not armed" if self.flavour.name == "ardupilot"
-                            else "Takeoff denied: disarmed", SEV_WARNING)
-            return MAV_RESULT_FAILED if self.flavour.name == "ardupilot" else MAV_RESULT_TEMPORARILY_REJECTED
+            if self.flavour.name == "ardupilot":
+                return MAV_RESULT_FAILED  # Mode::do_user_takeoff_U_m: refused without a text
+            self.statustext("Takeoff denied: disarmed", SEV_WARNING)
+            return MAV_RESULT_TEMPORARILY_REJECTED
         if self.flavour.name == "ardupilot":
             if self.mode != "GUIDED" or not self.flight.landed:
                 return MAV_RESULT_FAILED
@@ -322,26 +444,36 @@ class AutopilotBehaviour:
             self._enter_mode(self.flavour.hold_mode, t)
         self.flight.takeoff(now, max(rel_alt, 1.0), done)
 
-    def mission_start(self, first: int) -> int:
+    def mission_start(self, first: int, last: int = 0) -> int:
         now = self.clock.now()
-        if not self.runner.has_mission:
-            return MAV_RESULT_FAILED if self.flavour.name == "ardupilot" else MAV_RESULT_DENIED
-        if not self.armed and self.flavour.name == "ardupilot":
-            return MAV_RESULT_FAILED
         if self.flavour.name == "ardupilot":
-            if self._behaviour() != BEHAVIOUR_MISSION:
-                refusal = self._mode_refusal(self.flavour.mission_mode)
-                if refusal is not None:
-                    self.statustext(refusal, SEV_WARNING)
-                    return MAV_RESULT_FAILED
-                self.mode = self.flavour.mission_mode
-            self.auto_armed = True
-            if not self.runner.running:
-                self.runner.start(now, first if first > 0 else None)
-            return MAV_RESULT_ACCEPTED
+            return self._copter_mission_start(now, first, last)
+        if not self.runner.has_mission:
+            return MAV_RESULT_DENIED
         if first > 0:
             self.runner.current = first
         self._enter_mode(self.flavour.mission_mode, now)
+        return MAV_RESULT_ACCEPTED
+
+    def _copter_mission_start(self, now: float, first: int, last: int) -> int:
+        """handle_MAV_CMD_MISSION_START: AUTO (its refusals), auto-armed, the mission running."""
+        if first != 0 or last != 0:
+            return MAV_RESULT_DENIED  # first/last item are not supported
+        if self._behaviour() != BEHAVIOUR_MISSION:
+            refusals = self._copter_mode_refusals(self.flavour.mission_mode)
+            for text, severity in refusals:
+                self.statustext(text, severity)
+            if refusals:
+                return MAV_RESULT_FAILED
+            self._enter_mode(self.flavour.mission_mode, now)
+        if not self.runner.has_mission:
+            return MAV_RESULT_ACCEPTED  # AUTO with nothing to fly
+        if self.armed:
+            self.auto_armed = True
+            if not self.runner.running:
+                self.runner.start(now)
+        else:
+            self.runner.begin(now)
         return MAV_RESULT_ACCEPTED
 
     def set_mission_current(self, seq: int) -> int:

@@ -59,6 +59,19 @@ def positive_float(option: str):
     return parse
 
 
+def non_negative_float(option: str):
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+        if not (math.isfinite(value) and value >= 0):
+            raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}")
+        return value
+    parse.__name__ = option
+    return parse
+
+
 def sysid_type(text: str) -> int:
     try:
         value = int(text)
@@ -103,6 +116,14 @@ def build_parser() -> argparse.ArgumentParser:
                         "whose streams are capped at --companion-stream-hz instead (repeatable)")
     p.add_argument("--companion-stream-hz", type=positive_float("companion-stream-hz"), default=1000.0,
                    help="wall-clock cap per stream on companion links (default %(default)g)")
+    p.add_argument("--ready-s", type=non_negative_float("ready-s"), default=None, metavar="S",
+                   help="vehicle seconds after boot until the EKF has a position and the pre-arm "
+                        "checks pass (default: 10; ArduCopter SITL takes 41, and its earlier boot "
+                        "stages scale with this)")
+    p.add_argument("--boot-s", type=non_negative_float("boot-s"), default=None, metavar="S",
+                   help="ArduPilot: vehicle seconds until the boot is done ('ArduPilot Ready'); "
+                        "before it arming is refused and uploads get NO_SPACE (default: scaled "
+                        "from --ready-s, at most the firmware's 2.5)")
     p.add_argument("--verbose", action="store_true", help="print the vehicle's STATUSTEXT lines")
     return p
 
@@ -130,7 +151,8 @@ def run(args: argparse.Namespace) -> int:
     vehicle = MockVehicle(links=links, autopilot=args.autopilot, speedup=args.speedup, home=home,
                           sysid=args.sysid, signing_key=key, fence=fence, alt_limit_m=args.alt_limit,
                           mission_store=args.mission_store, truncating_upload=args.truncating_upload,
-                          gcs_failsafe=not args.no_gcs_failsafe,
+                          gcs_failsafe=not args.no_gcs_failsafe, prearm_s=args.ready_s,
+                          boot_s=args.boot_s,
                           timing=Timing(max_stream_hz=args.max_stream_hz),
                           on_text=on_text if args.verbose else None)
     for companion in args.companion_link:

@@ -72,7 +72,7 @@ def _takeoff(v: MockVehicle, peer: Peer, p: Args, is_int: bool) -> int:
 
 
 def _mission_start(v: MockVehicle, peer: Peer, p: Args, is_int: bool) -> int:
-    return v.mission_start(as_int(p[0]))
+    return v.mission_start(as_int(p[0]), as_int(p[1]))
 
 
 def _set_current(v: MockVehicle, peer: Peer, p: Args, is_int: bool) -> int:

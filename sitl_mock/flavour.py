@@ -93,6 +93,9 @@ class Flavour:
     gcs_failsafe_hold_s: float  # PX4 holds COM_FAIL_ACT_T before its action; ArduPilot 0
     fence_inside_all: bool  # ArduPilot: inside every inclusion zone; PX4: inside any
     supported_frames: frozenset[int] = field(default_factory=frozenset)
+    staged_boot: bool = False  # ArduCopter: boot, GPS fix, home, EKF position (sitl_mock.readiness)
+    position_modes: frozenset[str] = field(default_factory=frozenset)  # modes that need a position
+    reached_for_do_items: bool = False  # ArduCopter reports a DO item reached when it has run it
 
     def mode_name(self, custom_mode: int) -> str | None:
         for name, number in self.modes.items():
@@ -142,7 +145,7 @@ ARDUPILOT = Flavour(
     transfer_timeout_s=8.0,  # upload_timeout_ms
     streams_at_boot={},  # SRn_* streams stay off until a GCS asks
     reached_repeats=0,
-    reached_for_final_land=False,
+    reached_for_final_land=True,  # verify_land / verify_RTL: reached on touchdown, then disarm
     cruise_speed_ms=5.0,  # WPNAV_SPEED 500 cm/s
     climb_speed_ms=2.5,  # WPNAV_SPEED_UP 250 cm/s
     descent_speed_ms=0.5,  # LAND_SPEED 50 cm/s
@@ -157,6 +160,10 @@ ARDUPILOT = Flavour(
     gcs_failsafe_hold_s=0.0,
     fence_inside_all=True,
     supported_frames=frozenset({0, 2, 3, 5, 6, 10, 11}),
+    staged_boot=True,
+    # Mode::requires_GPS() in ArduCopter/mode.h
+    position_modes=frozenset({"AUTO", "GUIDED", "LOITER", "RTL", "POSHOLD", "BRAKE"}),
+    reached_for_do_items=True,
 )
 
 PX4 = Flavour(

@@ -37,6 +37,7 @@ from sitl_mock.item_rules import (
     stored_form,
 )
 from sitl_mock.mission_store import MissionStore
+from sitl_mock.readiness import mission_storage_limit
 from sitl_mock.transport import Peer
 from uavmon.mavlink.wire import mavlink
 from uavmon.mission.items import MissionItem, MissionType
@@ -211,7 +212,7 @@ class MissionProtocol:
                 self._ack_to(peer, msg, MAV_MISSION_DENIED, mission_type)
                 return
             self.upload = None  # the same GCS restarts its upload
-        limit = self.flavour.item_limits[mission_type]
+        limit = mission_storage_limit(self.host, mission_type)  # 0 while booting
         if msg.count > limit:
             self._ack_to(peer, msg, MAV_MISSION_NO_SPACE, mission_type)
             self.host.statustext(f"Only {limit} items are supported", SEV_WARNING)

@@ -43,6 +43,7 @@ class RunnerEvents:
     completed: Callable[[float], None]
     touched_down: Callable[[float], None]
     rtl_params: Callable[[], tuple[float, float]]  # (return altitude, loiter seconds at home)
+    started: Callable[[int, MissionItem], None] | None = None  # an item begins (nav or DO)
 
 
 class MissionRunner:
@@ -60,6 +61,7 @@ class MissionRunner:
         self.state = MISSION_STATE_NO_MISSION
         self.running = False
         self.executing: int | None = None  # the nav item being flown, as the firmware keeps a copy
+        self.nav_loaded = False  # ArduPilot: a nav command is loaded (MISSION_CURRENT reports it)
         self._jumps_left: dict[int, int] = {}
         self._token = 0  # invalidates callbacks of an item that was abandoned
 
@@ -93,9 +95,35 @@ class MissionRunner:
         self.running = True
         self._execute(t, seq)
 
+    def begin(self, t: float) -> None:
+        """ArduCopter entering AUTO while it cannot fly yet (disarmed, or waiting for
+        MISSION_START): the mission runs, holding its first nav command, and nothing moves."""
+        if self.running or not self.has_mission:
+            return
+        seq = self.first_seq if self.state == MISSION_STATE_COMPLETE else max(self.current, self.first_seq)
+        while seq < len(self.items) and self.items[seq].command not in NAV:
+            seq += 1
+        if seq >= len(self.items):
+            return
+        self.current = seq
+        self.nav_loaded = True
+        self.state = MISSION_STATE_ACTIVE
+        self._announce(seq, self.items[seq])
+        self.events.current_changed(seq)
+
+    def reset(self) -> None:
+        """ArduCopter on disarm: back to the start, no command loaded (AP_Mission::reset)."""
+        self.nav_loaded = False
+        self.current = self.first_seq
+        self._jumps_left = {}
+
+    def _announce(self, seq: int, item: MissionItem) -> None:
+        if self.events.started is not None:
+            self.events.started(seq, item)
+
     def pause(self, t: float) -> None:
         """Leave mission mode: the airframe is someone else's now."""
-        if self.running:
+        if self.running or self.state == MISSION_STATE_ACTIVE:
             self.running = False
             self._token += 1
             self.executing = None
@@ -105,6 +133,7 @@ class MissionRunner:
     def set_current(self, t: float, seq: int) -> None:
         """Jump to `seq`: fly it now if running, else start there next time."""
         self.current = seq
+        self.nav_loaded = True
         self.events.current_changed(seq)
         if self.state == MISSION_STATE_COMPLETE:
             self.state = MISSION_STATE_PAUSED
@@ -122,11 +151,16 @@ class MissionRunner:
             if item.command in NAV:
                 self._fly(t, seq, item)
                 return
-            seq = self._do(item, seq)
+            seq = self._do(item, seq, t)
         self._complete(t)  # a DO_JUMP loop with no navigation item in it
 
-    def _do(self, item: MissionItem, seq: int) -> int:
-        """Run a DO item; the index of the next item to look at."""
+    def _do(self, item: MissionItem, seq: int, t: float) -> int:
+        """Run a DO item; the index of the next item to look at. ArduCopter reports every DO
+        item but a jump as reached once run (`ModeAuto::verify_command`)."""
+        if item.command != CMD_DO_JUMP:
+            self._announce(seq, item)
+            if self.flavour.reached_for_do_items:
+                self.events.reached(seq, t)
         if item.command == CMD_DO_CHANGE_SPEED and item.param2 > 0:
             self.flight.perf.cruise = float(item.param2)
         if item.command == CMD_DO_JUMP:
@@ -142,7 +176,9 @@ class MissionRunner:
     def _fly(self, t: float, seq: int, item: MissionItem) -> None:
         self.current = seq
         self.executing = seq
+        self.nav_loaded = True
         self.state = MISSION_STATE_ACTIVE
+        self._announce(seq, item)
         self.events.current_changed(seq)
         token = self._token
         command = NAV_LIKE.get(item.command, item.command)

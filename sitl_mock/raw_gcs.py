@@ -18,14 +18,28 @@ from uavmon.mission.items import MissionItem
 class RawGcs:
     """One ground station at `udpout:127.0.0.1:PORT` towards a vehicle listening there."""
 
-    def __init__(self, port: int, sysid: int = 255, compid: int = 190, key: bytes | None = None) -> None:
+    def __init__(self, port: int, sysid: int = 255, compid: int = 190, key: bytes | None = None,
+                 wait_booted: bool = True) -> None:
         self.conn = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=sysid,
                                                source_component=compid, dialect="ardupilotmega")
         if key is not None:
             self.conn.setup_signing(key, sign_outgoing=True, allow_unsigned_callback=lambda *_: True)
         self.mav = self.conn.mav
         self.statustexts: list[str] = []  # every STATUSTEXT seen, whatever was waited for
+        self.first_heartbeat: mavlink.MAVLink_message | None = None
         self.heartbeat()
+        if wait_booted:
+            self.wait_booted()
+
+    def wait_booted(self, timeout: float = 5.0) -> mavlink.MAVLink_message | None:
+        """Like a ground station discovering a vehicle: wait for its HEARTBEAT, and for one
+        that says it has booted (ArduCopter refuses uploads and arming while MAV_STATE_BOOT).
+        Gives up quietly after `timeout` (a vehicle that does not answer is a test's business)."""
+        def booted(msg: mavlink.MAVLink_message) -> bool:
+            if self.first_heartbeat is None:
+                self.first_heartbeat = msg
+            return msg.get_srcComponent() == 1 and msg.system_status != mavlink.MAV_STATE_BOOT
+        return self.wait("HEARTBEAT", timeout, where=booted)
 
     def close(self) -> None:
         self.conn.close()

@@ -26,23 +26,25 @@ from sitl_mock.flavour import (
 )
 from uavmon.mavlink.wire import mavlink
 
+ID_EKF_STATUS_REPORT = 193
+
 # REQUEST_DATA_STREAM groups (ArduCopter's STREAM_* lists, the messages this mock has).
 DATA_STREAM_GROUPS: dict[int, tuple[int, ...]] = {
     2: (ID_SYS_STATUS, ID_MISSION_CURRENT, ID_GPS_RAW_INT, ID_EXTENDED_SYS_STATE),  # EXTENDED_STATUS
     6: (ID_GLOBAL_POSITION_INT,),  # POSITION
     10: (ID_ATTITUDE,),  # EXTRA1
     11: (ID_VFR_HUD,),  # EXTRA2
-    12: (ID_SYSTEM_TIME,),  # EXTRA3
+    12: (ID_SYSTEM_TIME, ID_EKF_STATUS_REPORT),  # EXTRA3
     1: (), 3: (), 4: (),  # RAW_SENSORS, RC_CHANNELS, RAW_CONTROLLER: nothing simulated
 }
 DATA_STREAM_ALL = 0
 STREAMABLE = frozenset({ID_SYS_STATUS, ID_SYSTEM_TIME, ID_GPS_RAW_INT, ID_ATTITUDE,
                         ID_GLOBAL_POSITION_INT, ID_MISSION_CURRENT, ID_VFR_HUD, ID_HOME_POSITION,
-                        ID_EXTENDED_SYS_STATE})
+                        ID_EXTENDED_SYS_STATE, ID_EKF_STATUS_REPORT})
 DEFAULT_INTERVAL_HZ: dict[int, float] = {  # what interval 0 ("default rate") means
     ID_SYS_STATUS: 1.0, ID_SYSTEM_TIME: 1.0, ID_GPS_RAW_INT: 1.0, ID_ATTITUDE: 10.0,
     ID_GLOBAL_POSITION_INT: 5.0, ID_MISSION_CURRENT: 1.0, ID_VFR_HUD: 4.0, ID_HOME_POSITION: 0.5,
-    ID_EXTENDED_SYS_STATE: 1.0,
+    ID_EXTENDED_SYS_STATE: 1.0, ID_EKF_STATUS_REPORT: 1.0,
 }
 
 SENSORS = (1 | 2 | 4 | 8 | 32 | 1024 | 2048 | 4096 | 32768 | 2097152)  # gyro..GPS, motors, AHRS...
@@ -146,9 +148,16 @@ class Snapshot:
     home_lat_e7: int
     home_lon_e7: int
     home_alt_m: float
-    healthy: bool
+    healthy: bool  # the EKF has an absolute position
     mav_type: int
     autopilot: int
+    prearm_ok: bool = True  # the SYS_STATUS pre-arm bit
+    gps_fix: int = 3
+    gps_sats: int = 12
+    position_known: bool = True  # False: ArduCopter reports 0,0 until its GPS has a fix
+    home_known: bool = True
+    ekf_flags: int | None = None  # EKF_STATUS_REPORT (ArduPilot only)
+    mission_mode_off: int = 2  # MISSION_CURRENT.mission_mode outside a mission mode
 
 
 def build(msg_id: int, s: Snapshot) -> mavlink.MAVLink_message | None:
@@ -160,16 +169,22 @@ def build(msg_id: int, s: Snapshot) -> mavlink.MAVLink_message | None:
                                                  s.system_status, 3)
     if msg_id == ID_SYS_STATUS:
         present = SENSORS | PREARM_CHECK
-        health = present if s.healthy else SENSORS & ~(32 | 2097152)
+        health = SENSORS if s.healthy else SENSORS & ~(32 | 2097152)
+        health |= PREARM_CHECK if s.prearm_ok else 0
         return mavlink.MAVLink_sys_status_message(present, present, health, 250, 12600, 850, 100,
                                                   0, 0, 0, 0, 0, 0)
     if msg_id == ID_GPS_RAW_INT:
-        fix = 3 if s.healthy else 1
-        return mavlink.MAVLink_gps_raw_int_message(s.unix_usec, fix, s.lat_e7, s.lon_e7,
+        if not s.position_known:
+            return mavlink.MAVLink_gps_raw_int_message(s.unix_usec, s.gps_fix, 0, 0, 0, 65535, 65535, 0,
+                                                       0, s.gps_sats)
+        return mavlink.MAVLink_gps_raw_int_message(s.unix_usec, s.gps_fix, s.lat_e7, s.lon_e7,
                                                    int(s.alt_amsl_m * 1000), 121, 200,
                                                    int(ground_speed * 100), int(s.heading_deg * 100) % 36000,
-                                                   12 if s.healthy else 3)
+                                                   s.gps_sats)
     if msg_id == ID_GLOBAL_POSITION_INT:
+        if not s.position_known:
+            return mavlink.MAVLink_global_position_int_message(s.time_boot_ms, 0, 0, 0, 0, 0, 0, 0,
+                                                               int(s.heading_deg * 100) % 36000)
         return mavlink.MAVLink_global_position_int_message(
             s.time_boot_ms, s.lat_e7, s.lon_e7, int(s.alt_amsl_m * 1000), int(s.rel_alt_m * 1000),
             int(vn * 100), int(ve * 100), int(vd * 100), int(s.heading_deg * 100) % 36000)
@@ -178,6 +193,8 @@ def build(msg_id: int, s: Snapshot) -> mavlink.MAVLink_message | None:
         yaw = yaw - 2 * math.pi if yaw > math.pi else yaw
         return mavlink.MAVLink_attitude_message(s.time_boot_ms, 0.0, 0.0, yaw, 0.0, 0.0, 0.0)
     if msg_id == ID_HOME_POSITION:
+        if not s.home_known:
+            return None
         return mavlink.MAVLink_home_position_message(s.home_lat_e7, s.home_lon_e7, int(s.home_alt_m * 1000),
                                                      0.0, 0.0, 0.0, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0,
                                                      s.unix_usec)
@@ -187,7 +204,13 @@ def build(msg_id: int, s: Snapshot) -> mavlink.MAVLink_message | None:
         return mavlink.MAVLink_system_time_message(s.unix_usec, s.time_boot_ms)
     if msg_id == ID_MISSION_CURRENT:
         return mavlink.MAVLink_mission_current_message(s.mission_seq, s.mission_total, s.mission_state,
-                                                       1 if s.in_mission_mode else 2)
+                                                       1 if s.in_mission_mode else s.mission_mode_off)
+    if msg_id == ID_EKF_STATUS_REPORT:
+        if s.ekf_flags is None:
+            return None
+        variance = 0.02 if s.healthy else 0.0
+        return mavlink.MAVLink_ekf_status_report_message(s.ekf_flags, variance, variance, variance,
+                                                         variance, 0.0, 0.0)
     if msg_id == ID_VFR_HUD:
         return mavlink.MAVLink_vfr_hud_message(ground_speed, ground_speed, int(s.heading_deg) % 360,
                                                40 if s.armed else 0, s.alt_amsl_m, -vd)

@@ -14,6 +14,11 @@ from sitl_mock.flavour import (
     MAV_RESULT_ACCEPTED,
     MAV_RESULT_UNSUPPORTED,
 )
+from sitl_mock.mission_runner import (
+    MISSION_STATE_NO_MISSION,
+    MISSION_STATE_NOT_STARTED,
+    MISSION_STATE_PAUSED,
+)
 from sitl_mock.telemetry import (
     DATA_STREAM_ALL,
     DATA_STREAM_GROUPS,
@@ -89,25 +94,44 @@ class TelemetryOut:
         heading = self.flight.heading_deg()
         if heading is not None:
             self._last_heading = heading
-        total, seq = self._mission_progress_numbers()
+        total, seq, state = self._mission_progress_numbers()
+        ready = self.readiness
+        copter = self.flavour.name == "ardupilot"
+        fixed = ready.has_gps_fix(now)
+        healthy = ready.position_ok(now)
         return Snapshot(
             time_boot_ms=self.clock.time_boot_ms(now), unix_usec=self.clock.unix_usec(now),
             lat_e7=round(float(lat) * 1e7), lon_e7=round(float(lon) * 1e7),
             alt_amsl_m=self.home[2] + up, rel_alt_m=up, vel_ned=(vn, ve, -vu),
             heading_deg=getattr(self, "_last_heading", 0.0), armed=self.armed,
             custom_mode=self.flavour.modes[self.mode], base_mode=self._base_mode(),
-            system_status=self._system_status(), landed_state=self.flight.landed_state(),
-            mission_seq=seq, mission_total=total, mission_state=self.runner.state,
+            system_status=self._system_status(now), landed_state=self.flight.landed_state(),
+            mission_seq=seq, mission_total=total, mission_state=state,
             in_mission_mode=self._behaviour() == BEHAVIOUR_MISSION,
             home_lat_e7=round(self.home[0] * 1e7), home_lon_e7=round(self.home[1] * 1e7),
-            home_alt_m=self.home[2], healthy=self._ekf_ready(), mav_type=MAV_TYPE_QUADROTOR,
-            autopilot=self.flavour.autopilot)
+            home_alt_m=self.home[2], healthy=healthy, mav_type=MAV_TYPE_QUADROTOR,
+            autopilot=self.flavour.autopilot, prearm_ok=self.prearm_ok(now),
+            # ArduCopter SITL's GPS: no fix and no satellites, then fix type 6 with 10.
+            gps_fix=(6 if fixed else 0) if copter else (3 if healthy else 1),
+            gps_sats=(10 if fixed else 0) if copter else (12 if healthy else 3),
+            position_known=fixed or not copter, home_known=ready.home_set(now) or not copter,
+            ekf_flags=ready.ekf_flags(now) if copter else None, mission_mode_off=0 if copter else 2)
 
-    def _mission_progress_numbers(self) -> tuple[int, int]:
-        count = len(self.runner.items)
+    def _mission_progress_numbers(self) -> tuple[int, int, int]:
+        """MISSION_CURRENT's total, seq and mission_state. ArduPilot counts without home,
+        reports the loaded nav command (0 when none: after boot, an upload or a disarm) and
+        knows no PAUSED (a stopped mission is NOT_STARTED)."""
+        runner = self.runner
+        count = len(runner.items)
         if self.flavour.home_at_seq0:
-            return max(count - 1, 0), self.runner.current if count > 1 else 0
-        return (count if count > 0 else 65535), self.runner.current
+            state = runner.state
+            if count <= 1:
+                state = MISSION_STATE_NO_MISSION
+            elif state == MISSION_STATE_PAUSED:
+                state = MISSION_STATE_NOT_STARTED
+            seq = runner.current if count > 1 and runner.nav_loaded else 0
+            return max(count - 1, 0), seq, state
+        return (count if count > 0 else 65535), runner.current, runner.state
 
     def _base_mode(self) -> int:
         flags = FLAG_CUSTOM | FLAG_STABILIZE
@@ -119,8 +143,14 @@ class TelemetryOut:
             flags |= FLAG_ARMED
         return flags
 
-    def _system_status(self) -> int:
-        if not self._ekf_ready():
+    def _system_status(self, now: float) -> int:
+        if self.flavour.name == "ardupilot":  # GCS_MAVLINK_Copter::vehicle_system_status
+            if not self.readiness.initialised(now):
+                return MAV_STATE_BOOT
+            if self.in_failsafe:
+                return MAV_STATE_CRITICAL
+            return MAV_STATE_STANDBY if self.flight.landed else MAV_STATE_ACTIVE
+        if not self.readiness.position_ok(now):
             return MAV_STATE_BOOT if self.flavour.name == "px4" else MAV_STATE_STANDBY
         if self.in_failsafe:
             return MAV_STATE_CRITICAL

@@ -33,6 +33,7 @@ from sitl_mock.mission_runner import (
 from sitl_mock.mission_store import MissionStore
 from sitl_mock.param_server import ParamServer
 from sitl_mock.params import ParamTable
+from sitl_mock.readiness import Readiness, arducopter_timeline, flat_timeline
 from sitl_mock.telemetry import (
     StreamTable,
 )
@@ -73,7 +74,7 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
                  alt_limit_m: float | None = None, mission_store: str | None = None,
                  truncating_upload: bool = False, gcs_failsafe: bool = True,
                  prearm_s: float | None = None, timing: Timing = Timing(),
-                 on_text: Callable[[str], None] | None = None) -> None:
+                 on_text: Callable[[str], None] | None = None, boot_s: float | None = None) -> None:
         if autopilot not in FLAVOURS:
             raise BadInput(f"--autopilot: expected one of {', '.join(FLAVOURS)}, got {autopilot!r}")
         if not 1 <= sysid <= 255:
@@ -99,6 +100,14 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
         self.alt_limit_m = alt_limit_m
         self.gcs_failsafe = gcs_failsafe
         self.prearm_s = self.flavour.prearm_s if prearm_s is None else prearm_s
+        if boot_s is not None and not (math.isfinite(boot_s) and boot_s >= 0):
+            raise BadInput(f"--boot-s: expected a number of seconds >= 0, got {boot_s}")
+        if not (math.isfinite(self.prearm_s) and self.prearm_s >= 0):
+            raise BadInput(f"--ready-s: expected a number of seconds >= 0, got {self.prearm_s}")
+        self.readiness = Readiness(arducopter_timeline(self.prearm_s, boot_s) if self.flavour.staged_boot
+                                   else flat_timeline(self.prearm_s))
+        self._boot_checked_t = -math.inf  # stages up to here have been announced
+        self._reached_pending: tuple[int, float] | None = None  # ArduCopter sends the latest only
         self.on_text = on_text
         self._key = signing_key
         self._lock = threading.RLock()
@@ -137,7 +146,7 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
         self.runner = MissionRunner(self.flight, self.flavour, self._item_enu, RunnerEvents(
             reached=self._on_reached, current_changed=self._on_current_changed,
             completed=self._on_mission_complete, touched_down=self._on_touchdown,
-            rtl_params=self._rtl_params))
+            rtl_params=self._rtl_params, started=self._on_item_started))
         self.runner.set_items(self.store.items(MissionType.MISSION))
         self._rebuild_zones()
         # PX4 resumes at the current item it stored; ArduPilot restarts at item 1 after a boot.
@@ -307,12 +316,14 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
     def _next_wakeup(self) -> float:
         due = [self.clock.wall_of(self.flight.next_event_t), self.protocol.next_wall_due(),
                self._failsafe_timer.wall_due(), self._failsafe_action_timer.wall_due(),
-               self._disarm_timer.wall_due(), self.clock.wall_of(self._next_reached_repeat)]
+               self._disarm_timer.wall_due(), self.clock.wall_of(self._next_reached_repeat),
+               self.clock.wall_of(self.readiness.next_stage_after(self._boot_checked_t))]
         due.extend(self.clock.wall_of(table.earliest_due()) for table in self.streams.values())
         return min(due)
 
     def _tick(self) -> None:
         now = self.clock.now()
+        self._advance_boot(now)
         self._send_streams(now)  # advances the flight through each telemetry instant in order
         self.flight.advance(now)
         self._update_auto_state(now)
@@ -320,6 +331,7 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
         self._check_failsafe(now)
         self._check_auto_disarm(now)
         self._send_reached_repeats(now)
+        self._flush_reached()
         wall = self.clock.wall()
         for link in self.links:
             link.housekeeping(wall)
