@@ -228,3 +228,55 @@ def test_mission_start_needs_no_first_item_and_flies_from_the_ground() -> None:
         assert gcs.command(MISSION_START, 0, 0) == ACCEPTED
         assert heartbeat(gcs, lambda m: m.custom_mode == AUTO and m.system_status == mavlink.MAV_STATE_ACTIVE)
         assert gcs.wait("MISSION_ITEM_REACHED", 30, where=lambda m: m.seq == 2)
+
+
+@pytest.mark.timeout(90)
+def test_mavsdk_sees_a_12_item_mission_through_its_rtl_as_on_the_firmware() -> None:
+    # Issue 12: MAVSDK flying a 12-item mission on SITL reports progress 12/12 at the final RTL
+    # (its MISSION_ITEM_REACHED comes on touchdown); the mock used to stop at 11/12.
+    from mavsdk import ComponentType, Configuration, Mavsdk
+    from mavsdk.plugins.action import Action
+    from mavsdk.plugins.mission_raw import MissionItem as SdkItem
+    from mavsdk.plugins.mission_raw import MissionRaw
+
+    from sitl_mock import free_udp_port
+
+    port = free_udp_port()
+    process = subprocess.Popen([sys.executable, "-m", "sitl_mock", "--autopilot", "ardupilot",
+                                "--home", ",".join(map(str, HOME)), "--link", f"udpout:127.0.0.1:{port}",
+                                "--speedup", "50", "--ready-s", "2"],
+                               cwd=REPO_ROOT, env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    sdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
+    try:
+        sdk.add_any_connection(f"udpin://127.0.0.1:{port}")
+        system = sdk.first_autopilot(10.0)
+        assert system is not None
+        lat, lon = round(HOME[0] * 1e7), round(HOME[1] * 1e7)
+        items = [SdkItem(0, 0, 16, 1, 1, 0.0, 0.0, 0.0, 0.0, lat, lon, HOME[2], 0),
+                 SdkItem(1, 3, 22, 0, 1, 0.0, 0.0, 0.0, 0.0, lat, lon, 15.0, 0)]
+        items += [SdkItem(i, 3, 16, 0, 1, 0.0, 0.0, 0.0, 0.0, lat + 150 * i, lon + 80 * i, 15.0, 0)
+                  for i in range(2, 11)]
+        items.append(SdkItem(11, 2, 20, 0, 1, 0.0, 0.0, 0.0, 0.0, 0, 0, 0.0, 0))
+        mission_raw = MissionRaw(system)
+        mission_raw.upload_mission(items)
+        progress: list[tuple[int, int]] = []
+        mission_raw.subscribe_mission_progress(lambda p, _ud: progress.append((p.current, p.total)))
+        action = Action(system)
+        gcs_deadline = time.monotonic() + 30
+        while True:  # arm when healthy: SITL refuses until its EKF has a position
+            try:
+                action.arm()
+                break
+            except Exception:
+                assert time.monotonic() < gcs_deadline, "the mock never became armable"
+                time.sleep(0.2)
+        action.takeoff()
+        mission_raw.start_mission()
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and (12, 12) not in progress:
+            time.sleep(0.1)
+        assert (12, 12) in progress, progress
+    finally:
+        sdk.destroy()
+        process.terminate()
+        process.wait(10)
