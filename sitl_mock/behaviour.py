@@ -42,6 +42,7 @@ from uavmon.mavlink.wire import mavlink
 from uavmon.mission.items import FRAME_GLOBAL, FRAME_GLOBAL_INT, MissionItem, MissionType
 
 ABSOLUTE_FRAMES = (FRAME_GLOBAL, FRAME_GLOBAL_INT)
+PREARM_DISPLAY_S = 30.0  # AP_Arming PREARM_DISPLAY_PERIOD
 # AP_Mission::Mission_Command::type(): the names in "Mission: 3 WP".
 COMMAND_NAMES = {16: "WP", 17: "LoitUnlim", 18: "LoitTurns", 19: "LoitTime", 20: "RTL", 21: "Land",
                  22: "Takeoff", 30: "ContinueAndChangeAlt", 31: "LoitAltitude", 82: "SplineWP",
@@ -111,6 +112,24 @@ class AutopilotBehaviour:
                 self.broadcast(build(ID_HOME_POSITION, self.snapshot()))
             elif stage == "position":
                 self.statustext("EKF3 IMU0 is using GPS")
+
+    def _report_prearm(self, now: float) -> None:
+        """AP_Arming::update: while disarmed and failing, "PreArm: <reason>" every 30 s of
+        vehicle time, and at once (4 s apart at most) when the checks go from pass to fail."""
+        if not self.flavour.staged_boot or self.armed or not self.readiness.initialised(now):
+            return
+        ok = self.prearm_ok(now)
+        if not ok and self._prearm_passed:
+            self._prearm_report_now = True
+        self._prearm_passed = ok
+        since = now - self._prearm_shown_t
+        if ok or not (since > PREARM_DISPLAY_S or (self._prearm_report_now and since > 4.0)):
+            return
+        self._prearm_report_now = False
+        self._prearm_shown_t = now
+        why = self.readiness.arm_refusal(now, self.needs_position())
+        if why is not None:
+            self.statustext("PreArm: " + why.removeprefix("Arm: "), SEV_CRITICAL)
 
     # ================================================================== mission host hooks
     def executing_seq(self) -> int | None:

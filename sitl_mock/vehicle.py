@@ -108,6 +108,9 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
                                    else flat_timeline(self.prearm_s))
         self._boot_checked_t = -math.inf  # stages up to here have been announced
         self._reached_pending: tuple[int, float] | None = None  # ArduCopter sends the latest only
+        self._prearm_shown_t = 0.0  # ArduCopter's periodic "PreArm: ..." report
+        self._prearm_passed = False
+        self._prearm_report_now = False
         self.on_text = on_text
         self._key = signing_key
         self._lock = threading.RLock()
@@ -330,6 +333,7 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
         self.protocol.update()
         self._check_failsafe(now)
         self._check_auto_disarm(now)
+        self._report_prearm(now)
         self._send_reached_repeats(now)
         self._flush_reached()
         wall = self.clock.wall()

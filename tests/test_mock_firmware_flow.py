@@ -140,8 +140,9 @@ def test_position_stays_zero_until_the_gps_fix_then_home_prearm_and_ekf_follow()
 
 
 def test_arming_and_mode_refusals_follow_the_firmware() -> None:
-    # SITL: "Arm: <sensor check>" before the pre-arm checks pass; GUIDED accepted while disarmed;
-    # arming in GUIDED without a position "Arm: Need Position Estimate"; STABILIZE arms without
+    # SITL: "Arm: <sensor check>" before the pre-arm checks pass; GUIDED accepted while disarmed,
+    # its failing checks reported at once ("PreArm: Need Position Estimate"), and arming in it
+    # refused "Arm: Need Position Estimate"; STABILIZE arms without
     # a position and disarms itself ("Disarming motors"); armed, GUIDED "Mode change to GUIDED
     # failed: requires position" (COMMAND_ACK FAILED). --ready-s 100 at 10x leaves 4 s of wall
     # time between the pre-arm bit (57 s) and the EKF position (100 s).
@@ -153,7 +154,8 @@ def test_arming_and_mode_refusals_follow_the_firmware() -> None:
                                       "Arm: Gyros inconsistent"), early
         assert gcs.wait_booted() is not None
         assert gcs.wait("SYS_STATUS", 30, where=lambda m: m.onboard_control_sensors_health & PREARM_BIT)
-        assert set_mode(gcs, GUIDED) == ACCEPTED
+        assert set_mode(gcs, GUIDED) == ACCEPTED  # the checks now fail: reported at once
+        assert gcs.wait("STATUSTEXT", 5, where=lambda m: m.text == "PreArm: Need Position Estimate")
         assert gcs.command(ARM, 1) == FAILED
         assert "Arm: Need Position Estimate" in gcs.texts(timeout=0.3)
         assert set_mode(gcs, STABILIZE) == ACCEPTED
