@@ -86,7 +86,7 @@ class Flavour:
     item_acceptance_radius_used: bool  # ArduCopter stores no per-item radius
     rtl_alt_m: float
     takeoff_alt_m: float
-    prearm_s: float  # simulated seconds after boot before pre-arm/EKF checks pass
+    prearm_s: float  # simulated seconds after boot until the EKF has a position (checks pass)
     arm_refused_text: str
     arm_refused_result: int
     gcs_failsafe_s: float
@@ -153,8 +153,8 @@ ARDUPILOT = Flavour(
     item_acceptance_radius_used=False,
     rtl_alt_m=15.0,  # RTL_ALT 1500 cm
     takeoff_alt_m=2.5,
-    prearm_s=10.0,
-    arm_refused_text="PreArm: Need Position Estimate",
+    prearm_s=10.0,  # the EKF position; SITL takes 41.3 s (sitl_mock.readiness scales its stages)
+    arm_refused_text="Arm: Need Position Estimate",  # one of several (readiness.arm_refusal)
     arm_refused_result=MAV_RESULT_FAILED,
     gcs_failsafe_s=5.0,  # FS_GCS_TIMEOUT 5 s, FS_GCS_ENABLE=1 (RTL)
     gcs_failsafe_hold_s=0.0,
