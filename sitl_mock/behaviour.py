@@ -43,6 +43,7 @@ from uavmon.mission.items import FRAME_GLOBAL, FRAME_GLOBAL_INT, MissionItem, Mi
 
 ABSOLUTE_FRAMES = (FRAME_GLOBAL, FRAME_GLOBAL_INT)
 PREARM_DISPLAY_S = 30.0  # AP_Arming PREARM_DISPLAY_PERIOD
+LAND_COMMANDS = (21, 85)  # NAV_LAND, NAV_VTOL_LAND
 # AP_Mission::Mission_Command::type(): the names in "Mission: 3 WP".
 COMMAND_NAMES = {16: "WP", 17: "LoitUnlim", 18: "LoitTurns", 19: "LoitTime", 20: "RTL", 21: "Land",
                  22: "Takeoff", 30: "ContinueAndChangeAlt", 31: "LoitAltitude", 82: "SplineWP",
@@ -127,7 +128,7 @@ class AutopilotBehaviour:
             return
         self._prearm_report_now = False
         self._prearm_shown_t = now
-        why = self.readiness.arm_refusal(now, self.needs_position())
+        why = self._copter_prearm_failure(now)
         if why is not None:
             self.statustext("PreArm: " + why.removeprefix("Arm: "), SEV_CRITICAL)
 
@@ -239,9 +240,15 @@ class AutopilotBehaviour:
 
     def _on_touchdown(self, t: float) -> None:
         if self.flavour.name == "ardupilot":
-            if self.runner.running:
-                return  # the mission's last item: it completes, then exit_mission disarms
-            self._disarm_now("Disarming motors")
+            runner = self.runner
+            executing = runner.executing
+            landing = executing is not None and runner.items[executing].command in LAND_COMMANDS
+            if runner.running and not landing:
+                return  # an RTL item: verified, the mission completes, then exit_mission disarms
+            self._disarm_now("Disarming motors", report=executing is None)  # the land detector
+            if executing is not None:  # the disarm reset the mission, still running in AUTO:
+                runner.begin(t)  # it holds item 1 again (SITL)
+                self._heartbeat_now()
         else:
             self._start_disarm_timer(self.params["COM_DISARM_LAND"], 0.0)
 
@@ -360,11 +367,20 @@ class AutopilotBehaviour:
 
     def prearm_ok(self, t: float) -> bool:
         """The SYS_STATUS pre-arm bit at vehicle time `t`, for the mode the vehicle is in."""
-        return self.readiness.prearm_ok(t, self.needs_position() or self.flavour.name == "px4")
+        if self.flavour.staged_boot:
+            return self._copter_prearm_failure(t) is None
+        return self.readiness.prearm_ok(t, True)
+
+    def _copter_prearm_failure(self, t: float) -> str | None:
+        """The first failing pre-arm check, as the arm command's text ("Arm: ...")."""
+        why = self.readiness.arm_refusal(t, self.needs_position())
+        if why is None and self._behaviour() == BEHAVIOUR_MISSION and not self.runner.has_mission:
+            why = "Arm: Mode requires mission"
+        return why
 
     def _copter_arm_refusal(self) -> str | None:
         """AP_Arming_Copter: pre-arm checks first, then whether the mode allows arming."""
-        why = self.readiness.arm_refusal(self.clock.now(), self.needs_position())
+        why = self._copter_prearm_failure(self.clock.now())
         if why is None and self.mode not in self.flavour.armable_modes:
             why = f"Arm: {self.mode} mode not armable"
         return why
@@ -409,7 +425,8 @@ class AutopilotBehaviour:
                          else "Disarmed by external command")
         return MAV_RESULT_ACCEPTED
 
-    def _disarm_now(self, text: str) -> None:
+    def _disarm_now(self, text: str, report: bool = True) -> None:
+        """Disarm; `report`: ArduCopter's MISSION_CURRENT and HEARTBEAT follow at once."""
         now = self.clock.now()
         if not self.armed:
             return
@@ -426,7 +443,7 @@ class AutopilotBehaviour:
             self.flight.landed = True
         self.flight.stop(now)
         self.statustext(text)
-        if self.flavour.name == "ardupilot":
+        if report and self.flavour.name == "ardupilot":
             self.broadcast(build(ID_MISSION_CURRENT, self.snapshot()))
             self._heartbeat_now()
 

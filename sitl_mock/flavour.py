@@ -96,6 +96,7 @@ class Flavour:
     staged_boot: bool = False  # ArduCopter: boot, GPS fix, home, EKF position (sitl_mock.readiness)
     position_modes: frozenset[str] = field(default_factory=frozenset)  # modes that need a position
     reached_for_do_items: bool = False  # ArduCopter reports a DO item reached when it has run it
+    land_disarms_first: bool = False  # ArduCopter: a mission LAND disarms, the mission restarts
 
     def mode_name(self, custom_mode: int) -> str | None:
         for name, number in self.modes.items():
@@ -145,7 +146,7 @@ ARDUPILOT = Flavour(
     transfer_timeout_s=8.0,  # upload_timeout_ms
     streams_at_boot={},  # SRn_* streams stay off until a GCS asks
     reached_repeats=0,
-    reached_for_final_land=True,  # verify_land / verify_RTL: reached on touchdown, then disarm
+    reached_for_final_land=True,  # verify_RTL: reached on touchdown, then disarm (not a LAND)
     cruise_speed_ms=5.0,  # WPNAV_SPEED 500 cm/s
     climb_speed_ms=2.5,  # WPNAV_SPEED_UP 250 cm/s
     descent_speed_ms=0.5,  # LAND_SPEED 50 cm/s
@@ -164,6 +165,7 @@ ARDUPILOT = Flavour(
     # Mode::requires_GPS() in ArduCopter/mode.h
     position_modes=frozenset({"AUTO", "GUIDED", "LOITER", "RTL", "POSHOLD", "BRAKE"}),
     reached_for_do_items=True,
+    land_disarms_first=True,
 )
 
 PX4 = Flavour(

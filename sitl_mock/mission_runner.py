@@ -98,7 +98,10 @@ class MissionRunner:
     def begin(self, t: float) -> None:
         """ArduCopter entering AUTO while it cannot fly yet (disarmed, or waiting for
         MISSION_START): the mission runs, holding its first nav command, and nothing moves."""
-        if self.running or not self.has_mission:
+        if self.running:
+            return
+        if not self.has_mission:
+            self.state = MISSION_STATE_COMPLETE  # started with nothing: done at once
             return
         seq = self.first_seq if self.state == MISSION_STATE_COMPLETE else max(self.current, self.first_seq)
         while seq < len(self.items) and self.items[seq].command not in NAV:
@@ -211,17 +214,22 @@ class MissionRunner:
             flight.hold_forever(t, target, self._radius(item))
         elif command == CMD_LAND:
             at = (target[0], target[1]) if (item.x or item.y) else None
-            flight.land(t, lambda t2: self._landed(t2, seq, done, token), at)
+            flight.land(t, lambda t2: self._landed(t2, seq, command, token), at)
         elif command == CMD_RTL:
             rtl_alt, loiter_s = self.events.rtl_params()
-            flight.rtl(t, rtl_alt, loiter_s, lambda t2: self._landed(t2, seq, done, token))
+            flight.rtl(t, rtl_alt, loiter_s, lambda t2: self._landed(t2, seq, command, token))
 
-    def _landed(self, t: float, seq: int, done: Callable[[float], None], token: int) -> None:
+    def _landed(self, t: float, seq: int, command: int, token: int) -> None:
         if token != self._token:
             return
-        if self.flavour.reached_for_final_land:
+        # ArduCopter's land detector disarms before verify_land sees the landing: no REACHED
+        # for a LAND (an RTL is verified first, then the mission ends and disarms).
+        disarmed_first = command == CMD_LAND and self.flavour.land_disarms_first
+        if self.flavour.reached_for_final_land and not disarmed_first:
             self.events.reached(seq, t)
         self.events.touched_down(t)
+        if token != self._token:
+            return  # the vehicle took the mission elsewhere on touchdown (ArduCopter: disarmed)
         self._complete(t)
 
     def _complete(self, t: float) -> None:

@@ -232,6 +232,50 @@ def test_mission_start_needs_no_first_item_and_flies_from_the_ground() -> None:
         assert gcs.wait("MISSION_ITEM_REACHED", 30, where=lambda m: m.seq == 2)
 
 
+
+def test_a_mission_land_disarms_without_reached_and_the_mission_starts_over() -> None:
+    # SITL (probe at 10x): NAV_TAKEOFF disarmed FAILED; MISSION_START disarmed with no mission
+    # ACCEPTED (AUTO; "PreArm: Mode requires mission"); armed, AUTO without a mission FAILED
+    # "Mode change to AUTO failed: init failed". A mission ending in LAND: REACHED 1, 2, none for
+    # the LAND (the land detector disarms first), "Disarming motors", and the mission, reset by
+    # the disarm but still running in AUTO, holds item 1 again ("Mission: 1 Takeoff", 1/3 ACTIVE).
+    with mock("--speedup", "50", "--ready-s", "2") as gcs:
+        request_all_streams(gcs, 10)
+        assert gcs.wait("EKF_STATUS_REPORT", 30, where=lambda m: m.flags & EKF_POS_HORIZ_ABS)
+        assert set_mode(gcs, GUIDED) == ACCEPTED
+        assert gcs.command(TAKEOFF, 0, 0, 0, 0, 0, 0, 10) == FAILED
+        assert gcs.command(MISSION_START, 0, 0) == ACCEPTED
+        assert heartbeat(gcs, lambda m: m.custom_mode == AUTO)
+        assert gcs.wait("STATUSTEXT", 10, where=lambda m: m.text == "PreArm: Mode requires mission")
+        assert set_mode(gcs, GUIDED) == ACCEPTED and gcs.command(ARM, 1) == ACCEPTED
+        assert set_mode(gcs, AUTO) == FAILED
+        assert "Mode change to AUTO failed: init failed" in gcs.texts(timeout=0.3)
+        lat, lon = round(HOME[0] * 1e7), round(HOME[1] * 1e7)
+        assert gcs.upload([MissionItem(0, 0, 16, x=lat, y=lon, z=HOME[2]),
+                           MissionItem(1, 3, 22, x=lat, y=lon, z=10.0),
+                           MissionItem(2, 3, 16, x=lat + 3000, y=lon, z=10.0),
+                           MissionItem(3, 3, 21, x=lat + 3000, y=lon, z=0.0)]) == ACCEPTED
+        assert gcs.command(TAKEOFF, 0, 0, 0, 0, 0, 0, 10) == ACCEPTED
+        assert gcs.wait("GLOBAL_POSITION_INT", 30, where=lambda m: m.relative_alt > 9_500)
+        assert set_mode(gcs, AUTO) == ACCEPTED
+        reached: list[int] = []
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            msg = gcs.wait(["MISSION_ITEM_REACHED", "HEARTBEAT"], timeout=1.0)
+            if msg is None:
+                continue
+            if msg.get_type() == "MISSION_ITEM_REACHED":
+                reached.append(msg.seq)
+            elif msg.get_srcComponent() == 1 and not msg.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED:
+                break
+        assert reached == [1, 2], reached
+        current = gcs.wait("MISSION_CURRENT", 10, where=lambda m: m.seq == 1)
+        assert current is not None
+        assert (current.total, current.mission_state, current.mission_mode) == (3, 3, 1)
+        texts = gcs.texts(timeout=0.3)
+        assert "Mission: 1 Takeoff" in texts[texts.index("Disarming motors"):], texts
+
+
 @pytest.mark.timeout(90)
 def test_mavsdk_sees_a_12_item_mission_through_its_rtl_as_on_the_firmware() -> None:
     # Issue 12: MAVSDK flying a 12-item mission on SITL reports progress 12/12 at the final RTL
