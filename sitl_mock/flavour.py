@@ -86,13 +86,17 @@ class Flavour:
     item_acceptance_radius_used: bool  # ArduCopter stores no per-item radius
     rtl_alt_m: float
     takeoff_alt_m: float
-    prearm_s: float  # simulated seconds after boot before pre-arm/EKF checks pass
+    prearm_s: float  # simulated seconds after boot until the EKF has a position (checks pass)
     arm_refused_text: str
     arm_refused_result: int
     gcs_failsafe_s: float
     gcs_failsafe_hold_s: float  # PX4 holds COM_FAIL_ACT_T before its action; ArduPilot 0
     fence_inside_all: bool  # ArduPilot: inside every inclusion zone; PX4: inside any
     supported_frames: frozenset[int] = field(default_factory=frozenset)
+    staged_boot: bool = False  # ArduCopter: boot, GPS fix, home, EKF position (sitl_mock.readiness)
+    position_modes: frozenset[str] = field(default_factory=frozenset)  # modes that need a position
+    reached_for_do_items: bool = False  # ArduCopter reports a DO item reached when it has run it
+    land_disarms_first: bool = False  # ArduCopter: a mission LAND disarms, the mission restarts
 
     def mode_name(self, custom_mode: int) -> str | None:
         for name, number in self.modes.items():
@@ -142,7 +146,7 @@ ARDUPILOT = Flavour(
     transfer_timeout_s=8.0,  # upload_timeout_ms
     streams_at_boot={},  # SRn_* streams stay off until a GCS asks
     reached_repeats=0,
-    reached_for_final_land=False,
+    reached_for_final_land=True,  # verify_RTL: reached on touchdown, then disarm (not a LAND)
     cruise_speed_ms=5.0,  # WPNAV_SPEED 500 cm/s
     climb_speed_ms=2.5,  # WPNAV_SPEED_UP 250 cm/s
     descent_speed_ms=0.5,  # LAND_SPEED 50 cm/s
@@ -150,13 +154,18 @@ ARDUPILOT = Flavour(
     item_acceptance_radius_used=False,
     rtl_alt_m=15.0,  # RTL_ALT 1500 cm
     takeoff_alt_m=2.5,
-    prearm_s=10.0,
-    arm_refused_text="PreArm: Need Position Estimate",
+    prearm_s=10.0,  # the EKF position; SITL takes 41.3 s (sitl_mock.readiness scales its stages)
+    arm_refused_text="Arm: Need Position Estimate",  # one of several (readiness.arm_refusal)
     arm_refused_result=MAV_RESULT_FAILED,
     gcs_failsafe_s=5.0,  # FS_GCS_TIMEOUT 5 s, FS_GCS_ENABLE=1 (RTL)
     gcs_failsafe_hold_s=0.0,
     fence_inside_all=True,
     supported_frames=frozenset({0, 2, 3, 5, 6, 10, 11}),
+    staged_boot=True,
+    # Mode::requires_GPS() in ArduCopter/mode.h
+    position_modes=frozenset({"AUTO", "GUIDED", "LOITER", "RTL", "POSHOLD", "BRAKE"}),
+    reached_for_do_items=True,
+    land_disarms_first=True,
 )
 
 PX4 = Flavour(

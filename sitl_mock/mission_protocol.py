@@ -27,6 +27,7 @@ from sitl_mock.clock import SimClock, Timer
 from sitl_mock.flavour import Flavour
 from sitl_mock.item_rules import check_item, stored_form
 from sitl_mock.mission_store import MissionStore
+from sitl_mock.readiness import mission_storage_limit
 from sitl_mock.transport import Peer
 from uavmon.mavlink.codec import (
     ACCEPTED,
@@ -200,7 +201,7 @@ class MissionProtocol:
                 self._ack_to(peer, msg, DENIED, mission_type)
                 return
             self.upload = None  # the same GCS restarts its upload
-        limit = self.flavour.item_limits[mission_type]
+        limit = mission_storage_limit(self.host, mission_type)  # 0 while booting
         if msg.count > limit:
             self._ack_to(peer, msg, NO_SPACE, mission_type)
             self.host.statustext(f"Only {limit} items are supported", SEV_WARNING)
