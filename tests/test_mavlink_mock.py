@@ -119,7 +119,7 @@ def test_arm_refusal_is_retried_and_reported_with_the_vehicles_reason(fly):
     vehicle.set_mode(FlightMode.MISSION)  # AUTO is not an armable mode on ArduCopter
     with pytest.raises(CommandRejected) as err:
         vehicle.arm(timeout_s=3)
-    assert err.value.attempts >= 2 and "Mode not armable" in str(err.value)
+    assert err.value.attempts >= 2 and "AUTO mode not armable" in str(err.value)
     assert not mock.armed
 
 

@@ -167,8 +167,8 @@ def test_mission_store_survives_a_restart(tmp_path: Path) -> None:
 def test_ardupilot_arming_rules_seen_by_a_gcs() -> None:
     with MockVehicle(autopilot="ardupilot", speedup=1, prearm_s=3600) as v:
         gcs = RawGcs(v.port())
-        assert gcs.command(ARM, 1) == 4  # FAILED before the EKF has a position
-        assert "PreArm: Need Position Estimate" in gcs.texts(timeout=0.3)
+        assert gcs.command(ARM, 1) == 4  # FAILED while the pre-arm checks fail
+        assert "Arm: Accels inconsistent" in gcs.texts(timeout=0.3)  # ArduCopter SITL's text then
         assert gcs.command(ARM, 1, 21196) == 0 and v.armed  # forced
         gcs.close()
     with MockVehicle(autopilot="ardupilot", speedup=50, prearm_s=0.5) as v:
@@ -177,7 +177,7 @@ def test_ardupilot_arming_rules_seen_by_a_gcs() -> None:
         assert gcs.upload([home_item(v), item_at(v, 1, 16, 100, 0, 20.0)]) == 0
         assert gcs.command(DO_SET_MODE, 1, 3) == 0  # AUTO while disarmed is fine...
         assert gcs.command(ARM, 1) == 4  # ...but AUTO is not armable
-        assert "Arm: Mode not armable" in gcs.texts(timeout=0.3)
+        assert "Arm: AUTO mode not armable" in gcs.texts(timeout=0.3)
         assert gcs.command(DO_SET_MODE, 1, 4) == 0 and gcs.command(ARM, 1) == 0
         assert gcs.command(DO_SET_MODE, 1, 3) == 4  # on the ground, a mission must start with a takeoff
         assert "Auto: Missing Takeoff Cmd" in gcs.texts(timeout=0.3)

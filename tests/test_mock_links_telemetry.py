@@ -89,7 +89,8 @@ def test_mission_current_telemetry_per_flavour() -> None:
         assert px_gcs.upload(waypoints(px.home, 6)) == 0
         ap_gcs.mav.request_data_stream_send(1, 1, 2, 2, 1)  # EXTENDED_STATUS
         current = ap_gcs.wait("MISSION_CURRENT", where=lambda m: m.total == 5)
-        assert current is not None and current.seq == 1 and current.mission_state == 2  # NOT_STARTED
+        # ArduCopter reports seq 0 until a navigation command is loaded (SITL), NOT_STARTED
+        assert current is not None and current.seq == 0 and current.mission_state == 2
         current = px_gcs.wait("MISSION_CURRENT", where=lambda m: m.total == 6)
         assert current is not None and current.seq == 0 and current.mission_state == 2
         for gcs in (ap_gcs, px_gcs):
