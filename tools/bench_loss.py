@@ -4,6 +4,7 @@
     python tools/bench_loss.py --attempts 3 --markdown
     python tools/bench_loss.py --no-transfers --loop 5 --markdown   # the closed loop at 10 % loss
     python tools/bench_loss.py --faults loss=0.2,duplicate=0.05,reorder=0.05,delay=10ms,jitter=5ms
+    python tools/bench_loss.py --no-transfers --compare 3 --markdown  # lossy against clean, x200
 
 For each autopilot flavour a mock vehicle runs in its own process (`python -m sitl_mock`,
 speedup 10, its default timers) with two links: one behind an in-process `LossyProxy` that
@@ -19,6 +20,12 @@ A download is a success when it returned exactly what the direct read-back sees.
 links, ACKs, heartbeats and position reports through the proxy) on a short scenario, a few
 seeds per flavour; a flight counts when it completed, and its events are lost if the heads
 handed over an id the flight did not count (or counted twice: both must be 0).
+
+`--compare` flies the same 4-h flight (`COMPARE_SCENARIO`: the default zebras, 4 x 4 over
+10 km, the mock at x200, where a wall second is 200 s of flight) once on a clean link and once
+through a relay that loses 10 % and duplicates 2 % of the datagrams each way, per seed, and
+sets the lossy flights' events, VoI and legs against the clean ones', with the idle time (and
+its waits) and resends that explain a gap.
 """
 
 from __future__ import annotations
@@ -204,6 +211,77 @@ def measure_loop(flavour: str, loss: float, seeds: int) -> dict[str, object]:
     return row
 
 
+COMPARE_SCENARIO = ["--hours", "4", "--area-km", "10", "--speedup", "200", "--planner", "mdp", "--quiet"]
+COMPARE_FAULTS = "loss=0.1,duplicate=0.02"
+
+
+def fly_once(flavour: str, seed: int, faults: str | None) -> dict[str, object] | None:
+    """One `uavmon-fly --mock` of COMPARE_SCENARIO; its figures, or None if it failed."""
+    import tempfile
+
+    env = {**os.environ, "PYTHONPATH": str(REPO_ROOT)}
+    extra = [] if faults is None else ["--mock-faults", faults]
+    with tempfile.TemporaryDirectory() as folder:
+        out = Path(folder) / "fly.json"
+        done = subprocess.run([sys.executable, "-m", "uavmon.cli.fly", "--mock", "--autopilot", flavour,
+                               *COMPARE_SCENARIO, *extra, "--seed", str(seed), "--json", str(out)],
+                              cwd=REPO_ROOT, env=env, capture_output=True, text=True, timeout=1200)
+        if done.returncode != 0 or not out.exists():
+            print(f"compare {flavour} {faults} seed {seed}: {done.stderr.strip()[-300:]}", file=sys.stderr)
+            return None
+        [result] = json.loads(out.read_text())
+    flight = result["flight"]
+    return {"events": result["events_collected"]["mean"], "voi": result["voi_total"]["mean"],
+            "generated": result["events_generated"], "legs": flight["decisions"]["mean"],
+            "idle_s": flight["idle_s"]["total"], "idle_waits": flight["idle_s"]["waits"],
+            "max_wait_s": flight["idle_s"]["max_wait"], "retries": flight["retries"],
+            "late": flight["late_arrivals"], "short": flight["short_visits"],
+            "lost": flight["events"][0]["lost"], "wall_s": flight["wall_s"]["total"]}
+
+
+def measure_compare(flavour: str, seeds: int) -> dict[str, object]:
+    """The lossy flights against the clean ones, summed over `seeds` seeds."""
+    keys = ("events", "voi", "generated", "legs", "idle_s", "idle_waits", "retries", "late", "short",
+            "lost", "wall_s")
+    row: dict[str, object] = {"flavour": flavour, "faults": COMPARE_FAULTS, "seeds": seeds, "flown": 0,
+                              "clean": dict.fromkeys(keys, 0.0), "lossy": dict.fromkeys(keys, 0.0),
+                              "per_seed": []}
+    for seed in range(seeds):
+        clean, lossy = fly_once(flavour, seed, None), fly_once(flavour, seed, COMPARE_FAULTS)
+        row["per_seed"].append({"seed": seed, "clean": clean, "lossy": lossy})
+        if clean is None or lossy is None:
+            continue
+        row["flown"] += 1
+        for key in keys:
+            row["clean"][key] += clean[key]
+            row["lossy"][key] += lossy[key]
+        print(f"compare {flavour} seed {seed}: events {lossy['events']:g}/{clean['events']:g}, "
+              f"VoI {lossy['voi']:.1f}/{clean['voi']:.1f}, legs {lossy['legs']:g}/{clean['legs']:g}, "
+              f"idle {lossy['idle_s']:.0f} s in {lossy['idle_waits']} waits", file=sys.stderr, flush=True)
+    clean, lossy = row["clean"], row["lossy"]
+    for key in ("events", "voi", "legs"):
+        row[f"{key}_ratio"] = lossy[key] / clean[key] if clean[key] else None
+    return row
+
+
+def compare_markdown(rows: list[dict[str, object]]) -> str:
+    lines = ["| autopilot | link | seeds | events (clean) | VoI (clean) | legs (clean) | idle s (waits) | "
+             "resends | late visits |", "|---|---|---:|---:|---:|---:|---:|---:|---:|"]
+    for r in rows:
+        c, lo = r["clean"], r["lossy"]
+
+        def pct(key: str, r: dict[str, object] = r) -> str:
+            ratio = r[f"{key}_ratio"]
+            return "–" if ratio is None else f"{100 * ratio:.0f} %"
+
+        lines.append(f"| {r['flavour']} | {r['faults']} | {r['flown']} / {r['seeds']} | "
+                     f"{lo['events']:g} ({c['events']:g}, {pct('events')}) | "
+                     f"{lo['voi']:.1f} ({c['voi']:.1f}, {pct('voi')}) | "
+                     f"{lo['legs']:g} ({c['legs']:g}, {pct('legs')}) | "
+                     f"{lo['idle_s']:.0f} ({lo['idle_waits']:g}) | {lo['retries']:g} | {lo['late']:g} |")
+    return "\n".join(lines)
+
+
 def loop_markdown(rows: list[dict[str, object]]) -> str:
     lines = ["| autopilot | loss (each way, both links) | flights completed | events handed over | "
              "counted | lost | counted twice (or never handed over) | resends | late visits | "
@@ -239,6 +317,9 @@ def main() -> int:
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--loop", type=int, default=0, metavar="SEEDS",
                         help="also fly the closed loop through 10 %% loss, SEEDS flights per flavour")
+    parser.add_argument("--compare", type=int, default=0, metavar="SEEDS",
+                        help="also fly COMPARE_SCENARIO clean and through 10 %% loss, 2 %% duplicates "
+                             "(x200), SEEDS seeds per flavour")
     parser.add_argument("--no-transfers", action="store_true", help="only the closed loop")
     parser.add_argument("--markdown", action="store_true", help="print the README table")
     parser.add_argument("--json", metavar="OUT", help="write every row (with its errors) as JSON")
@@ -253,16 +334,20 @@ def main() -> int:
             cells += measure_flavour(flavour, settings, sizes, args.attempts, args.speedup, args.seed)
     rows = [cell.row() for cell in cells]
     loops = [measure_loop(flavour, 0.1, args.loop) for flavour in flavours] if args.loop else []
+    compares = [measure_compare(flavour, args.compare) for flavour in flavours] if args.compare else []
     if args.json:
         from uavmon.atomic import write_text
 
-        write_text(args.json, json.dumps({"transfers": rows, "loop": loops}, indent=1) + "\n")
+        write_text(args.json, json.dumps({"transfers": rows, "loop": loops, "compare": compares},
+                                         indent=1) + "\n")
     if args.markdown:
-        tables = [markdown(rows) if rows else "", loop_markdown(loops) if loops else ""]
+        tables = [markdown(rows) if rows else "", loop_markdown(loops) if loops else "",
+                  compare_markdown(compares) if compares else ""]
         print("\n\n".join(t for t in tables if t))
     else:
         print(json.dumps({"transfers": [{k: v for k, v in r.items() if k != "errors"} for r in rows],
-                          "loop": loops}, indent=1))
+                          "loop": loops, "compare": [{k: v for k, v in r.items() if k != "per_seed"}
+                                                     for r in compares]}, indent=1))
     print(f"({time.monotonic() - started:.0f} s)", file=sys.stderr)
     ok = all(r["wrong"] == 0 for r in rows) and all(r["lost"] == 0 and r["counted_twice"] == 0 for r in loops)
     return 0 if ok else 1
