@@ -36,6 +36,7 @@ from uavmon.mavlink.connstr import ConnectionSpec, parse_connection
 from uavmon.mavlink.deadline import Deadline, VehicleClock, wall_now
 from uavmon.mavlink.errors import LinkTimeout
 from uavmon.mavlink.link_quality import LossMeter
+from uavmon.mavlink.resend_timer import ResendTimer
 from uavmon.mavlink.signing import SigningKey, setup_signing, signing_rejections
 from uavmon.mavlink.tlog import TlogWriter
 from uavmon.mavlink.wire import mavlink, mavutil
@@ -127,6 +128,7 @@ class Link:
         self.clock = VehicleClock()
         self.stats = LinkStats()
         self.downlink = LossMeter()  # the vehicle's frames lost on the way to us
+        self.resend_timer = ResendTimer()  # reply timeouts from the round trips measured here
         self.vehicle: VehicleIdentity | None = None
         self.vehicle_connected = False
         self.last_heartbeat = None
@@ -141,7 +143,8 @@ class Link:
         self._stop = threading.Event()
         self._hb_deadline: Deadline | None = None
         self._reboots_at_loss = 0
-        self._regained_at: float | None = None
+        self._regained_at: float | None = None  # set by the reader, cleared by either thread
+        self._regained_lock = threading.Lock()
         self._tlog = TlogWriter(tlog) if tlog else None
         try:
             self.conn = self._connect(spec)
@@ -366,7 +369,12 @@ class Link:
             self._safely(callback, True)
 
     def _announce_regained(self) -> None:
-        self._regained_at = None
+        """Tell the `on_regained` callbacks, once per regain: the reader (a time_boot_ms came)
+        and the heartbeat thread (none came in time) may both try."""
+        with self._regained_lock:
+            if self._regained_at is None:
+                return
+            self._regained_at = None
         rebooted = self.clock.reboots != self._reboots_at_loss
         for callback in self._regained_callbacks:
             self._safely(callback, rebooted)
@@ -391,7 +399,8 @@ class Link:
                 log.warning("vehicle heartbeat lost for %s", deadline.describe())
                 for callback in self._lost_callbacks:
                     self._safely(callback)
-            if self._regained_at is not None and now - self._regained_at > REGAIN_TIME_WAIT_S:
+            regained_at = self._regained_at  # once: the reader thread may clear it meanwhile
+            if regained_at is not None and now - regained_at > REGAIN_TIME_WAIT_S:
                 self._announce_regained()  # a vehicle that sends no time_boot_ms at all
             for callback in self._periodic:
                 self._safely(callback)
