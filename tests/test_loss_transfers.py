@@ -8,7 +8,9 @@ minute; the protocol paths are the same as with the defaults.
 
 from __future__ import annotations
 
-from contextlib import ExitStack
+import statistics
+from collections.abc import Iterator
+from contextlib import ExitStack, contextmanager
 
 import pytest
 
@@ -19,6 +21,7 @@ from sitl_mock.raw_gcs import RawGcs, waypoints
 from uavmon.mavlink import MissionTransferFailed, TransferSettings, Vehicle
 from uavmon.mavlink.link_quality import LossMeter, resend_budget
 from uavmon.mavlink.missions import list_difference
+from uavmon.mavlink.resend_timer import CEILING_S
 from uavmon.mavlink.wire import mavlink
 from uavmon.mission.items import MissionItem
 
@@ -32,14 +35,14 @@ class Rig:
     direct for the loss-free read-back that checks what really is on board."""
 
     def __init__(self, stack: ExitStack, flavour: str, faults: Faults, seed: int = 0,
-                 truncating: bool = False) -> None:
+                 truncating: bool = False, transfer: TransferSettings = FAST) -> None:
         self.mock = stack.enter_context(MockVehicle(
             links=["udpin:127.0.0.1:0", "udpin:127.0.0.1:0"], autopilot=flavour, speedup=50,
             timing=MOCK_TIMING, truncating_upload=truncating))
         self.proxy = stack.enter_context(LossyProxy(("127.0.0.1", self.mock.port(0)), forward=faults,
                                                     reverse=faults, seed=seed))
         self.vehicle = stack.enter_context(Vehicle.connect(f"udpout:127.0.0.1:{self.proxy.port}",
-                                                           timeout_s=10, transfer=FAST))
+                                                           timeout_s=10, transfer=transfer))
         self.home_offset = 1 if flavour == "ardupilot" else 0
         self._stack = stack
 
@@ -190,3 +193,45 @@ def test_appends_under_loss_leave_exactly_what_the_ground_station_believes():
                 failures += 1
             assert list_difference(believed, rig.vehicle.missions.known(), rig.vehicle.flavour) is None
         assert rig.holds(believed) and len(believed) >= 3 + 25 - failures
+
+
+@contextmanager
+def _round_trip_run(flavour: str, faults: Faults, seed: int) -> Iterator[Rig]:
+    """An upload and a download of 40 items with the default transfer settings (a first
+    timeout of 0.5 s), checked against the loss-free read-back."""
+    with ExitStack() as stack:
+        rig = Rig(stack, flavour, faults, seed=seed, transfer=TransferSettings())
+        items = mission(rig.mock.home, 40)
+        rig.vehicle.upload_mission(items)
+        got = rig.vehicle.download_mission().items
+        assert list_difference(items, got, rig.vehicle.flavour) is None and rig.holds(items)
+        yield rig
+
+
+@pytest.mark.parametrize("flavour", ["ardupilot", "px4"])
+def test_resends_on_a_fast_lossy_link_wait_what_its_round_trip_needs(flavour):
+    """Loopback through a relay losing 10 % and duplicating 2 %: after the first exchanges the
+    protocol waits far less than the fixed 0.5 s of old before it resends, and it did resend."""
+    first = TransferSettings().item_timeout_s
+    with _round_trip_run(flavour, Faults(loss=0.1, duplicate=0.02), seed=3) as rig:
+        protocol = rig.vehicle.protocol
+        waits, expired = list(protocol.waits), list(protocol.expired)
+        state = rig.vehicle.link.resend_timer.state()
+        assert state.samples >= 20  # round trips measured (a resent request gives none)
+        assert protocol.resends > 0 and len(expired) >= protocol.resends
+        assert all(rig.vehicle.link.resend_timer.floor_s <= w <= max(CEILING_S, first) for w in waits)
+        # Loopback answers in milliseconds (tens on a loaded machine): the waits follow, well
+        # under the fixed value of old, and so did the resends themselves.
+        assert statistics.median(waits[10:]) < first / 2
+        assert statistics.median(expired) < first / 2
+
+
+def test_resends_on_a_slow_link_never_come_before_its_round_trip():
+    """The same through a relay that holds every datagram 40 ms each way: every wait is at least
+    the 80-ms round trip (none resends what is merely on its way), and still below 0.5 s."""
+    first = TransferSettings().item_timeout_s
+    with _round_trip_run("ardupilot", Faults(loss=0.1, delay=0.04), seed=4) as rig:
+        waits = list(rig.vehicle.protocol.waits)
+        assert rig.vehicle.link.resend_timer.state().srtt_s >= 0.08
+        assert min(waits) >= 0.08
+        assert statistics.median(waits[10:]) < first

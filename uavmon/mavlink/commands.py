@@ -1,9 +1,11 @@
 """MAVLink commands with acknowledgement: COMMAND_LONG / COMMAND_INT, ACK wait, retries.
 
 The command protocol (https://mavlink.io/en/services/command.html): send, wait for the
-COMMAND_ACK of that command addressed to us; with no ACK within `timeout_s` (wall time:
-latency) resend, COMMAND_LONG with its `confirmation` field incremented, at most `retries`
-times (more on a link measured to lose packets). IN_PROGRESS means the vehicle is working
+COMMAND_ACK of that command addressed to us; with no ACK within the link's reply timeout
+(wall time: latency; it follows the round trip measured on the link, `resend_timer`, and is
+`timeout_s` until one was measured) resend, COMMAND_LONG with its `confirmation` field
+incremented, at most `retries` times (more on a link measured to lose packets). A call that
+names its own `timeout_s` waits exactly that long for each ACK. IN_PROGRESS means the vehicle is working
 on it: we stop resending and wait for the final ACK on vehicle time
 (`in_progress_timeout_s`). Any result other than ACCEPTED raises
 `CommandRejected(command, result)` with the vehicle's STATUSTEXT of the moment as the reason
@@ -19,6 +21,7 @@ from uavmon.mavlink.deadline import Deadline
 from uavmon.mavlink.errors import CommandRejected, LinkTimeout
 from uavmon.mavlink.link import Link
 from uavmon.mavlink.link_quality import resend_budget
+from uavmon.mavlink.resend_timer import Exchange
 from uavmon.mavlink.telemetry import Telemetry
 from uavmon.mavlink.wire import mavlink
 
@@ -39,8 +42,9 @@ def result_name(result: int) -> str:
 
 @dataclass(frozen=True)
 class CommandSettings:
-    """ACK timeout (wall seconds) and resends: `retries` on a clean link, up to `max_retries`
-    on a lossy one (`uavmon.mavlink.link_quality`), unless a call names its own `retries`."""
+    """The first ACK timeout (wall seconds; later ones follow the link's measured round trip)
+    and resends: `retries` on a clean link, up to `max_retries` on a lossy one
+    (`uavmon.mavlink.link_quality`), unless a call names its own `retries`."""
 
     timeout_s: float = 1.0
     retries: int = 5
@@ -56,6 +60,7 @@ class Commands:
         self.link = link
         self.telemetry = telemetry
         self.settings = settings or CommandSettings()
+        self.waits: list[float] = []  # the ACK timeouts of the last command, one per send
 
     def long(self, command: int, params: Sequence[float] = (), *, retries: int | None = None,
              timeout_s: float | None = None):
@@ -90,27 +95,39 @@ class Commands:
             raise LinkTimeout("no vehicle connected")
         return v.sysid, v.compid
 
+    def _wait_s(self, fixed_s: float | None) -> float:
+        """This send's ACK timeout: the caller's own, or what the link needs now."""
+        wait = fixed_s if fixed_s is not None else self.link.resend_timer.timeout(self.settings.timeout_s)
+        self.waits.append(wait)
+        return wait
+
     def _run(self, command: int, build, retries: int | None, timeout_s: float | None):
         settings = self.settings
         if retries is None:
             retries = resend_budget(settings.retries, max(settings.retries, settings.max_retries),
                                     self.link.downlink.loss(), settings.step_failure)
-        timeout_s = settings.timeout_s if timeout_s is None else timeout_s
         link = self.link
         name = command_name(command)
+        self.waits = []
 
         def ours(msg) -> bool:
             return link.from_vehicle(msg) and msg.command == command and link.addressed_to_us(msg)
 
         started = link.clock.now_s()
+        exchange = Exchange(link.resend_timer)
+        answered = False  # the first ACK of any kind times the round trip (once, Karn)
         with link.subscribe(("COMMAND_ACK",), ours) as sub:
             for attempt in range(retries + 1):
                 link.send(build(attempt))
-                deadline = Deadline(timeout_s)
+                exchange.sent()
+                deadline = Deadline(self._wait_s(timeout_s))
                 while not deadline.expired():
                     ack = sub.get(deadline.wall_remaining())
                     if ack is None:
                         continue
+                    if not answered:
+                        answered = True
+                        exchange.answered()
                     if ack.result == IN_PROGRESS:
                         deadline = Deadline(settings.in_progress_timeout_s, link.clock)
                         continue
@@ -118,6 +135,14 @@ class Commands:
                         return ack
                     raise CommandRejected(name, result_name(ack.result),
                                           self.telemetry.reason_since(started, REASON_GRACE_S))
+                if not answered:
+                    link.resend_timer.back_off()
         said = self.telemetry.reason_since(started)
         raise LinkTimeout(f"no COMMAND_ACK for {name} after {retries + 1} sends "
-                          f"({timeout_s:g} s apart)" + (f"; the vehicle said: {said}" if said else ""))
+                          f"({_waits_text(self.waits)})" + (f"; the vehicle said: {said}" if said else ""))
+
+
+def _waits_text(waits: Sequence[float]) -> str:
+    """'0.5 s apart', or '0.02 to 0.32 s apart' when the waits backed off."""
+    low, high = min(waits), max(waits)
+    return f"{low:.3g} s apart" if high - low < 1e-9 else f"{low:.2g} to {high:.2g} s apart"

@@ -4,7 +4,9 @@ Upload (full: MISSION_COUNT; partial: MISSION_WRITE_PARTIAL_LIST), download
 (MISSION_REQUEST_LIST), clear (MISSION_CLEAR_ALL) and set-current (MISSION_SET_CURRENT), for
 mission, fence and rally lists, as https://mavlink.io/en/services/mission.html describes:
 
-* Every step has a wall-clock timeout (`item_timeout_s`, latency is real, see `deadline`)
+* Every step has a wall-clock timeout (latency is real, see `deadline`) that follows the
+  link's measured round trip (`resend_timer`: SRTT + 4 RTTVAR, doubled after each timeout,
+  within a floor and a ceiling; `item_timeout_s` until the first round trip is measured),
   and at most `retries` (5) resends of *our* last message when nothing new arrives; a
   request for an item we already sent (the vehicle lost it, or a duplicate) is answered
   again at once, without waiting. On a link that loses packets (measured, see
@@ -27,6 +29,7 @@ Errors number items as the caller does: `seq_offset` is subtracted (ArduPilot's 
 from __future__ import annotations
 
 import logging
+from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -34,6 +37,7 @@ from uavmon.mavlink.deadline import Deadline
 from uavmon.mavlink.errors import MissionTransferFailed
 from uavmon.mavlink.link import Link
 from uavmon.mavlink.link_quality import resend_budget
+from uavmon.mavlink.resend_timer import Exchange
 from uavmon.mavlink.wire import mavlink
 from uavmon.mission.items import MissionItem, MissionType
 
@@ -48,6 +52,7 @@ AMBIGUOUS_NACKS = frozenset({mavlink.MAV_MISSION_INVALID_SEQUENCE, mavlink.MAV_M
 FINAL_NACKS = frozenset({mavlink.MAV_MISSION_NO_SPACE, mavlink.MAV_MISSION_DENIED,
                          mavlink.MAV_MISSION_UNSUPPORTED, mavlink.MAV_MISSION_OPERATION_CANCELLED})
 _REQUESTS = ("MISSION_REQUEST", "MISSION_REQUEST_INT")
+WAITS_KEPT = 10_000  # the most recent reply timeouts a protocol remembers (`waits`)
 
 
 def result_name(code: int) -> str:
@@ -65,7 +70,8 @@ def type_name(mission_type: int) -> str:
 
 @dataclass(frozen=True)
 class TransferSettings:
-    """Per-step timeout (wall seconds) and the resend budget of each step: `retries` on a
+    """The first per-step timeout (wall seconds; later ones follow the link's measured round
+    trip, `uavmon.mavlink.resend_timer`) and the resend budget of each step: `retries` on a
     clean link, up to `max_retries` on a lossy one (see `uavmon.mavlink.link_quality`)."""
 
     item_timeout_s: float = 0.5
@@ -94,6 +100,26 @@ class MissionProtocol:
         self.settings = settings or TransferSettings()
         self.resends = 0  # every resend after a timeout, over the protocol's life
         self.restarts = 0  # downloads started again after the vehicle abandoned them
+        self.waits: deque[float] = deque(maxlen=WAITS_KEPT)  # each reply timeout used, in order
+        self.expired: deque[float] = deque(maxlen=WAITS_KEPT)  # those that ran out (a resend)
+
+    # ---- timing -----------------------------------------------------------------------
+
+    @property
+    def timer(self):
+        """The link's round-trip estimator (shared with the link's commands)."""
+        return self.link.resend_timer
+
+    def _reply_deadline(self) -> Deadline:
+        """A wall-clock wait for the vehicle's answer, as long as the link needs now."""
+        wait = self.timer.timeout(self.settings.item_timeout_s)
+        self.waits.append(wait)
+        return Deadline(wait)
+
+    def _timed_out(self, deadline: Deadline) -> None:
+        """A reply wait ran out: remember it, and back the link's timer off."""
+        self.expired.append(deadline.timeout_s)
+        self.timer.back_off()
 
     # ---- helpers ----------------------------------------------------------------------
 
@@ -174,7 +200,6 @@ class MissionProtocol:
                progress: Progress | None, ack_resends: int | None = None) -> None:
         """Answer the vehicle's requests for wire seqs first..first+len-1 until its ACK."""
         last = first + len(items) - 1
-        settings = self.settings
 
         def fail(detail: str, stage: str, seq: int | None = None, result: int | None = None,
                  retries: int = 0) -> MissionTransferFailed:
@@ -185,7 +210,9 @@ class MissionProtocol:
 
         with self._subscribe((*_REQUESTS, "MISSION_ACK"), mission_type) as sub:
             open_transfer()
-            deadline = Deadline(settings.item_timeout_s)
+            exchange = Exchange(self.timer)  # our last message and the vehicle's next step
+            exchange.sent()
+            deadline = self._reply_deadline()
             retries = 0
             newest = first - 1  # the newest seq the vehicle asked for (and we answered)
             pending_nack: int | None = None
@@ -205,6 +232,7 @@ class MissionProtocol:
                     budget = self.budget()
                     if waiting_for == "ack" and ack_resends is not None:
                         budget = min(budget, ack_resends)
+                    self._timed_out(deadline)
                     if retries >= budget:
                         raise self._timeout_error(fail, waiting_for, newest, seq_offset, retries,
                                                   pending_nack)
@@ -214,7 +242,8 @@ class MissionProtocol:
                         self._send_item(items[newest - first], newest, mission_type)
                     else:
                         open_transfer()
-                    deadline.restart()
+                    exchange.sent()
+                    deadline = self._reply_deadline()
                     continue
                 if msg.get_type() in _REQUESTS:
                     seq = msg.seq
@@ -229,17 +258,21 @@ class MissionProtocol:
                         newest = seq
                         pending_nack = None
                         retries = 0
-                        deadline.restart()
+                        exchange.answered()  # a round trip, unless we sent that step twice
+                        deadline = self._reply_deadline()
                         if progress is not None:
                             progress(seq - first, len(items))
                     elif seq == newest:
                         pending_nack = None  # asked again after a NACK: the transfer goes on
                     # An older seq is a late duplicate; answering it costs one frame.
                     self._send_item(items[seq - first], seq, mission_type)
+                    if seq == newest:
+                        exchange.sent()  # a second send of the step voids its sample (Karn)
                     continue
                 # MISSION_ACK
                 if msg.type == ACCEPTED:
                     if first > last or newest == last:
+                        exchange.answered()
                         if progress is not None:
                             progress(len(items), len(items))
                         return
@@ -286,22 +319,28 @@ class MissionProtocol:
         return count
 
     def _exchange(self, sub, send: Callable[[], None], answer: Callable[[object, int], object],
-                  operation: str, stage: str, seq: int | None = None):
+                  operation: str, stage: str, seq: int | None = None, *, is_reply: bool = True):
         """Send, wait for `answer(msg, attempt)` to return non-None; resend on timeout.
 
         Returns (that value, resends), or (None, resends) once the budget brought nothing.
-        `answer` may raise to end the exchange (a NACK).
+        `answer` may raise to end the exchange (a NACK). The answer times the link's round
+        trip when it is a reply to the send (`is_reply`), not a message streamed anyway.
         """
         attempt = 0
+        exchange = Exchange(self.timer)
         while True:
             send()
-            deadline = Deadline(self.settings.item_timeout_s)
+            exchange.sent()
+            deadline = self._reply_deadline()
             while not deadline.expired():
                 msg = sub.get(deadline.wall_remaining())
                 if msg is not None:
                     value = answer(msg, attempt)
                     if value is not None:
+                        if is_reply:
+                            exchange.answered()
                         return value, attempt
+            self._timed_out(deadline)
             self._check_vehicle(operation, stage, seq, attempt)
             if attempt >= self.budget():
                 return None, attempt
@@ -452,7 +491,8 @@ class MissionProtocol:
         operation = "set current item"
         with link.subscribe(("MISSION_CURRENT",), link.from_vehicle) as sub:
             done, resends = self._exchange(sub, send, lambda msg, _a: True if msg.seq == wire_seq
-                                           else None, operation, "set-current", wire_seq - seq_offset)
+                                           else None, operation, "set-current", wire_seq - seq_offset,
+                                           is_reply=False)  # MISSION_CURRENT is streamed too
             if done:
                 return
         raise MissionTransferFailed(operation, f"the vehicle did not report item "
