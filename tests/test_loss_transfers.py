@@ -21,7 +21,6 @@ from sitl_mock.raw_gcs import RawGcs, waypoints
 from uavmon.mavlink import MissionTransferFailed, TransferSettings, Vehicle
 from uavmon.mavlink.link_quality import LossMeter, resend_budget
 from uavmon.mavlink.missions import list_difference
-from uavmon.mavlink.resend_timer import CEILING_S
 from uavmon.mavlink.wire import mavlink
 from uavmon.mission.items import MissionItem
 
@@ -219,7 +218,7 @@ def test_resends_on_a_fast_lossy_link_wait_what_its_round_trip_needs(flavour):
         state = rig.vehicle.link.resend_timer.state()
         assert state.samples >= 20  # round trips measured (a resent request gives none)
         assert protocol.resends > 0 and len(expired) >= protocol.resends
-        assert all(rig.vehicle.link.resend_timer.floor_s <= w <= max(CEILING_S, first) for w in waits)
+        assert all(rig.vehicle.link.resend_timer.floor_s <= w <= first for w in waits)
         # Loopback answers in milliseconds (tens on a loaded machine): the waits follow, well
         # under the fixed value of old, and so did the resends themselves.
         assert statistics.median(waits[10:]) < first / 2

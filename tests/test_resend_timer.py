@@ -23,14 +23,16 @@ def replay(timer: ResendTimer, history: list[float | None]) -> None:
             timer.sample(event)
 
 
-def test_before_any_sample_the_first_timeout_is_the_callers_and_backs_off_from_it():
+def test_before_any_sample_the_wait_is_the_callers_fixed_timeout_which_is_also_the_ceiling():
     timer = ResendTimer()
     assert timer.rto() is None and timer.timeout(0.5) == 0.5
     timer.back_off()
-    assert timer.timeout(0.5) == 1.0
-    timer.back_off()
-    timer.back_off()
-    assert timer.timeout(0.5) == CEILING_S  # 4 s capped
+    assert timer.timeout(0.5) == 0.5  # never longer than the fixed wait of old
+    timer.sample(0.01)  # RTO 0.03
+    for expected in (0.03, 0.06, 0.12, 0.24, 0.48, 0.5, 0.5):
+        assert timer.timeout(0.5) == pytest.approx(expected)
+        timer.back_off()
+    assert timer.timeout(10.0) == pytest.approx(0.03 * 2 ** 7)  # a longer ceiling of its own
 
 
 def test_the_first_sample_and_the_next_follow_rfc_6298():
@@ -55,12 +57,11 @@ def test_a_steady_fast_link_settles_at_the_floor_far_below_the_first_timeout():
 
 
 @given(events, firsts)
-def test_after_a_sample_the_timeout_stays_within_floor_and_ceiling(history, first):
+def test_the_timeout_stays_within_floor_and_ceiling(history, first):
     timer = ResendTimer()
-    timer.sample(0.01)
     replay(timer, history)
-    assert FLOOR_S <= timer.timeout(first) <= max(CEILING_S, first)
-    assert FLOOR_S <= timer.rto() <= CEILING_S
+    assert min(FLOOR_S, first) <= timer.timeout(first) <= first
+    assert timer.rto() is None or FLOOR_S <= timer.rto() <= CEILING_S
 
 
 @given(events, firsts)
@@ -69,7 +70,8 @@ def test_each_timeout_doubles_the_wait_until_the_ceiling(history, first):
     replay(timer, history)
     before = timer.timeout(first)
     timer.back_off()
-    assert timer.timeout(first) == pytest.approx(min(2 * before, max(CEILING_S, first)))
+    doubled = before if timer.rto() is None else min(2 * before, first)
+    assert timer.timeout(first) == pytest.approx(doubled)
 
 
 @given(events, rtts, firsts)
@@ -80,7 +82,7 @@ def test_a_fresh_sample_ends_the_back_off(history, rtt, first):
         timer.back_off()
     timer.sample(rtt)
     assert timer.state().doublings == 0
-    assert timer.timeout(first) == pytest.approx(timer.rto())
+    assert timer.timeout(first) == pytest.approx(min(first, timer.rto()))
 
 
 def test_karn_a_request_sent_twice_gives_no_sample_and_keeps_the_back_off():

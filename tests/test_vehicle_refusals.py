@@ -71,6 +71,7 @@ def test_a_wrong_or_missing_key_cannot_upload_a_mission_or_arm(flavour, caplog):
         # A ground station without the key sees the vehicle but is refused, and told why.
         quick = dict(transfer=TransferSettings(0.25), command_settings=CommandSettings(timeout_s=0.25))
         with Vehicle.connect(connect, timeout_s=10, **quick) as stranger:
+            time.sleep(1.0)  # (the refusal of connect's own requests was explained just now)
             with pytest.raises(MissionTransferFailed, match="Rejected unsigned MISSION_COUNT"):
                 stranger.upload_mission(waypoints(mock.home, 5))
             time.sleep(1.0)  # the vehicle explains a refusal at most once a second per sender

@@ -9,9 +9,10 @@ RFC 6298 does for TCP:
 
 * each *sample* R is the wall time from a request to its matching answer; the first sets
   SRTT = R and RTTVAR = R / 2, later ones RTTVAR = 3/4 RTTVAR + 1/4 |SRTT - R| and
-  SRTT = 7/8 SRTT + 1/8 R; the timeout is RTO = SRTT + 4 RTTVAR, kept within
-  [`floor_s`, `ceiling_s`];
-* before any sample the caller's own first timeout applies (the fixed value of old);
+  SRTT = 7/8 SRTT + 1/8 R; the timeout is RTO = SRTT + 4 RTTVAR, at least `floor_s`;
+* the ceiling is the caller's own timeout (`--item-timeout`, the command timeout: the fixed
+  value of old), which also applies before any sample: a wait is never longer than it used
+  to be, so a vehicle that does not answer at all fails a step no later than before;
 * a timeout doubles the wait (`back_off`) until the next valid sample, up to the ceiling;
 * Karn's rule: a request that was sent more than once gives no sample (its answer may be to
   either send), which `Exchange` enforces.
@@ -31,7 +32,7 @@ ALPHA = 1.0 / 8.0  # RFC 6298's gain for SRTT
 BETA = 1.0 / 4.0  # and for RTTVAR
 K = 4.0  # RTO = SRTT + K * RTTVAR
 FLOOR_S = 0.02  # the shortest wait: scheduling jitter on a loaded host exceeds a loopback RTT
-CEILING_S = 2.0  # the longest wait, however often it backed off (unless the first is longer)
+CEILING_S = 60.0  # the most an RTO may say (RFC 6298's upper bound); each wait is also capped
 MAX_BACKOFF_DOUBLINGS = 16  # enough to reach any ceiling from any floor
 
 
@@ -88,14 +89,13 @@ class ResendTimer:
         return min(self.ceiling_s, max(self.floor_s, self._srtt + K * self._rttvar))
 
     def timeout(self, first_s: float) -> float:
-        """The wait for an answer now: the RTO (or `first_s` before any sample), doubled once
-        per back-off since the last sample, at most the ceiling (or `first_s` if longer)."""
+        """The wait for an answer now: the RTO doubled once per back-off since the last sample,
+        at most `first_s` (the caller's fixed timeout, which is also the wait before any sample)."""
         with self._lock:
             base = self._rto_locked()
             if base is None:
-                base = first_s
-            ceiling = max(self.ceiling_s, first_s)
-            return min(ceiling, base * 2.0 ** self._doublings)
+                return first_s
+            return min(first_s, base * 2.0 ** self._doublings)
 
     def state(self) -> TimerState:
         with self._lock:
