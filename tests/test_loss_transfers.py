@@ -18,7 +18,7 @@ from sitl_mock import MockVehicle, Timing
 from sitl_mock.link_faults import Faults
 from sitl_mock.lossy_proxy import LossyProxy
 from sitl_mock.raw_gcs import RawGcs, waypoints
-from uavmon.mavlink import MissionTransferFailed, TransferSettings, Vehicle
+from uavmon.mavlink import CommandSettings, MissionTransferFailed, TransferSettings, Vehicle
 from uavmon.mavlink.link_quality import LossMeter, resend_budget
 from uavmon.mavlink.missions import list_difference
 from uavmon.mavlink.wire import mavlink
@@ -210,7 +210,8 @@ def _round_trip_run(flavour: str, faults: Faults, seed: int) -> Iterator[Rig]:
 @pytest.mark.parametrize("flavour", ["ardupilot", "px4"])
 def test_resends_on_a_fast_lossy_link_wait_what_its_round_trip_needs(flavour):
     """Loopback through a relay losing 10 % and duplicating 2 %: after the first exchanges the
-    protocol waits far less than the fixed 0.5 s of old before it resends, and it did resend."""
+    protocol waits far less than the fixed 0.5 s of old before it resends, and it did resend;
+    a command on the same link waits what the transfers measured, not its fixed 1 s."""
     first = TransferSettings().item_timeout_s
     with _round_trip_run(flavour, Faults(loss=0.1, duplicate=0.02), seed=3) as rig:
         protocol = rig.vehicle.protocol
@@ -223,6 +224,9 @@ def test_resends_on_a_fast_lossy_link_wait_what_its_round_trip_needs(flavour):
         # under the fixed value of old, and so did the resends themselves.
         assert statistics.median(waits[10:]) < first / 2
         assert statistics.median(expired) < first / 2
+        commands = rig.vehicle.commands
+        commands.long(mavlink.MAV_CMD_REQUEST_MESSAGE, [float(mavlink.MAVLINK_MSG_ID_SYSTEM_TIME)])
+        assert commands.waits[0] < CommandSettings().timeout_s / 2
 
 
 def test_resends_on_a_slow_link_never_come_before_its_round_trip():

@@ -2,10 +2,11 @@
 
 The command protocol (https://mavlink.io/en/services/command.html): send, wait for the
 COMMAND_ACK of that command addressed to us; with no ACK within the link's reply timeout
-(wall time: latency; it follows the round trip measured on the link, `resend_timer`, and is
-`timeout_s` until one was measured) resend, COMMAND_LONG with its `confirmation` field
-incremented, at most `retries` times (more on a link measured to lose packets). A call that
-names its own `timeout_s` waits exactly that long for each ACK. IN_PROGRESS means the vehicle is working
+(wall time: latency; it follows the round trip measured on the link, `resend_timer`, at most
+`timeout_s`, which is also the wait before any round trip was measured) resend, COMMAND_LONG
+with its `confirmation` field incremented, at most `retries` times (more on a link measured
+to lose packets). A call that names its own `timeout_s` waits exactly that long for each ACK.
+IN_PROGRESS means the vehicle is working
 on it: we stop resending and wait for the final ACK on vehicle time
 (`in_progress_timeout_s`). Any result other than ACCEPTED raises
 `CommandRejected(command, result)` with the vehicle's STATUSTEXT of the moment as the reason
@@ -42,9 +43,10 @@ def result_name(result: int) -> str:
 
 @dataclass(frozen=True)
 class CommandSettings:
-    """The first ACK timeout (wall seconds; later ones follow the link's measured round trip)
-    and resends: `retries` on a clean link, up to `max_retries` on a lossy one
-    (`uavmon.mavlink.link_quality`), unless a call names its own `retries`."""
+    """The ACK timeout (wall seconds) before the link's round trip is measured, and the most
+    it may then be (`uavmon.mavlink.resend_timer`), and resends: `retries` on a clean link,
+    up to `max_retries` on a lossy one (`uavmon.mavlink.link_quality`), unless a call names
+    its own `retries`."""
 
     timeout_s: float = 1.0
     retries: int = 5

@@ -6,7 +6,8 @@ mission, fence and rally lists, as https://mavlink.io/en/services/mission.html d
 
 * Every step has a wall-clock timeout (latency is real, see `deadline`) that follows the
   link's measured round trip (`resend_timer`: SRTT + 4 RTTVAR, doubled after each timeout,
-  within a floor and a ceiling; `item_timeout_s` until the first round trip is measured),
+  at least a floor, at most `item_timeout_s`, which is also the wait before any round trip
+  was measured),
   and at most `retries` (5) resends of *our* last message when nothing new arrives; a
   request for an item we already sent (the vehicle lost it, or a duplicate) is answered
   again at once, without waiting. On a link that loses packets (measured, see
@@ -70,9 +71,9 @@ def type_name(mission_type: int) -> str:
 
 @dataclass(frozen=True)
 class TransferSettings:
-    """The first per-step timeout (wall seconds; later ones follow the link's measured round
-    trip, `uavmon.mavlink.resend_timer`) and the resend budget of each step: `retries` on a
-    clean link, up to `max_retries` on a lossy one (see `uavmon.mavlink.link_quality`)."""
+    """The per-step timeout (wall seconds) before the link's round trip is measured, and the
+    most it may then be (`uavmon.mavlink.resend_timer`), and the resend budget of each step:
+    `retries` on a clean link, up to `max_retries` on a lossy one (`uavmon.mavlink.link_quality`)."""
 
     item_timeout_s: float = 0.5
     retries: int = 5
