@@ -37,7 +37,9 @@ def add_link_arguments(parser: argparse.ArgumentParser, *, connect_required: boo
     g.add_argument("--signing-key-file", default=None, metavar="FILE",
                    help="file holding the signing key (64 hex digits or 32 raw bytes)")
     g.add_argument("--item-timeout", default="0.5", metavar="S",
-                   help="seconds to wait for each step of a mission transfer (default: %(default)s)")
+                   help="seconds to wait for each step of a mission transfer before the link's round "
+                        "trip is measured, and the longest wait after (default: %(default)s); resends "
+                        "are then timed from the measured round trip (RFC 6298)")
     g.add_argument("--retries", default="5", metavar="N",
                    help="resends per transfer step before giving up on a clean link (default: "
                         "%(default)s); a link measured to lose packets gets more, up to --max-retries")

@@ -78,7 +78,8 @@ LANDING_TIMEOUT_S = 4 * 3600.0
 POSITION_TIMEOUT_S = 30.0
 ARM_TIMEOUT_S = 120.0  # vehicle seconds for the pre-arm checks to pass after the EKF has position
 RATE_WAIT_WALL_S = 2.0  # how long to let the vehicle's clock show its speedup
-STALL_CHECK_WALL_S = 0.5  # while waiting for an arrival, how often to check the vehicle has not stopped
+STALL_CHECK_WALL_S = 0.5  # while waiting for an arrival, the longest between checks that it still flies
+STALL_CHECK_ROUND_TRIPS = 4  # ...and at least once per this many of the link's round-trip timeouts
 
 
 class FlightStopped(Exception):
@@ -494,12 +495,21 @@ class FlightLoop:
         rolling = self.rolling
         if rolling is None or not rolling.appends:
             return
-        if time.monotonic() - restarted_wall[0] < STALL_CHECK_WALL_S:
+        if time.monotonic() - restarted_wall[0] < self._stall_check_wall_s():
             return
         restarted_wall[0] = time.monotonic()
         if self._ended_list(rolling.current_index):
             rolling.restart_at(rolling.current_index)
             self.record.restarts += 1
+
+    def _stall_check_wall_s(self) -> float:
+        """How long to leave a restart to show before looking again: a few of the link's
+        round trips (a fast vehicle clock would otherwise fly on idle for most of a fixed
+        half second: 100 s at 200x), never longer than STALL_CHECK_WALL_S."""
+        rto = self.vehicle.link.resend_timer.rto()
+        if rto is None:
+            return STALL_CHECK_WALL_S
+        return min(STALL_CHECK_WALL_S, STALL_CHECK_ROUND_TRIPS * rto)
 
     def _ended_list(self, new_index: int) -> bool:
         """Did the vehicle finish its list before `new_index` was on board?"""
