@@ -63,6 +63,7 @@ from uavmon.mavlink.errors import (
     VehicleLost,
 )
 from uavmon.mavlink.flavour import FlightMode
+from uavmon.mission.items import MissionItem
 from uavmon.model.voi import voi
 from uavmon.planners.base import Planner, Visit, tell_mission_end
 from uavmon.sim.scenario import START_CELL, Scenario
@@ -326,7 +327,7 @@ class FlightLoop:
         """The decided waypoint on board after the current one; the state moves on to it."""
         state = self.state
         written = self.rolling.advance(self.items.waypoint(decision.target, decision.hold_s),
-                                       decision.hold_end_ms)
+                                       decision.hold_end_ms, self._rest_of_hold(decision))
         self._after_write(written, decision.hold_end_ms, first=self._open_hold)
         self._open_hold = False
         self._progress(force=False)
@@ -472,6 +473,18 @@ class FlightLoop:
         self.record.flight_s = visit.arrival_s
 
     # ---- writing ahead ----------------------------------------------------------------
+
+    def _rest_of_hold(self, decision: Decision) -> MissionItem | None:
+        """The waypoint being held, with the hold that is left of it, for a vehicle that
+        starts that hold again when the list behind it changes (ArduCopter: appended while it
+        holds, it would stay a whole hold longer and miss the next beat). None otherwise."""
+        rolling, state = self.rolling, self.state
+        if (self._open_hold or not rolling.appends or not self.vehicle.flavour.restarts_current_on_change
+                or rolling.current_index != len(rolling.on_board) - 1
+                or not self._holding_at(state.cell, rolling.current_index)):
+            return None
+        left_s = math.ceil(max(0.0, decision.hold_end_ms - self.clock.boot_ms_now()) / 1000.0)
+        return self.items.waypoint(state.cell, float(left_s))
 
     def _after_write(self, written, hold_end_ms: float, first: bool) -> None:
         """Idle time of this write, and a restart if the vehicle ended its list meanwhile."""

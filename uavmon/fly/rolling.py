@@ -59,14 +59,16 @@ class RollingMission:
         self.current_index = current_index
         self.writes += 1
 
-    def advance(self, waypoint: MissionItem, hold_end_boot_ms: float) -> Written:
+    def advance(self, waypoint: MissionItem, hold_end_boot_ms: float,
+                rest_of_hold: MissionItem | None = None) -> Written:
         """Put `waypoint` on board as the next item after the current one.
 
         `hold_end_boot_ms` is when the current item's hold is meant to end: if the list must be
-        replaced, its first item holds for what is left of it.
+        replaced, its first item holds for what is left of it. `rest_of_hold` (appending only)
+        rewrites the current item in the same write, for a vehicle that restarts it.
         """
         if self.appends and len(self.on_board) < self.max_items:
-            self.on_board = self.vehicle.append_mission([waypoint])
+            self.on_board = self.vehicle.append_mission([waypoint], replace_last=rest_of_hold)
             index = len(self.on_board) - 1
         elif self.appends:
             index = self._compact(waypoint, hold_end_boot_ms)

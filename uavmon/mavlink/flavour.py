@@ -7,8 +7,10 @@ The flavour comes from HEARTBEAT.autopilot: 3 ArduPilot, 12 PX4, anything else *
   so uploads put a home item there and downloads strip it; PX4 has no home item;
 * partial writes (MISSION_WRITE_PARTIAL_LIST): ArduPilot only; others re-upload the lot;
 * what a change of the mission does to the item being flown: ArduPilot flies its copy to
-  its end and then goes on in the new list; PX4 (and, not knowing better, a generic
-  vehicle) starts again at the upload's `current` item, its hold time included;
+  its end and then goes on in the new list, but ArduCopter restarts that item (its hold
+  starts again) whenever one of its next three navigation commands changed, an append
+  included ("Auto mission changed, restarted command", measured on SITL); PX4 (and, not
+  knowing better, a generic vehicle) starts again at the upload's `current` item, its hold time included;
 * whether an upload is staged (PX4) or written item by item as it arrives (ArduPilot's
   mission and rally lists), which decides what a failed upload leaves on board;
 * flight modes: callers ask for a `FlightMode`; the flavour turns it into DO_SET_MODE
@@ -57,6 +59,7 @@ class Flavour:
     name = "generic"
     partial_writes = False
     keeps_current_item_on_upload = False
+    restarts_current_on_change = False  # a changed list starts the current item's hold again
     takeoff_altitude_is_amsl = False
     start_mission_with_command = True
 
@@ -134,6 +137,7 @@ class ArduPilot(Flavour):
     def __init__(self, mav_type: int = 0) -> None:
         super().__init__(mav_type)
         plane = mav_type == mavlink.MAV_TYPE_FIXED_WING
+        self.restarts_current_on_change = not plane  # ArduCopter's AP_Mission_ChangeDetector
         self._modes = _PLANE_MODES if plane else _COPTER_MODES
         self._neutral = _PLANE_NEUTRAL if plane else _COPTER_NEUTRAL
 

@@ -249,31 +249,33 @@ class Missions:
         except MissionTransferFailed:
             return False
 
-    def _write_one(self, wire_item: MissionItem, mission_type: int, offset: int) -> None:
-        """One partial write, settled and retried: a lost ACK is settled by reading the item
-        back; a write that timed out (no NACK) is sent again, which is harmless since it
-        writes the same item at the same index."""
+    def _write_range(self, wire_items: Sequence[MissionItem], mission_type: int, offset: int) -> None:
+        """One partial write of consecutive items, settled and retried: a lost ACK is settled
+        by reading them back; a write that timed out (no NACK) is sent again, which is
+        harmless since it writes the same items at the same indices."""
         for attempt in range(PARTIAL_WRITE_ATTEMPTS):
             try:
-                self.protocol.write_partial(wire_item.seq, [wire_item], mission_type,
+                self.protocol.write_partial(wire_items[0].seq, list(wire_items), mission_type,
                                             seq_offset=offset, ack_resends=1)
                 return
             except MissionTransferFailed as failure:
-                if failure.stage == "ack" and self._landed(wire_item, mission_type, offset):
+                if failure.stage == "ack" and self._landed(wire_items, mission_type, offset):
                     return
                 if failure.result is not None or attempt == PARTIAL_WRITE_ATTEMPTS - 1 or \
                         not self.telemetry.link.vehicle_connected:
                     raise
 
-    def _landed(self, wire_item: MissionItem, mission_type: int, offset: int) -> bool:
-        """After a partial write whose ACK was lost: is the item there, and nothing after it?
-        (Reads the count and that one item, not the whole list.)"""
+    def _landed(self, wire_items: Sequence[MissionItem], mission_type: int, offset: int) -> bool:
+        """After a partial write whose ACK was lost: are the items there, and nothing after
+        them? (Reads the count and those items, not the whole list.)"""
+        seqs = [item.seq for item in wire_items]
         try:
-            count, got = self.protocol.read_items(mission_type, [wire_item.seq], seq_offset=offset)
+            count, got = self.protocol.read_items(mission_type, seqs, seq_offset=offset)
         except MissionTransferFailed:
             return False  # e.g. DENIED: the vehicle is still waiting for the item
-        return (count == wire_item.seq + 1 and len(got) == 1
-                and item_difference(wire_item, got[0], self.flavour) is None)
+        return (count == seqs[-1] + 1 and len(got) == len(wire_items)
+                and all(item_difference(a, b, self.flavour) is None
+                        for a, b in zip(wire_items, got, strict=True)))
 
     def _after_failure(self, failure: MissionTransferFailed, mission_type: int, in_place: bool,
                        previous: list[MissionItem] | None, home: MissionItem | None,
@@ -349,8 +351,13 @@ class Missions:
         self.protocol.set_current_message(wire_seq, seq_offset=offset)
 
     def append(self, items: Sequence[MissionItem], mission_type: int = MissionType.MISSION, *,
-               progress: Progress | None = None) -> list[MissionItem]:
-        """Add `items` after the vehicle's current list; returns the whole list on board."""
+               progress: Progress | None = None,
+               replace_last: MissionItem | None = None) -> list[MissionItem]:
+        """Add `items` after the vehicle's current list; returns the whole list on board.
+
+        `replace_last` also rewrites the last item on board, in the same partial write as
+        the first new one (ArduCopter restarts the item it flies when the list behind it
+        changes: the rewrite gives the restarted item the hold that is left of it)."""
         on_board = self._known_or_download(mission_type)
         if not items:
             return on_board
@@ -358,12 +365,18 @@ class Missions:
         if self.flavour.partial_writes:
             for i, item in enumerate(items):
                 wire_seq = offset + len(on_board)
-                self._write_one(_for_wire([item], mission_type, wire_seq)[0], mission_type, offset)
+                wire = _for_wire([item], mission_type, wire_seq)
+                if i == 0 and replace_last is not None and on_board:
+                    wire = [*_for_wire([replace_last], mission_type, wire_seq - 1), *wire]
+                    on_board[-1] = replace(replace_last, seq=len(on_board) - 1, mission_type=mission_type)
+                self._write_range(wire, mission_type, offset)
                 on_board.append(replace(item, seq=len(on_board), mission_type=mission_type))
                 self._remember(mission_type, on_board)
                 if progress is not None:
                     progress(i + 1, len(items))
             return on_board
+        if replace_last is not None and on_board:
+            on_board[-1] = replace(replace_last, seq=len(on_board) - 1)
         current = self.telemetry.mission_current if mission_type == MissionType.MISSION else None
         combined = [*on_board, *items]
         self.upload(combined, mission_type, current=current, restore_on_failure=False,

@@ -153,10 +153,11 @@ class Vehicle:
     def set_current(self, seq: int) -> None:
         self.missions.set_current(seq)
 
-    def append_mission(self, items: Sequence[MissionItem], *,
-                       progress: Progress | None = None) -> list[MissionItem]:
-        """Add items after the mission on board, without stopping it; returns the whole list."""
-        return self.missions.append(items, progress=progress)
+    def append_mission(self, items: Sequence[MissionItem], *, progress: Progress | None = None,
+                       replace_last: MissionItem | None = None) -> list[MissionItem]:
+        """Add items after the mission on board, without stopping it; returns the whole list
+        (`replace_last`: rewrite the last item on board in the same write)."""
+        return self.missions.append(items, progress=progress, replace_last=replace_last)
 
     # ---- flight -----------------------------------------------------------------------
 
