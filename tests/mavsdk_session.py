@@ -234,9 +234,12 @@ def run_session(address: str, items: list[SdkItem] | None = None, *, timeout_s: 
     observer = _Observer(record)
     sdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
     try:
-        result = sdk.add_any_connection(mavsdk_url(address))
+        url = mavsdk_url(address)
+        result = sdk.add_any_connection(url)
         system = sdk.first_autopilot(timeout_s) if result == ConnectionResult.SUCCESS else None
-        if not _waited(record, "connect", system is not None, lambda: f"no autopilot ({result.name})"):
+        why = (f"no autopilot on {url} within {timeout_s:g} s" if result == ConnectionResult.SUCCESS
+               else f"{result.name} ({url})")
+        if not _waited(record, "connect", system is not None, lambda: why):
             return record
         telemetry, action, mission_raw = Telemetry(system), Action(system), MissionRaw(system)
         direct = MavlinkDirect(system)
@@ -284,15 +287,15 @@ def run_session(address: str, items: list[SdkItem] | None = None, *, timeout_s: 
 # ---- the vehicles ------------------------------------------------------------------------
 
 @contextlib.contextmanager
-def running_mock(speedup: float = 20.0) -> Iterator[str]:
-    """`python -m sitl_mock` (ArduPilot flavour) as a user starts it, listening on TCP;
-    yields the address MAVSDK opens."""
+def running_mock(speedup: float = 20.0, *extra: str) -> Iterator[str]:
+    """`python -m sitl_mock` (ArduPilot flavour, `extra` options) as a user starts it,
+    listening on TCP; yields the address MAVSDK opens."""
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO_ROOT), os.environ.get("PYTHONPATH", "")])}
     home = ",".join(f"{v:g}" for v in HOME)
     verbose = bool(os.environ.get("MOCK_VERBOSE"))  # the mock's STATUSTEXT on stderr, for a human
     mock = subprocess.Popen([sys.executable, "-m", "sitl_mock", "--autopilot", "ardupilot", "--speedup",
                              f"{speedup:g}", "--home", home, "--link", "tcpin:127.0.0.1:0",
-                             *(["--verbose"] if verbose else [])], cwd=REPO_ROOT, env=env,
+                             *extra, *(["--verbose"] if verbose else [])], cwd=REPO_ROOT, env=env,
                             stdout=subprocess.PIPE, stderr=None if verbose else subprocess.DEVNULL, text=True)
     try:
         assert mock.stdout is not None

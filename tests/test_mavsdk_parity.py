@@ -13,6 +13,7 @@ import json
 import math
 import os
 import re
+import socket
 import subprocess
 from importlib.metadata import version
 from pathlib import Path
@@ -33,7 +34,8 @@ STEPS = ["connect", "request_streams", "healthy", "upload_mission", "set_takeoff
 MOCK_DIVERGENCE = (
     "mock's MISSION_CURRENT / MISSION_ITEM_REACHED differ from ArduCopter's (branch mockfw fixes them): "
     "the firmware reports seq 0 until the mission runs and never a DO item (1, 3, 4 ...), the mock "
-    "reports 1 from the upload on and the DO_CHANGE_SPEED at 2; the firmware sends MISSION_ITEM_REACHED "
+    "reports 1 from the upload on and the DO_CHANGE_SPEED at 2 (and MISSION_ITEM_REACHED 1 where the "
+    "firmware sends 2); the firmware sends MISSION_ITEM_REACHED "
     "for the final RTL (MAVSDK: 12/12) and resets to seq 0 on disarm (0/12), the mock stops at 11/12")
 
 
@@ -86,6 +88,26 @@ def test_mavsdk_progress_on_the_mock_equals_the_firmware_recording(mock_record: 
     firmware = firmware_record()
     assert summary(mock_record) == summary(firmware), (f"progress: mock {mock_record.progress}, firmware "
                                                        f"{firmware.progress}; wire: mock {mock_record.wire}")
+
+
+@pytest.mark.timeout(120)
+def test_a_refused_upload_is_reported_with_mavsdks_error_and_the_session_stops() -> None:
+    with running_mock(MOCK_SPEEDUP, "--alt-limit", "10") as address:  # the mission flies at 20 m
+        record = run_session(address, timeout_s=60)
+    assert [(s.name, s.ok) for s in record.steps] == [("connect", True), ("request_streams", True),
+                                                      ("healthy", True), ("upload_mission", False)]
+    assert record.steps[-1].error == "DENIED (upload_mission())"
+    assert record.armed_at_end is False and "Mission item 1 above altitude limit 10 m" in record.texts
+
+
+def test_no_vehicle_is_a_failed_connect_step_not_an_exception() -> None:
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    record = run_session(f"tcp:127.0.0.1:{port}", timeout_s=2)
+    assert [(s.name, s.ok) for s in record.steps] == [("connect", False)]
+    assert record.steps[0].error == f"no autopilot on tcpout://127.0.0.1:{port} within 2 s"
+    assert record.progress == [] and record.armed_at_end is None
 
 
 def test_the_recording_is_a_firmware_session_of_this_mission() -> None:
