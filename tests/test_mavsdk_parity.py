@@ -31,12 +31,6 @@ SITL_SPEEDUP = 10.0
 MOCK_SPEEDUP = 20.0
 STEPS = ["connect", "request_streams", "healthy", "upload_mission", "set_takeoff_altitude", "arm", "takeoff",
          "climbed", "start_mission", "disarmed_after_landing", "settled_after_disarm"]
-MOCK_DIVERGENCE = (
-    "mock's MISSION_CURRENT / MISSION_ITEM_REACHED differ from ArduCopter's (branch mockfw fixes them): "
-    "the firmware reports seq 0 until the mission runs and never a DO item (1, 3, 4 ...), the mock "
-    "reports 1 from the upload on and the DO_CHANGE_SPEED at 2 (and MISSION_ITEM_REACHED 1 where the "
-    "firmware sends 2); the firmware sends MISSION_ITEM_REACHED "
-    "for the final RTL (MAVSDK: 12/12) and resets to seq 0 on disarm (0/12), the mock stops at 11/12")
 
 
 def firmware_record() -> SessionRecord:
@@ -82,7 +76,6 @@ def test_mavsdk_flies_the_12_items_on_the_mock_to_the_disarm(mock_record: Sessio
 
 
 @pytest.mark.timeout(180)
-@pytest.mark.xfail(strict=True, reason=MOCK_DIVERGENCE)
 def test_mavsdk_progress_on_the_mock_equals_the_firmware_recording(mock_record: SessionRecord) -> None:
     assert_flew_to_the_end(mock_record)
     firmware = firmware_record()
