@@ -2,6 +2,7 @@
 
     uavmon-fly --mock                                  # the default scenario on a mock ArduCopter
     uavmon-fly --mock --autopilot px4 --hours 10 --json out.json
+    uavmon-fly --mock --gcs udpout:127.0.0.1:14550     # and watch it in QGroundControl
     uavmon-fly --connect udpin:0.0.0.0:14550 --heads-connect udpin:0.0.0.0:14551
 
 `--mock` starts the mock vehicle (`python -m sitl_mock`, its own process) on free loopback
@@ -58,6 +59,10 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--mock-faults", default=None, metavar="SPEC",
                    help="with --mock: relay both of the mock's links through a lossy radio, e.g. "
                         "loss=0.1 or loss=5%%,duplicate=0.01,reorder=0.01,delay=20ms,jitter=5ms")
+    v.add_argument("--gcs", action="append", default=None, metavar="CONN",
+                   help="with --mock: one more link of the vehicle for a watching ground station, from "
+                        "the vehicle's side, e.g. udpout:127.0.0.1:14550 (QGroundControl's port), "
+                        "udpin:HOST:PORT, tcpin:HOST:PORT (repeatable; not through --mock-faults)")
     v.add_argument("--heads-connect", default=None, metavar="CONN",
                    help="with --connect: a second link to the vehicle for the cluster heads' position "
                         "reports (default: they listen on the ground station's link)")
@@ -107,11 +112,13 @@ class FlyPlan:
     reconnect_timeout_s: float
     json_path: Path | None
     quiet: bool
+    gcs_links: tuple[str, ...] = ()  # the mock's extra links for watching ground stations
 
 
 def plan_from(args: argparse.Namespace) -> FlyPlan:
     """Check every option before anything starts (BadInput names the first bad one)."""
     from uavmon.atomic import check_output_file
+    from uavmon.cli.gcs_links import gcs_links
     from uavmon.geo.frame import DEFAULT_ORIGIN, parse_latlon
     from uavmon.mavlink.connstr import parse_connection
     from uavmon.model.params import ModelParams
@@ -132,6 +139,7 @@ def plan_from(args: argparse.Namespace) -> FlyPlan:
         mock_faults = parse_faults(args.mock_faults, "--mock-faults")
     if args.mock and args.heads_connect is not None:
         raise BadInput("--heads-connect is for --connect; with --mock the heads get a link of their own")
+    watchers = gcs_links(args.gcs, args.mock)
     speedup = None
     if args.mock and args.speedup is not None:
         speedup = positive_float("--speedup", args.speedup)
@@ -160,7 +168,7 @@ def plan_from(args: argparse.Namespace) -> FlyPlan:
         origin=DEFAULT_ORIGIN if args.origin is None else parse_latlon(args.origin),
         alt_m=alt, alt_limit_m=alt_limit, range_m=range_m, margin_s=margin,
         reconnect_timeout_s=reconnect, json_path=json_path,
-        quiet=bool(args.quiet))
+        quiet=bool(args.quiet), gcs_links=watchers)
 
 
 class StopRequest:
@@ -227,7 +235,8 @@ def _fly_all(plan: FlyPlan, scenario, area, stop: StopRequest) -> int:
             lat, lon = area.home_latlon()
             mock = MockProcess(MockSpec(plan.autopilot, plan.speedup, (lat, lon, MOCK_HOME_ALT_M),
                                         companion_stream_hz=heads_hz * plan.speedup * 1.25 + 10.0,
-                                        signing_key=_key_bytes(plan.link.signing_key)))
+                                        signing_key=_key_bytes(plan.link.signing_key),
+                                        gcs_links=plan.gcs_links))
             try:
                 radio = MockRadio(mock, plan.mock_faults, plan.scenario.seed)
             except BaseException:
@@ -235,7 +244,7 @@ def _fly_all(plan: FlyPlan, scenario, area, stop: StopRequest) -> int:
                 raise
             view.say(f"started the mock {plan.autopilot} vehicle (pid {mock.process.pid}) at "
                      f"{plan.speedup:g}x: ground station link {mock.gcs_address}, cluster heads' link "
-                     f"{mock.companion_address}{radio.describe()}")
+                     f"{mock.companion_address}{radio.describe()}{mock.describe_watchers()}")
         try:
             return _fly_vehicle(plan, scenario, area, stop, view, mock, radio)
         finally:

@@ -7,8 +7,10 @@ terminal reaches only uavmon-fly, which then stops it; and on Linux it is told t
 uavmon-fly dies without doing so.
 
 The vehicle serves two free loopback UDP ports: the ground station's link and a companion
-link (denser streams) for the simulated cluster heads. The key, if any, reaches it in a
-private temporary file, never on its command line.
+link (denser streams) for the simulated cluster heads; and one more link for each watching
+ground station (`--gcs`, `uavmon.cli.gcs_links`), each with replies of its own, as a real
+autopilot's telemetry ports have. The key, if any, reaches it in a private temporary file,
+never on its command line.
 """
 
 from __future__ import annotations
@@ -23,11 +25,12 @@ import tempfile
 import threading
 from dataclasses import dataclass
 
-from uavmon.errors import OperationFailed
+from uavmon.errors import BadInput, OperationFailed, UavmonError
 
 START_TIMEOUT_S = 20.0
 STOP_TIMEOUT_S = 5.0
 _ADDRESSES = re.compile(r" on (\S+(?:, \S+)*) \(")
+_BAD_LINK = "sitl_mock: error: --link "  # how the mock refuses a link it cannot open (exit 2)
 
 
 @dataclass(frozen=True)
@@ -37,6 +40,7 @@ class MockSpec:
     home: tuple[float, float, float]
     companion_stream_hz: float
     signing_key: bytes | None = None
+    gcs_links: tuple[str, ...] = ()  # extra links for watching ground stations, the vehicle's side
 
 
 def _die_with_parent() -> None:  # pragma: no cover - runs in the child
@@ -58,7 +62,10 @@ class MockProcess:
         lat, lon, alt = spec.home
         command = [sys.executable, "-m", "sitl_mock", "--autopilot", spec.autopilot,
                    "--speedup", repr(spec.speedup), "--home", f"{lat!r},{lon!r},{alt!r}",
-                   "--link", "udpin:127.0.0.1:0", "--companion-link", "udpin:127.0.0.1:0",
+                   "--link", "udpin:127.0.0.1:0"]
+        for link in spec.gcs_links:  # opened in this order, before the companion link
+            command += ["--link", link]
+        command += ["--companion-link", "udpin:127.0.0.1:0",
                    "--companion-stream-hz", repr(spec.companion_stream_hz)]
         if spec.signing_key is not None:
             key_file = os.path.join(self._tmp.name, "key")
@@ -76,12 +83,12 @@ class MockProcess:
             self._cleanup()
             raise OperationFailed(f"cannot start the mock vehicle: {exc}") from exc
         try:
-            self.gcs_address, self.companion_address = self._read_addresses()
+            self.gcs_address, self.watch_addresses, self.companion_address = self._read_addresses()
         except BaseException:
             self.stop()
             raise
 
-    def _read_addresses(self) -> tuple[str, str]:
+    def _read_addresses(self) -> tuple[str, list[str], str]:
         line: list[bytes] = []
         reader = threading.Thread(target=lambda: line.append(self.process.stdout.readline()), daemon=True)
         reader.start()
@@ -89,11 +96,30 @@ class MockProcess:
         text = line[0].decode("utf-8", "replace") if line else ""
         match = _ADDRESSES.search(text)
         if match is None:
-            raise OperationFailed(f"the mock vehicle did not start: {self._why() or 'no answer'}")
+            raise self._start_failure()
         addresses = match.group(1).split(", ")
-        if len(addresses) != 2:
-            raise OperationFailed(f"the mock vehicle reported {len(addresses)} links, expected 2")
-        return addresses[0], addresses[1]
+        expected = 2 + len(self.spec.gcs_links)
+        if len(addresses) != expected:
+            raise OperationFailed(f"the mock vehicle reported {len(addresses)} links, expected {expected}")
+        return addresses[0], addresses[1:-1], addresses[-1]
+
+    def _start_failure(self) -> UavmonError:
+        """Why the mock did not start; a `--gcs` link it could not open (a port in use, a host
+        it cannot bind) is the user's input, so it is reported as such (exit 2)."""
+        with contextlib.suppress(subprocess.TimeoutExpired):
+            self.process.wait(STOP_TIMEOUT_S)
+        why = self._why()
+        if self.process.returncode == 2 and why.startswith(_BAD_LINK):
+            detail = why[len(_BAD_LINK):]
+            if any(detail.startswith(f"{link}:") for link in self.spec.gcs_links):
+                return BadInput(f"--gcs {detail}")
+        return OperationFailed(f"the mock vehicle did not start: {why or 'no answer'}")
+
+    def describe_watchers(self) -> str:
+        """`; watching ground stations' links ...` for the start line, or nothing."""
+        if not self.watch_addresses:
+            return ""
+        return f"; watching ground stations' link(s) {', '.join(self.watch_addresses)}"
 
     def _why(self) -> str:
         with contextlib.suppress(OSError, ValueError):

@@ -1,0 +1,336 @@
+"""`uavmon-fly --mock --gcs CONN`: a second ground station watches, and commands, the flight uavmon
+drives. The second ground station is pymavlink calling itself system 255, component 190, as
+QGroundControl does and as uavmon does: only the link tells the two apart, so the vehicle must
+answer each on its own link. Real mock process, real UDP/TCP on 127.0.0.1."""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import re
+import socket
+import subprocess
+import sys
+import threading
+from collections.abc import Callable
+from pathlib import Path
+
+import pytest
+from pymavlink import mavutil
+
+from uavmon.mavlink.wire import mavlink
+
+pytestmark = pytest.mark.timeout(240)
+REPO_ROOT = Path(__file__).resolve().parents[1]
+ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO_ROOT), os.environ.get("PYTHONPATH", "")])}
+# Four simulated hours at 500x: about half a minute of wall time, long enough to watch.
+FLIGHT = ["--dataset", "zebra:animals=100", "--hours", "4", "--area-km", "10", "--speedup", "500"]
+SAFETY_S = 60.0  # a generous bound for what should take a fraction of it (never a measurement)
+RESEND_S = 1.0  # a request unanswered this long is sent again (a resend, not an assertion)
+CMD_GET_HOME_POSITION = 410  # a command uavmon never sends: its ACK belongs to the watcher alone
+ARDUCOPTER_AUTO = 3
+ARMED = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+
+
+class Watcher:
+    """A second ground station: heartbeats, every message it hears kept in order, requests with
+    resends. Replies are expected on its own link only."""
+
+    def __init__(self, device: str) -> None:
+        self.conn = mavutil.mavlink_connection(device, source_system=255, source_component=190)
+        self.heard: list = []
+        self.denied = 0
+        self._cond = threading.Condition()
+        self._send_lock = threading.Lock()
+        self._stop = threading.Event()
+        self._threads = [threading.Thread(target=self._read, daemon=True),
+                         threading.Thread(target=self._beat, daemon=True)]
+        for thread in self._threads:
+            thread.start()
+
+    @property
+    def port(self) -> int:
+        return self.conn.port.getsockname()[1]
+
+    def _read(self) -> None:
+        while not self._stop.is_set():
+            try:
+                msg = self.conn.recv_match(blocking=True, timeout=0.2)
+            except OSError:
+                continue
+            if msg is not None and msg.get_type() != "BAD_DATA":
+                with self._cond:
+                    self.heard.append(msg)
+                    self._cond.notify_all()
+
+    def _beat(self) -> None:
+        while not self._stop.wait(0.5):
+            self.send(self.conn.mav.heartbeat_encode(mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID,
+                                                     0, 0, 0))
+
+    def send(self, msg) -> None:
+        with self._send_lock:
+            self.conn.mav.send(msg)
+
+    def mark(self) -> int:
+        with self._cond:
+            return len(self.heard)
+
+    def wait(self, match: Callable[[object], bool], since: int = 0, timeout: float = RESEND_S):
+        """The first message from the vehicle from `since` on that matches, or None."""
+        def found():
+            return next((m for m in self.heard[since:] if m.get_srcSystem() == 1 and match(m)), None)
+        with self._cond:
+            self._cond.wait_for(found, timeout)
+            return found()
+
+    def expect(self, what: str, match: Callable[[object], bool], since: int = 0):
+        msg = self.wait(match, since, SAFETY_S)
+        assert msg is not None, f"the watcher never got {what}"
+        return msg
+
+    def of_type(self, name: str) -> list:
+        with self._cond:
+            return [m for m in self.heard if m.get_type() == name and m.get_srcSystem() == 1]
+
+    def command(self, command: int, *params: float) -> object:
+        """COMMAND_LONG to the vehicle until its COMMAND_ACK comes back (here)."""
+        args = (list(params) + [0.0] * 7)[:7]
+        for confirmation in range(int(SAFETY_S / RESEND_S)):
+            mark = self.mark()
+            self.send(self.conn.mav.command_long_encode(1, 1, command, confirmation, *args))
+            ack = self.wait(lambda m: m.get_type() == "COMMAND_ACK" and m.command == command, mark)
+            if ack is not None:
+                return ack
+        raise AssertionError(f"no COMMAND_ACK for command {command}")
+
+    def request_streams(self) -> None:
+        """As QGroundControl and MAVProxy do on connecting: ArduPilot streams nothing until asked."""
+        for _ in range(int(SAFETY_S / RESEND_S)):
+            mark = self.mark()
+            self.send(self.conn.mav.request_data_stream_encode(1, 1, mavlink.MAV_DATA_STREAM_ALL, 4, 1))
+            if self.wait(lambda m: m.get_type() == "GLOBAL_POSITION_INT", mark) is not None:
+                return
+        raise AssertionError("no GLOBAL_POSITION_INT after REQUEST_DATA_STREAM")
+
+    def download_mission(self) -> list:
+        """The mission, as a GCS reads it; started again when the vehicle refuses (ArduPilot
+        refuses reads while an upload, here uavmon's next leg, is in progress) or goes quiet."""
+        for _ in range(200):
+            items = self._try_download()
+            if items is not None:
+                return items
+        raise AssertionError(f"no mission download completed ({self.denied} refused)")
+
+    def _try_download(self) -> list | None:
+        def reply(kind: str, seq: int | None = None):
+            def match(m) -> bool:
+                if m.get_type() == "MISSION_ACK":
+                    return True
+                return m.get_type() == kind and (seq is None or m.seq == seq)
+            return match
+
+        mark = self.mark()
+        self.send(self.conn.mav.mission_request_list_encode(1, 1, 0))
+        count = self.wait(reply("MISSION_COUNT"), mark)
+        if count is None or self._refused(count):
+            return None
+        items = []
+        for seq in range(count.count):
+            mark = self.mark()
+            self.send(self.conn.mav.mission_request_int_encode(1, 1, seq, 0))
+            item = self.wait(reply("MISSION_ITEM_INT", seq), mark)
+            if item is None or self._refused(item):
+                return None
+            items.append(item)
+        self.send(self.conn.mav.mission_ack_encode(1, 1, mavlink.MAV_MISSION_ACCEPTED, 0))
+        return items
+
+    def _refused(self, msg) -> bool:
+        if msg.get_type() != "MISSION_ACK":
+            return False
+        self.denied += 1
+        return True
+
+    def close(self) -> None:
+        self._stop.set()
+        for thread in self._threads:
+            thread.join(2.0)
+        self.conn.close()
+
+
+def fly(tmp_path: Path, *args: str) -> tuple[subprocess.Popen, Path, Path]:
+    """uavmon-fly in the background; its stderr goes to a file (read it with `stderr_line`)."""
+    out, err = tmp_path / "fly.json", tmp_path / "stderr.txt"
+    with err.open("w") as handle:
+        process = subprocess.Popen([sys.executable, "-m", "uavmon.cli.fly", *args, "--json", str(out)],
+                                   cwd=REPO_ROOT, env=ENV, stdout=subprocess.DEVNULL, stderr=handle)
+    return process, out, err
+
+
+def stderr_line(process: subprocess.Popen, err: Path, pattern: str) -> re.Match:
+    """Wait (on the process, not a clock) until uavmon-fly's stderr has a line matching."""
+    for _ in range(int(SAFETY_S / 0.05)):
+        for line in err.read_text().splitlines():
+            found = re.search(pattern, line)
+            if found:
+                return found
+        if process.poll() is not None:
+            break
+        with contextlib.suppress(subprocess.TimeoutExpired):
+            process.wait(0.05)
+    raise AssertionError(f"no line matching {pattern!r}: {err.read_text()[-500:]}")
+
+
+def finish(process: subprocess.Popen, err: Path, out: Path) -> dict:
+    process.wait(SAFETY_S * 3)
+    stderr = err.read_text()
+    assert process.returncode == 0, stderr[-1000:]
+    assert "Traceback" not in stderr
+    [result] = json.loads(out.read_text())
+    assert result["runs"] == 1 and not result["partial"], result["flight"]
+    assert result["flight"]["readback"][0]["identical"], result["flight"]["readback"]
+    return result
+
+
+def stop(process: subprocess.Popen) -> None:
+    """After a failure: do not leave the flight (and its mock) running."""
+    if process.poll() is None:
+        process.terminate()
+        process.wait(SAFETY_S)
+
+
+def tlog_messages(path: Path) -> list:
+    log = mavutil.mavlink_connection(str(path))
+    found = []
+    while (msg := log.recv_match()) is not None:
+        if msg.get_type() != "BAD_DATA":
+            found.append(msg)
+    return found
+
+
+def test_a_second_gcs_with_uavmons_own_identity_watches_downloads_and_commands_mid_flight(tmp_path):
+    watcher = Watcher("udpin:127.0.0.1:0")  # QGroundControl's side: it listens, the vehicle sends
+    tlog = tmp_path / "uavmon.tlog"
+    process, out, err = fly(tmp_path, "--mock", "--autopilot", "ardupilot", *FLIGHT, "--tlog", str(tlog),
+                            "--gcs", f"udpout:127.0.0.1:{watcher.port}")
+    try:
+        started = stderr_line(process, err, r"started the mock.*watching ground stations' link\(s\) (\S+)")
+        assert started.group(1) == f"udpout:127.0.0.1:{watcher.port}"
+        beat = watcher.expect("the vehicle's heartbeat", lambda m: m.get_type() == "HEARTBEAT")
+        assert (beat.get_srcComponent(), beat.type) == (1, mavlink.MAV_TYPE_QUADROTOR)
+        watcher.request_streams()
+        flying = watcher.expect("a heartbeat armed in AUTO", lambda m: m.get_type() == "HEARTBEAT"
+                                and m.custom_mode == ARDUCOPTER_AUTO and m.base_mode & ARMED)
+
+        first = watcher.download_mission()
+        home = watcher.command(CMD_GET_HOME_POSITION)
+        assert home.result == mavlink.MAV_RESULT_ACCEPTED
+        assert (home.target_system, home.target_component) == (255, 190)
+        watcher.expect("HOME_POSITION", lambda m: m.get_type() == "HOME_POSITION")
+        mode = watcher.command(mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+                               ARDUCOPTER_AUTO)  # the operator confirms AUTO: answered, flight goes on
+        assert mode.result == mavlink.MAV_RESULT_ACCEPTED
+
+        reached = len(watcher.of_type("MISSION_ITEM_REACHED"))
+        watcher.expect("two more waypoints reached", lambda m: len(watcher.of_type("MISSION_ITEM_REACHED"))
+                       >= reached + 2, since=watcher.mark())
+        second = watcher.download_mission()
+        assert process.poll() is None, "the flight ended before the watcher had seen it change"
+        result = finish(process, err, out)
+    finally:
+        stop(process)
+        watcher.close()
+
+    # What the watcher saw: the vehicle, its telemetry, its STATUSTEXT, its mission changing.
+    assert flying.get_srcSystem() == 1
+    positions = {(m.lat, m.lon) for m in watcher.of_type("GLOBAL_POSITION_INT")}
+    assert len(positions) > 10  # the vehicle moves
+    assert watcher.of_type("STATUSTEXT") and watcher.of_type("MISSION_CURRENT")
+    for mission in (first, second):
+        assert [item.seq for item in mission] == list(range(len(mission))) and len(mission) >= 2
+        assert all((item.target_system, item.target_component) == (255, 190) for item in mission)
+    assert [(i.x, i.y) for i in first[1:]] != [(i.x, i.y) for i in second[1:]]  # the rolling mission
+
+    # What uavmon saw: only its own answers, though the watcher had its system and component.
+    sent_by_us = [m for m in tlog_messages(tlog) if m.get_srcSystem() == 255]
+    from_vehicle = [m for m in tlog_messages(tlog) if m.get_srcSystem() == 1]
+    assert not [m for m in from_vehicle
+                if m.get_type() == "COMMAND_ACK" and m.command == CMD_GET_HOME_POSITION]
+
+    def count(messages, *names):
+        return sum(1 for m in messages if m.get_type() in names)
+
+    assert count(from_vehicle, "MISSION_COUNT") <= count(sent_by_us, "MISSION_REQUEST_LIST")
+    assert count(from_vehicle, "MISSION_ITEM_INT", "MISSION_ITEM") <= count(
+        sent_by_us, "MISSION_REQUEST_INT", "MISSION_REQUEST")
+    mode_acks = [m for m in from_vehicle if m.get_type() == "COMMAND_ACK" and m.command == 176]
+    assert len(mode_acks) <= count([m for m in sent_by_us if getattr(m, "command", None) == 176],
+                                   "COMMAND_LONG", "COMMAND_INT")
+    # Every waypoint the watcher read is one uavmon wrote (seq 0 is the vehicle's home).
+    written = {(m.seq, m.command, m.x, m.y) for m in sent_by_us if m.get_type() == "MISSION_ITEM_INT"}
+    for item in first[1:] + second[1:]:
+        assert (item.seq, item.command, item.x, item.y) in written
+    assert result["visits"]["mean"] >= 10
+
+
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+def test_ground_stations_that_connect_to_the_vehicle_over_udp_and_tcp(autopilot, tmp_path):
+    process, out, err = fly(tmp_path, "--mock", "--autopilot", autopilot, *FLIGHT,
+                            "--gcs", "udpin:127.0.0.1:0", "--gcs", "tcpin:127.0.0.1:0")
+    watchers = []
+    try:
+        found = stderr_line(process, err, r"watching ground stations' link\(s\) (udpin:\S+), (tcpin:\S+)$")
+        _, host, port = found.group(1).split(":")
+        watchers.append(Watcher(f"udpout:{host}:{port}"))  # the vehicle learns it from its heartbeats
+        _, host, port = found.group(2).split(":")
+        watchers.append(Watcher(f"tcp:{host}:{port}"))
+        for watcher in watchers:
+            watcher.expect("the vehicle's heartbeat", lambda m: m.get_type() == "HEARTBEAT")
+            ack = watcher.command(CMD_GET_HOME_POSITION)
+            assert ack.result == mavlink.MAV_RESULT_ACCEPTED
+            mission = watcher.download_mission()
+            assert len(mission) >= 1
+        assert process.poll() is None
+        finish(process, err, out)
+    finally:
+        stop(process)
+        for watcher in watchers:
+            watcher.close()
+
+
+def run_fly(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "uavmon.cli.fly", *args], cwd=REPO_ROOT, env=ENV,
+                          capture_output=True, text=True, timeout=SAFETY_S)
+
+
+def one_line_exit_2(done: subprocess.CompletedProcess, message: str) -> None:
+    assert done.returncode == 2, done.stderr
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("uavmon-fly: error: ") and message in lines[0], lines
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["--mock", "--gcs", "udpin:14550"], "--gcs: bad connection string 'udpin:14550': missing host"),
+    (["--mock", "--gcs", "udpout:127.0.0.1:0"], "--gcs: bad connection string 'udpout:127.0.0.1:0'"),
+    (["--mock", "--gcs", "tcp://127.0.0.1:5760"], "--gcs: bad connection string"),
+    (["--mock", "--gcs", "/dev/ttyUSB0,57600"], "--gcs: the mock vehicle cannot serve a serial port"),
+    (["--mock", "--gcs", "udpbcast:127.0.0.1:14550"], "--gcs: the mock vehicle cannot serve udpbcast:"),
+    (["--mock", "--gcs", "udpout:127.0.0.1:14550", "--gcs", "udpout:localhost:14550"],
+     "--gcs: 'udpout:localhost:14550' is given twice"),
+    (["--connect", "udpin:0.0.0.0:14550", "--gcs", "udpout:127.0.0.1:14550"],
+     "--gcs is for --mock; to share a real vehicle between uavmon and a ground station, fan its link out "
+     "with MAVProxy (--out) or mavlink-router"),
+])
+def test_bad_gcs_options_are_one_line_and_exit_2(args, message):
+    one_line_exit_2(run_fly(*args), message)
+
+
+def test_a_gcs_port_already_in_use_is_the_users_input(tmp_path):
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as busy:
+        busy.bind(("127.0.0.1", 0))
+        port = busy.getsockname()[1]
+        done = run_fly("--mock", "--dataset", "zebra:animals=100", "--hours", "1", "--area-km", "10",
+                       "--gcs", f"udpin:127.0.0.1:{port}")
+    one_line_exit_2(done, f"--gcs udpin:127.0.0.1:{port}: cannot bind")
