@@ -37,8 +37,8 @@ class Watcher:
     """A second ground station: heartbeats, every message it hears kept in order, requests with
     resends. Replies are expected on its own link only."""
 
-    def __init__(self, device: str) -> None:
-        self.conn = mavutil.mavlink_connection(device, source_system=255, source_component=190)
+    def __init__(self, device: str, source_system: int = 255) -> None:
+        self.conn = mavutil.mavlink_connection(device, source_system=source_system, source_component=190)
         self.heard: list = []
         self.denied = 0
         self._cond = threading.Condition()
@@ -334,3 +334,52 @@ def test_a_gcs_port_already_in_use_is_the_users_input(tmp_path):
         done = run_fly("--mock", "--dataset", "zebra:animals=100", "--hours", "1", "--area-km", "10",
                        "--gcs", f"udpin:127.0.0.1:{port}")
     one_line_exit_2(done, f"--gcs udpin:127.0.0.1:{port}: cannot bind")
+
+
+def free_udp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+def test_a_vehicle_shared_through_mavproxy_out_flies_while_a_gcs_with_its_own_id_watches(tmp_path):
+    """The README's recipe for a real vehicle: MAVProxy copies everything the vehicle sends to
+    every --out, so uavmon hears the watcher's replies too, and must (and does) ignore them."""
+    mock = ["sitl_mock", "--autopilot", "ardupilot", "--speedup", "500", "--link", "tcpin:127.0.0.1:0",
+            "--companion-link", "udpin:127.0.0.1:0"]
+    vehicle = subprocess.Popen([sys.executable, "-m", *mock], cwd=REPO_ROOT, env=ENV, stdout=subprocess.PIPE,
+                               stderr=subprocess.DEVNULL, text=True)
+    watcher = Watcher("udpin:127.0.0.1:0", source_system=254)
+    uavmon_port = free_udp_port()
+    mavproxy = process = None
+    try:
+        found = re.search(r" on (tcpin:\S+), udpin:(\S+) \(", vehicle.stdout.readline())
+        assert found
+        master = found.group(1).replace("tcpin:", "tcp:")
+        mavproxy = subprocess.Popen(
+            [sys.executable, "-m", "MAVProxy.mavproxy", "--master", master, "--out",
+             f"udp:127.0.0.1:{watcher.port}", "--out", f"udp:127.0.0.1:{uavmon_port}", "--daemon",
+             "--state-basedir", str(tmp_path / "mavproxy"), "--default-modules", ""],
+            cwd=tmp_path, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        tlog = tmp_path / "uavmon.tlog"
+        process, out, err = fly(tmp_path, "--connect", f"udpin:127.0.0.1:{uavmon_port}", "--heads-connect",
+                                f"udpout:{found.group(2)}", "--origin", "0.2930,36.8990", *FLIGHT[:-2],
+                                "--tlog", str(tlog))
+        watcher.expect("a heartbeat armed in AUTO", lambda m: m.get_type() == "HEARTBEAT"
+                       and m.custom_mode == ARDUCOPTER_AUTO and m.base_mode & ARMED)
+        mission = watcher.download_mission()
+        assert all(item.target_system == 254 for item in mission) and len(mission) >= 2
+        ack = watcher.command(CMD_GET_HOME_POSITION)
+        assert (ack.result, ack.target_system) == (mavlink.MAV_RESULT_ACCEPTED, 254)
+        assert process.poll() is None, "the flight ended before the watcher had seen it"
+        finish(process, err, out)
+    finally:
+        for running in (process, mavproxy):
+            if running is not None:
+                stop(running)
+        stop(vehicle)
+        watcher.close()
+    from_vehicle = [m for m in tlog_messages(tlog) if m.get_srcSystem() == 1]
+    # The copy reached uavmon (that is what MAVProxy --out does), addressed to 254: ignored.
+    theirs = [m for m in from_vehicle if m.get_type() == "COMMAND_ACK" and m.command == CMD_GET_HOME_POSITION]
+    assert theirs and all(m.target_system == 254 for m in theirs)
