@@ -13,6 +13,7 @@ import socket
 import subprocess
 import sys
 import threading
+from collections import Counter
 from collections.abc import Callable
 from pathlib import Path
 
@@ -38,6 +39,7 @@ class Watcher:
     resends. Replies are expected on its own link only."""
 
     def __init__(self, device: str, source_system: int = 255) -> None:
+        self.device = device
         self.conn = mavutil.mavlink_connection(device, source_system=source_system, source_component=190)
         self.heard: list = []
         self.denied = 0
@@ -51,7 +53,8 @@ class Watcher:
 
     @property
     def port(self) -> int:
-        return self.conn.port.getsockname()[1]
+        """Where it listens (udpin, tcpin)."""
+        return getattr(self.conn, "listen", self.conn.port).getsockname()[1]
 
     def _read(self) -> None:
         while not self._stop.is_set():
@@ -87,7 +90,10 @@ class Watcher:
 
     def expect(self, what: str, match: Callable[[object], bool], since: int = 0):
         msg = self.wait(match, since, SAFETY_S)
-        assert msg is not None, f"the watcher never got {what}"
+        if msg is None:
+            with self._cond:
+                heard = Counter(m.get_type() for m in self.heard)
+            raise AssertionError(f"the watcher on {self.device} never got {what}; it heard {dict(heard)}")
         return msg
 
     def of_type(self, name: str) -> list:
@@ -277,21 +283,27 @@ def test_a_second_gcs_with_uavmons_own_identity_watches_downloads_and_commands_m
 
 @pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
 def test_ground_stations_that_connect_to_the_vehicle_over_udp_and_tcp(autopilot, tmp_path):
+    listening = Watcher("tcpin:127.0.0.1:0")  # the vehicle connects to it (`--gcs tcp:`)
+    watchers = [listening]
+    links = ["udpin:127.0.0.1:0", "tcpin:127.0.0.1:0", f"tcp:127.0.0.1:{listening.port}"]
     process, out, err = fly(tmp_path, "--mock", "--autopilot", autopilot, *FLIGHT,
-                            "--gcs", "udpin:127.0.0.1:0", "--gcs", "tcpin:127.0.0.1:0")
-    watchers = []
+                            *[arg for link in links for arg in ("--gcs", link)])
     try:
-        found = stderr_line(process, err, r"watching ground stations' link\(s\) (udpin:\S+), (tcpin:\S+)$")
+        found = stderr_line(process, err, r"ground stations' link\(s\) (udpin:\S+), (tcpin:\S+), tcp:")
         _, host, port = found.group(1).split(":")
         watchers.append(Watcher(f"udpout:{host}:{port}"))  # the vehicle learns it from its heartbeats
         _, host, port = found.group(2).split(":")
         watchers.append(Watcher(f"tcp:{host}:{port}"))
         for watcher in watchers:
             watcher.expect("the vehicle's heartbeat", lambda m: m.get_type() == "HEARTBEAT")
+            watcher.request_streams()
             ack = watcher.command(CMD_GET_HOME_POSITION)
             assert ack.result == mavlink.MAV_RESULT_ACCEPTED
+        for watcher in watchers:  # once the UAV is up at the flight's altitude, each reads the mission
+            watcher.expect("a position 50 m up", lambda m: m.get_type() == "GLOBAL_POSITION_INT"
+                           and m.relative_alt > 50_000)
             mission = watcher.download_mission()
-            assert len(mission) >= 1
+            assert mavlink.MAV_CMD_NAV_WAYPOINT in [item.command for item in mission], mission
         assert process.poll() is None
         finish(process, err, out)
     finally:
