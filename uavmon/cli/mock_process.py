@@ -116,7 +116,7 @@ class MockProcess:
         return OperationFailed(f"the mock vehicle did not start: {why or 'no answer'}")
 
     def describe_watchers(self) -> str:
-        """`; watching ground stations' links ...` for the start line, or nothing."""
+        """`; watching ground stations' link(s) ...` for the start line, or nothing."""
         if not self.watch_addresses:
             return ""
         return f"; watching ground stations' link(s) {', '.join(self.watch_addresses)}"
