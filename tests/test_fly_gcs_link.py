@@ -38,9 +38,10 @@ class Watcher:
     """A second ground station: heartbeats, every message it hears kept in order, requests with
     resends. Replies are expected on its own link only."""
 
-    def __init__(self, device: str, source_system: int = 255) -> None:
+    def __init__(self, device: str, source_system: int = 255, **options: object) -> None:
         self.device = device
-        self.conn = mavutil.mavlink_connection(device, source_system=source_system, source_component=190)
+        self.conn = mavutil.mavlink_connection(device, source_system=source_system, source_component=190,
+                                               **options)
         self.heard: list = []
         self.denied = 0
         self._cond = threading.Condition()
@@ -395,3 +396,38 @@ def test_a_vehicle_shared_through_mavproxy_out_flies_while_a_gcs_with_its_own_id
     # The copy reached uavmon (that is what MAVProxy --out does), addressed to 254: ignored.
     theirs = [m for m in from_vehicle if m.get_type() == "COMMAND_ACK" and m.command == CMD_GET_HOME_POSITION]
     assert theirs and all(m.target_system == 254 for m in theirs)
+
+
+SITL_INSTANCE = 9  # TCP 5850 (SERIAL0) and 5852 (SERIAL1)
+
+
+@pytest.mark.skipif(not os.environ.get("ARDUPILOT_SITL"), reason="ARDUPILOT_SITL (arducopter) is not set")
+def test_on_arducopter_sitl_two_gcs_called_255_190_on_two_ports_get_their_own_replies(tmp_path):
+    """What the mock's per-link replies stand for, seen on the firmware: run under
+    `flock /work/sitl.lock` on a shared machine."""
+    binary = Path(os.environ["ARDUPILOT_SITL"])
+    defaults = binary.resolve().parents[3] / "Tools/autotest/default_params/copter.parm"
+    command = [str(binary), "--model", "+", "--speedup", "1", "-I", str(SITL_INSTANCE), "--defaults",
+               str(defaults), "-w", "--home", "0.29,36.90,1800,0"]
+    sitl = subprocess.Popen(command, cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    base = 5760 + 10 * SITL_INSTANCE
+    watchers: list[Watcher] = []
+    try:
+        for port in (base, base + 2):  # SERIAL0 first: SITL boots once something connects there
+            watchers.append(Watcher(f"tcp:127.0.0.1:{port}", retries=30))  # it may not listen yet
+        serial0, serial1 = watchers
+        serial1.expect("the vehicle's heartbeat", lambda m: m.get_type() == "HEARTBEAT")
+        ack = serial1.command(CMD_GET_HOME_POSITION)
+        assert (ack.target_system, ack.target_component) == (255, 190)
+        mission = serial1.download_mission()  # home at least
+        assert mission[0].seq == 0
+        # SERIAL0 (uavmon's port) asks for something of its own: what came before, it has now.
+        serial0.command(mavlink.MAV_CMD_REQUEST_MESSAGE, mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
+        heard = [m.get_type() for m in serial0.heard if m.get_srcSystem() == 1]
+        assert not [m for m in serial0.of_type("COMMAND_ACK") if m.command == CMD_GET_HOME_POSITION]
+        assert "MISSION_COUNT" not in heard and "MISSION_ITEM_INT" not in heard
+    finally:
+        for watcher in watchers:
+            watcher.close()
+        sitl.terminate()
+        sitl.wait(SAFETY_S)
