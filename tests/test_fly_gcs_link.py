@@ -419,8 +419,7 @@ def test_on_arducopter_sitl_two_gcs_called_255_190_on_two_ports_get_their_own_re
         serial1.expect("the vehicle's heartbeat", lambda m: m.get_type() == "HEARTBEAT")
         ack = serial1.command(CMD_GET_HOME_POSITION)
         assert (ack.target_system, ack.target_component) == (255, 190)
-        mission = serial1.download_mission()  # home at least
-        assert mission[0].seq == 0
+        serial1.download_mission()  # right after boot ArduPilot may say 0 items: it is the answer that counts
         # SERIAL0 (uavmon's port) asks for something of its own: what came before, it has now.
         serial0.command(mavlink.MAV_CMD_REQUEST_MESSAGE, mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
         heard = [m.get_type() for m in serial0.heard if m.get_srcSystem() == 1]
