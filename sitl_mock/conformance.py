@@ -45,7 +45,7 @@ ITEM_FIELDS = ("seq", "frame", "command", "current", "autocontinue", "param1", "
 PREARM_CHECK = mavlink.MAV_SYS_STATUS_PREARM_CHECK
 WAIT_TYPES = ("HEARTBEAT", "GPS_RAW_INT", "GLOBAL_POSITION_INT", "SYS_STATUS", "EKF_STATUS_REPORT",
               "MISSION_CURRENT", "MISSION_ITEM_REACHED")
-COMMAND_TEXT_WINDOW_S = 1.0  # vehicle seconds after the ACK: "Mission: 1 Takeoff" comes a tick later
+COMMAND_TEXT_WINDOW_S = 1.0  # vehicle seconds after an ACK: its STATUSTEXT may come a tick later
 MIN_WINDOW_WALL_S = 0.3  # a quiet window never shorter than this on the wall clock
 ANSWER_WALL_S = 5.0  # the most a step that expects an answer waits for it (wall seconds)
 
@@ -107,6 +107,10 @@ class Session:
     on_text: Callable[[str], None] | None = None
     _last_heartbeat_sent: float = 0.0
     last_heartbeat: mavlink.MAVLink_message | None = None
+    # (step id, message type, seq) of every MISSION_CURRENT / MISSION_ITEM_REACHED, so a wait
+    # can report a flight's progress from the step that started it (AUTO), not from its own start.
+    progress: list[tuple[str, str, int]] = field(default_factory=list)
+    step_id: str = ""
 
     @classmethod
     def open(cls, connection: str, speedup: float, heartbeat_timeout_s: float = 60.0, **kw: Any) -> Session:
@@ -125,6 +129,18 @@ class Session:
 
     def close(self) -> None:
         self.conn.close()
+
+    def firmware(self) -> str | None:
+        """AUTOPILOT_VERSION as "4.7.0-dev (git 1a2b3c4d)", asked for with REQUEST_MESSAGE."""
+        self.conn.mav.command_long_send(*self.target, mavlink.MAV_CMD_REQUEST_MESSAGE, 0,
+                                        mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION, 0, 0, 0, 0, 0, 0)
+        msg = self.receive(["AUTOPILOT_VERSION"], ANSWER_WALL_S)
+        if msg is None:
+            return None
+        v = msg.flight_sw_version
+        kind = {0: "-dev", 64: "-alpha", 128: "-beta", 192: "-rc", 255: ""}.get(v & 0xFF, f"-{v & 0xFF}")
+        git = bytes(msg.flight_custom_version).split(b"\0")[0].decode("ascii", "replace")
+        return f"{v >> 24}.{(v >> 16) & 0xFF}.{(v >> 8) & 0xFF}{kind}" + (f" (git {git})" if git else "")
 
     def _pulse(self) -> None:
         if time.monotonic() - self._last_heartbeat_sent >= 1.0:
@@ -146,23 +162,27 @@ class Session:
             msg = self.conn.recv_match(blocking=True, timeout=min(left, 0.2))
             if msg is None or msg.get_type() == "BAD_DATA":
                 continue
-            if msg.get_type() == "STATUSTEXT":
-                self.texts_seen.append(msg.text)
-                if self.on_text is not None:
-                    self.on_text(msg.text)
-            if msg.get_type() == "HEARTBEAT" and msg.autopilot != mavlink.MAV_AUTOPILOT_INVALID:
-                self.last_heartbeat = msg
+            self._note(msg)
             if on_message is not None:
                 on_message(msg)
             if msg.get_type() in types and (where is None or where(msg)):
                 return msg
 
+    def _note(self, msg: mavlink.MAVLink_message) -> None:
+        kind = msg.get_type()
+        if kind == "STATUSTEXT":
+            self.texts_seen.append(msg.text)
+            if self.on_text is not None:
+                self.on_text(msg.text)
+        elif kind == "HEARTBEAT" and msg.autopilot != mavlink.MAV_AUTOPILOT_INVALID:
+            self.last_heartbeat = msg
+        elif kind in ("MISSION_CURRENT", "MISSION_ITEM_REACHED"):
+            self.progress.append((self.step_id, kind, msg.seq))
+
     def drain(self) -> None:
         """Drop what is already queued (late re-requests) so a step sees only its own answer."""
-        self.receive((), 0.0)
         while (msg := self.conn.recv_match(blocking=False)) is not None:
-            if msg.get_type() == "STATUSTEXT":
-                self.texts_seen.append(msg.text)
+            self._note(msg)
 
     def wall(self, vehicle_s: float) -> float:
         return max(vehicle_s / self.speedup, MIN_WINDOW_WALL_S)
@@ -180,6 +200,7 @@ class Session:
     def run(self, step: dict[str, Any]) -> dict[str, Any]:
         """Send the step's message and collect the answer that matters."""
         self.drain()
+        self.step_id = step["id"]
         start = len(self.texts_seen)
         if step.get("send"):
             self.send(step["send"])
@@ -199,7 +220,8 @@ class Session:
     def _mission_answer(self, step: dict[str, Any]) -> dict[str, Any]:
         until = tuple(step.get("until", ()))
         messages: list[dict[str, Any]] = []
-        timeout = ANSWER_WALL_S if until else self.wall(step.get("window_s", 2.0))
+        timeout = ANSWER_WALL_S if until else max(self.wall(step.get("window_s", 2.0)),
+                                                   step.get("min_wall_s", 0.0))
         deadline = time.monotonic() + timeout
         while (left := deadline - time.monotonic()) > 0:
             msg = self.receive(PROTOCOL_TYPES, left, where=_to_us)
@@ -207,6 +229,8 @@ class Session:
                 break
             messages.append(summary(msg))
             if msg.get_type() in until:
+                if msg.get_type() == "MISSION_ACK":  # its STATUSTEXT ("Only 0 items...") may trail it
+                    self.receive((), self.wall(COMMAND_TEXT_WINDOW_S))
                 break
         return {"messages": _dedup(messages)}
 
@@ -226,7 +250,11 @@ class Session:
         self.receive(WAIT_TYPES, timeout, where=state.done, on_message=state.see)
         out: dict[str, Any] = {"reached": state.reached}
         if until == "disarmed":
-            out.update(mission_current=_dedup(state.current), item_reached=_dedup(state.item_reached),
+            since = step.get("progress_since", step["id"])
+            first = next((i for i, e in enumerate(self.progress) if e[0] == since), len(self.progress))
+            log = self.progress[first:]
+            out.update(mission_current=_dedup(s for _, kind, s in log if kind == "MISSION_CURRENT"),
+                       item_reached=_dedup(s for _, kind, s in log if kind == "MISSION_ITEM_REACHED"),
                        modes=_dedup(state.modes))
         return out
 
@@ -243,8 +271,6 @@ class _WaitState:
         self.ekf_ok: bool | None = None  # None: the vehicle sends no EKF_STATUS_REPORT
         self.rel_alt_m = 0.0
         self.reached = False
-        self.current: list[int] = []
-        self.item_reached: list[int] = []
         self.modes: list[str] = []
         self.armed_now: bool | None = None
 
@@ -260,10 +286,6 @@ class _WaitState:
         elif kind == "EKF_STATUS_REPORT":
             flags = msg.flags
             self.ekf_ok = bool(flags & mavlink.EKF_POS_HORIZ_ABS) and not flags & mavlink.EKF_CONST_POS_MODE
-        elif kind == "MISSION_CURRENT":
-            self.current.append(msg.seq)
-        elif kind == "MISSION_ITEM_REACHED":
-            self.item_reached.append(msg.seq)
         elif kind == "HEARTBEAT" and msg.autopilot != mavlink.MAV_AUTOPILOT_INVALID:
             self.modes.append(mode_name(msg))
             self.armed_now = armed(msg)

@@ -60,7 +60,8 @@ def binary_for(kind: str) -> Path:
 def defaults_for(kind: str, binary: Path) -> Path:
     """The firmware's default params: ARDUPILOT_DEFAULTS (a file, or a directory holding
     copter.parm / plane.parm), else the source tree the binary was built in
-    (<src>/build/sitl/bin/<binary> -> <src>/Tools/autotest/default_params/)."""
+    (<src>/build/sitl/bin/<binary> -> <src>/Tools/autotest/default_params/copter.parm, and
+    for the plane Tools/autotest/models/plane.parm, where sim_vehicle.py takes it from)."""
     name = PARAM_FILE[kind]
     override = os.environ.get("ARDUPILOT_DEFAULTS")
     if override:
@@ -69,10 +70,11 @@ def defaults_for(kind: str, binary: Path) -> Path:
         if not path.is_file():
             raise SitlUnavailable(f"ARDUPILOT_DEFAULTS={override}: no {name} there")
         return path
-    path = binary.resolve().parents[3] / "Tools" / "autotest" / "default_params" / name
-    if not path.is_file():
-        raise SitlUnavailable(f"no {name} beside {binary} (expected {path}); set ARDUPILOT_DEFAULTS")
-    return path
+    autotest = binary.resolve().parents[3] / "Tools" / "autotest"
+    for folder in ("default_params", "models"):
+        if (autotest / folder / name).is_file():
+            return autotest / folder / name
+    raise SitlUnavailable(f"no {name} under {autotest}/default_params or /models; set ARDUPILOT_DEFAULTS")
 
 
 def base_port(instance: int) -> int:

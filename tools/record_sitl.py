@@ -85,6 +85,14 @@ def ack(step_id: str, result: int, window_s: float = 2.0) -> Step:
     return mission_step(step_id, "MISSION_ACK", {"type": result, "mission_type": 0}, window_s=window_s)
 
 
+def settle(step_id: str) -> Step:
+    """Listen, sending nothing, until any open upload has surely timed out: the firmware's
+    8 s, and the mock's at least 3 wall seconds, whatever the speedup (so the next step
+    starts from the same state on both, at any load)."""
+    return {"id": step_id, "send": None, "expect": "mission", "window_s": 40.0, "min_wall_s": 4.0,
+            "texts": MISSION_TEXTS}
+
+
 def upload(prefix: str, items: list[MissionItem]) -> list[Step]:
     return [count(f"{prefix}/count", len(items))] + [item(f"{prefix}/item {i.seq}", i) for i in items]
 
@@ -194,7 +202,7 @@ def flow_session(vehicle: str) -> list[Step]:
         command("takeoff/takeoff", mavlink.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, NAN, 0, 0, 20),
         wait("takeoff/climb", "altitude", 120, alt_m=15.0),
         set_mode("takeoff/auto", modes, "AUTO"),
-        wait("mission/to the end", "disarmed", 900, texts=FLIGHT_TEXTS),
+        wait("mission/to the end", "disarmed", 900, texts=FLIGHT_TEXTS, progress_since="takeoff/auto"),
     ]
 
 
@@ -203,6 +211,7 @@ def edges_session(vehicle: str) -> list[Step]:
     return [
         count("boot/count", 3),
         ack("boot/cancel", mavlink.MAV_MISSION_OPERATION_CANCELLED),
+        settle("boot/settle"),
         wait("ready", "armable", 300),
         *upload("loiter/upload", loiter),
         *download("loiter/download", len(loiter)),
@@ -234,9 +243,11 @@ def edges_session(vehicle: str) -> list[Step]:
         item("cancel/item 1", five[1]),
         ack("cancel/cancel", mavlink.MAV_MISSION_OPERATION_CANCELLED, window_s=3.0),
         item("cancel/item 2 after", five[2]),
+        settle("cancel/settle"),
         *download("cancel/download", 4),
         count("timeout/count", 3),
         mission_step("timeout/item 0", "MISSION_ITEM_INT", item_fields(four[0]), window_s=12.0),
+        settle("timeout/settle"),
         *download("timeout/download", 4),
     ]
 
@@ -255,6 +266,7 @@ def record(vehicle: str, session_name: str, connection: str, speedup: float,
     steps = SESSIONS[session_name](vehicle)
     session = Session.open(connection, speedup, heartbeat_timeout_s=60.0)
     try:
+        version = session.firmware()
         recorded = []
         for step in steps:
             step = {**step, "answer": session.run(step)}
@@ -264,7 +276,8 @@ def record(vehicle: str, session_name: str, connection: str, speedup: float,
     finally:
         session.close()
     return {"format": FORMAT, "session": f"{vehicle}-{session_name}", "vehicle": vehicle,
-            "firmware": firmware_name(session.texts_seen), "speedup": speedup, "home": HOME,
+            "firmware": " ".join(filter(None, (firmware_name(session.texts_seen), version))) or None,
+            "speedup": speedup, "home": HOME,
             "recorded": datetime.date.today().isoformat(),
             "how": f"tools/record_sitl.py --vehicle {vehicle} --session {session_name} --speedup {speedup:g}",
             "steps": recorded}

@@ -1,0 +1,165 @@
+"""The mock answers recorded ArduPilot SITL sessions as the firmware did (no SITL needed).
+
+Each transcript under tests/fixtures/sitl/ (recorded by tools/record_sitl.py) is replayed
+against the real mock process; every step's answer is compared with the firmware's. Where
+the mock is known to differ, KNOWN_DIVERGENCES names the step and why, and is checked
+strictly both ways: an unlisted divergence fails (the mock's answers changed, or a new
+recording shows something new), and a listed one that no longer diverges fails too, so
+whoever fixes the mock deletes exactly those entries.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from sitl_mock.conformance import Session, read_transcript, replay, replay_on_mock, start_mock, stop_mock
+
+pytestmark = pytest.mark.timeout(240)
+FIXTURES = Path(__file__).resolve().parent / "fixtures" / "sitl"
+TRANSCRIPTS = sorted(FIXTURES.glob("*.json"))
+
+# Reasons, shared by the steps they explain; the branch expected to fix each is named.
+HOME_FIX = ("home (seq 0) is the firmware's own position at boot (1800.09 m AMSL; ArduPlane's a few 1e-7 deg "
+            "off), the mock reports its --home exactly (mockfw, or the storage model treating home as state)")
+NAN_YAW = "ArduPilot stores a NaN yaw (param4) as 0, the mock keeps NaN (codec: storage model)"
+NO_LOCATION_FRAME = ("ArduPilot returns commands without a location (DO_*, RTL) in frame 0, the mock keeps "
+                     "the frame sent, 2 (codec: storage model)")
+COPTER_PARAM2 = "ArduCopter drops NAV_TAKEOFF param2, the mock keeps it (codec: storage model)"
+LOITER_TIME_P3 = ("ArduPilot reads NAV_LOITER_TIME param3 back as 1 (sent 0; it keeps a loiter "
+                  "direction), the mock echoes 0 (codec: storage model)")
+PLANE_WAYPOINT = ("ArduPlane keeps NAV_WAYPOINT's acceptance radius (param2 20) and drops the hold time "
+                  "(param1 60 -> 0); the mock has ArduCopter's storage (codec: per-flavour storage; the mock "
+                  "has no plane flavour yet)")
+EMPTY_COUNT = ("an empty list (after MISSION_COUNT 0 or CLEAR_ALL) is MISSION_COUNT 0 on the firmware, "
+               "home not counted though item 0 still reads back; the mock counts home, 1 (mockfw)")
+BOOT_NO_SPACE = ("right after a wiped boot ArduPilot refuses the first upload: NO_SPACE, \"Only 0 items are "
+                 "supported\"; the mock accepts it and asks for item 0 (mockfw)")
+BOOT_AFTERMATH = ("the mock's boot upload (accepted, see boot/count) is still open: it re-requests, then "
+                  "times out (mockfw)")
+BEYOND_COUNT = ("a request past the end: ArduPilot answers INVALID_SEQUENCE (MISSION_REQUEST_INT after a "
+                "MISSION_COUNT, legacy MISSION_REQUEST without), the mock MISSION_COUNT + ERROR to both "
+                "(mockfw)")
+TIMEOUT_FLOOR = ("the mock's upload timeout is at least 3 wall seconds (sitl_mock/clock.py, for loaded "
+                 "machines), the firmware's 8 vehicle s: at x10 the firmware cancels within the 12 s window, "
+                 "the mock only in the next one (deliberate)")
+TRUNCATING = ("ArduPilot writes an upload in place: the timed-out upload of 3 leaves 3 items; the mock "
+              "keeps the previous 4 until an upload completes (its --truncating-upload does as the firmware; "
+              "mockfw)")
+BOOT_ARM_TEXT = ("arming right after boot: the firmware says \"Arm: System not initialised\", the mock "
+                 "\"PreArm: Need Position Estimate\" (mockfw: boot)")
+AUTO_TEXT = "AUTO says \"Mission: 1 Takeoff\" on the firmware, nothing on the mock (mockfw)"
+AUTO_ARM_TEXT = ("arming in AUTO: \"Arm: AUTO mode not armable\" on the firmware, \"Arm: Mode not armable\" "
+                 "on the mock (mockfw)")
+PROGRESS = ("the firmware reports MISSION_ITEM_REACHED for the final RTL (4) at touchdown and "
+            "MISSION_CURRENT 0 after disarming, with \"Mission: N WP\" / \"Reached command #N\" texts; "
+            "the mock stops at current 4, reached 3, and says \"Mission complete, disarming\" "
+            "(mockfw: mission progress)")
+
+MISSION_FILES = {"mdp_zebra_4x4.plan": 53, "mdp_zebra_4x4.waypoints": 53, "tsp_4x4_nanyuki.geojson": 21,
+                 "tsp_4x4_nanyuki.kml": 21, "tsp_4x4_nanyuki.plan": 21, "tsp_4x4_nanyuki.waypoints": 21}
+
+
+def _missions(vehicle: str) -> dict[str, str]:
+    """Each missions/ file: home, takeoff (NaN yaw), DO_CHANGE_SPEED, waypoints, RTL."""
+    out = {}
+    for name, count in MISSION_FILES.items():
+        get = f"{vehicle}-missions:{name}/download/get"
+        out |= {f"{get} 0": HOME_FIX, f"{get} 1": NAN_YAW, f"{get} 2": NO_LOCATION_FRAME,
+                f"{get} {count - 1}": NO_LOCATION_FRAME}
+        if vehicle == "plane":
+            out |= {f"{get} {seq}": PLANE_WAYPOINT for seq in range(3, count - 1)}
+    return out
+
+
+def _edges(vehicle: str) -> dict[str, str]:
+    e = f"{vehicle}-edges:"
+    out = {e + "boot/count": BOOT_NO_SPACE, e + "boot/cancel": BOOT_AFTERMATH,
+           e + "boot/settle": BOOT_AFTERMATH,
+           e + "loiter/download/get 4": LOITER_TIME_P3, e + "empty/download/list": EMPTY_COUNT,
+           e + "beyond/request int": BEYOND_COUNT, e + "beyond/request": BEYOND_COUNT,
+           e + "timeout/item 0": TIMEOUT_FLOOR, e + "timeout/settle": TIMEOUT_FLOOR,
+           e + "timeout/download/list": TRUNCATING, e + "timeout/download/get 3": TRUNCATING}
+    out |= {e + f"loiter/download/get {seq}": NO_LOCATION_FRAME for seq in (5, 6, 7)}
+    parts = ("loiter", "empty", "order", "clear", "partial", "cancel", "timeout")
+    out |= {e + f"{part}/download/get 0": HOME_FIX for part in parts}
+    if vehicle == "copter":  # ArduPlane had re-saved its home (it does so while disarmed): 1, as the mock
+        out[e + "clear/download/list"] = EMPTY_COUNT
+    return out
+
+
+KNOWN_DIVERGENCES: dict[str, str] = {
+    **_missions("copter"), **_missions("plane"), **_edges("copter"), **_edges("plane"),
+    "copter-flow:boot/arm": BOOT_ARM_TEXT,
+    "copter-flow:flow/download/get 0": HOME_FIX,
+    "copter-flow:flow/download/get 1": f"{COPTER_PARAM2}; {NAN_YAW}",
+    "copter-flow:flow/download/get 4": NO_LOCATION_FRAME,
+    "copter-flow:ground/auto disarmed": AUTO_TEXT,
+    "copter-flow:ground/arm in auto": AUTO_ARM_TEXT,
+    "copter-flow:takeoff/auto": AUTO_TEXT,
+    "copter-flow:mission/to the end": PROGRESS,
+}
+
+
+def _session_entries(session: str) -> dict[str, str]:
+    prefix = f"{session}:"
+    return {key[len(prefix):]: reason for key, reason in KNOWN_DIVERGENCES.items() if key.startswith(prefix)}
+
+
+def test_there_are_recordings_of_both_vehicles():
+    sessions = {read_transcript(path)["session"] for path in TRANSCRIPTS}
+    assert {"copter-missions", "copter-flow", "copter-edges"} <= sessions, sessions
+    assert {"plane-missions", "plane-edges"} <= sessions, sessions
+
+
+def test_every_known_divergence_names_a_recorded_step():
+    steps = {f"{t['session']}:{s['id']}" for t in map(read_transcript, TRANSCRIPTS) for s in t["steps"]}
+    assert not sorted(set(KNOWN_DIVERGENCES) - steps)
+
+
+def _marks(path: Path) -> list:
+    """The flight and the edge cases take 20 s of wall time each (their windows): slow tier."""
+    return [pytest.mark.slow] if path.stem.endswith(("-flow", "-edges")) else []
+
+
+@pytest.mark.parametrize("path", [pytest.param(p, id=p.stem, marks=_marks(p)) for p in TRANSCRIPTS])
+def test_the_mock_answers_as_the_firmware_did(path, tmp_path):
+    transcript = read_transcript(path)
+    known = _session_entries(transcript["session"])
+    results = replay_on_mock(transcript, cwd=tmp_path)
+    assert [r.id for r in results] == [s["id"] for s in transcript["steps"]]
+    diverging = {r.id: r.differences for r in results if r.differences}
+    unlisted = [(step, diffs) for step, diffs in diverging.items() if step not in known]
+    stopped = [step for step in known if step not in diverging]
+    problems = []
+    if unlisted:
+        step, diffs = unlisted[0]
+        problems.append(f"{len(unlisted)} unlisted divergence(s); the first, {transcript['session']}:{step}: "
+                        + "; ".join(diffs))
+    if stopped:
+        problems.append("no longer diverging, delete from KNOWN_DIVERGENCES: "
+                        + ", ".join(f"{transcript['session']}:{s}" for s in stopped))
+    assert not problems, "\n".join(problems)
+
+
+def test_a_different_vehicle_is_told_apart(tmp_path):
+    """The comparison can fail: ArduCopter's plain upload, which the ArduPilot mock answers as
+    the firmware did, replayed against the PX4 mock differs at its first step (PX4 asks with
+    MISSION_REQUEST_INT, ArduPilot with the legacy MISSION_REQUEST)."""
+    transcript = read_transcript(FIXTURES / "copter-edges.json")
+    transcript["steps"] = [s for s in transcript["steps"] if s["id"].startswith("loiter/upload/")]
+    assert "copter-edges:loiter/upload/count" not in KNOWN_DIVERGENCES
+    mock, connection = start_mock("px4", transcript["speedup"], "0.29,36.90,1800", tmp_path)
+    try:
+        session = Session.open(connection, transcript["speedup"], heartbeat_timeout_s=20.0)
+        try:
+            results = replay(transcript, session)
+        finally:
+            session.close()
+    finally:
+        stop_mock(mock)
+    first = next(r for r in results if r.differences)
+    assert first.id == "loiter/upload/count", first
+    assert first.differences[0] == ("answer.messages[0].type: firmware 'MISSION_REQUEST', "
+                                    "here 'MISSION_REQUEST_INT'"), first.differences
