@@ -111,6 +111,9 @@ class Session:
     # can report a flight's progress from the step that started it (AUTO), not from its own start.
     progress: list[tuple[str, str, int]] = field(default_factory=list)
     step_id: str = ""
+    # (wall, vehicle) seconds of the first and latest time_boot_ms heard: the speedup achieved.
+    clock_first: tuple[float, float] | None = None
+    clock_last: tuple[float, float] | None = None
 
     @classmethod
     def open(cls, connection: str, speedup: float, heartbeat_timeout_s: float = 60.0, **kw: Any) -> Session:
@@ -168,8 +171,19 @@ class Session:
             if msg.get_type() in types and (where is None or where(msg)):
                 return msg
 
+    def achieved_speedup(self) -> float | None:
+        """Vehicle seconds per wall second between the first and the latest report heard."""
+        if self.clock_first is None or self.clock_last is None or self.clock_last[0] <= self.clock_first[0]:
+            return None
+        return (self.clock_last[1] - self.clock_first[1]) / (self.clock_last[0] - self.clock_first[0])
+
     def _note(self, msg: mavlink.MAVLink_message) -> None:
         kind = msg.get_type()
+        boot_ms = getattr(msg, "time_boot_ms", None)
+        if boot_ms is not None and kind in ("ATTITUDE", "GLOBAL_POSITION_INT"):
+            self.clock_last = (time.monotonic(), boot_ms / 1000.0)
+            if self.clock_first is None:
+                self.clock_first = self.clock_last
         if kind == "STATUSTEXT":
             self.texts_seen.append(msg.text)
             if self.on_text is not None:

@@ -146,7 +146,8 @@ class Sitl:
                                         stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, text=True,
                                         start_new_session=True)
         self._spawn(self._read_output)
-        if not self._listening.wait(listen_timeout_s):
+        if not self._listening.wait(listen_timeout_s) or self.process.poll() is not None:
+            self._threads[0].join(1)  # the reader's last lines, "(exited with status N)"
             tail = " | ".join(self._output[-5:])
             self.stop()
             raise SitlFailed(f"{self.binary.name} did not listen on TCP {self.port} "

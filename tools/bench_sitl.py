@@ -60,6 +60,8 @@ def probe(binary: Path, speedup: float) -> dict[str, Any]:
                         break
             finally:
                 session.close()
+            achieved = session.achieved_speedup()
+            row["achieved_speedup"] = None if achieved is None else round(achieved, 1)
             row["armed"] = bool(answers.get("takeoff/arm", {}).get("armed"))
             end = answers.get("mission/to the end", {})
             row["landed_disarmed"] = bool(end.get("reached"))
@@ -98,7 +100,8 @@ def run_command(binary: Path, template: str, speedup: float, hours: float, slack
                 row["status"] = "timeout"
                 row["last_line"] = f"killed after {budget:.0f} s (expected {hours * 3600 / speedup:.0f} s)"
             row["wall_s"] = round(time.monotonic() - start, 1)
-            row["wall_s_per_flight_h"] = round(row["wall_s"] / hours, 1)
+            # Only a flight that ran to its end has a wall time per flight hour.
+            row["wall_s_per_flight_h"] = round(row["wall_s"] / hours, 1) if row["status"] == 0 else None
             row["starved"] = sitl.starved()
     except (SitlFailed, FileNotFoundError) as exc:
         row["status"] = "error"
@@ -126,14 +129,16 @@ def main(argv: list[str] | None = None) -> int:
             row = probe(binary, speedup)
             print(f"x{speedup:g}: {'holds' if row['holds'] else 'FAILS'}  armed {row.get('armed')}  "
                   f"landed+disarmed {row.get('landed_disarmed')}  starved {row.get('starved')!r}  "
+                  f"achieved x{row.get('achieved_speedup')}  "
                   f"{row['wall_s']} s wall  {row.get('error', '')}", flush=True)
             rows.append(row)
             continue
         for hours in args.hours:
             row = run_command(binary, args.command, speedup, hours, args.slack)
-            print(f"x{speedup:g} {hours:g} h: status {row['status']}  wall {row.get('wall_s')} s  "
-                  f"({row.get('wall_s_per_flight_h')} s per flight h)  starved {row.get('starved')!r}  "
-                  f"{row['last_line']}", flush=True)
+            per_h, verdict = row.get("wall_s_per_flight_h"), "ok" if row["status"] == 0 else "FAILED"
+            print(f"x{speedup:g} {hours:g} h: {verdict} (status {row['status']})"
+                  f"  wall {row.get('wall_s')} s  ({'-' if per_h is None else per_h} s per flight h)  "
+                  f"starved {row.get('starved')!r}  {row['last_line']}", flush=True)
             rows.append(row)
     if args.json:
         args.json.write_text(json.dumps(rows, indent=1) + "\n")
