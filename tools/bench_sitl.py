@@ -75,10 +75,11 @@ def probe(binary: Path, speedup: float) -> dict[str, Any]:
     return row
 
 
-def run_command(binary: Path, template: str, speedup: float, hours: float, slack: float) -> dict[str, Any]:
+def run_command(binary: Path, template: str, speedup: float, hours: float, slack: float,
+                grace_s: float = 120.0) -> dict[str, Any]:
     """One flight command against a fresh SITL; killed (and said so) past its time budget."""
     row: dict[str, Any] = {"speedup": speedup, "hours": hours}
-    budget = hours * 3600.0 / speedup * slack + 120.0
+    budget = hours * 3600.0 / speedup * slack + grace_s
     try:
         with Sitl("copter", binary, speedup=speedup) as sitl:
             argv = shlex.split(template.format(connection=sitl.connection, hours=f"{hours:g}",
@@ -116,6 +117,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--probe", action="store_true", help="fly the short copter flow instead of --command")
     p.add_argument("--command", default=DEFAULT_COMMAND, help="default: %(default)s")
     p.add_argument("--slack", type=float, default=3.0, help="kill a run after slack x its expected wall time")
+    p.add_argument("--grace", type=float, default=120.0,
+                   help="wall seconds added to each run's budget for boot, waits and upload "
+                        "(default %(default)g)")
     p.add_argument("--json", type=Path, help="write the rows as JSON")
     args = p.parse_args(argv)
     try:
@@ -134,7 +138,7 @@ def main(argv: list[str] | None = None) -> int:
             rows.append(row)
             continue
         for hours in args.hours:
-            row = run_command(binary, args.command, speedup, hours, args.slack)
+            row = run_command(binary, args.command, speedup, hours, args.slack, args.grace)
             per_h, verdict = row.get("wall_s_per_flight_h"), "ok" if row["status"] == 0 else "FAILED"
             print(f"x{speedup:g} {hours:g} h: {verdict} (status {row['status']})"
                   f"  wall {row.get('wall_s')} s  ({'-' if per_h is None else per_h} s per flight h)  "
