@@ -23,21 +23,11 @@ TRANSCRIPTS = sorted(FIXTURES.glob("*.json"))
 # Reasons, shared by the steps they explain; the branch expected to fix each is named.
 HOME_FIX = ("home (seq 0) is the firmware's own position at boot (1800.09 m AMSL; ArduPlane's a few 1e-7 deg "
             "off), the mock reports its --home exactly (mockfw, or the storage model treating home as state)")
-NAN_YAW = "ArduPilot stores a NaN yaw (param4) as 0, the mock keeps NaN (codec: storage model)"
-NO_LOCATION_FRAME = ("ArduPilot returns commands without a location (DO_*, RTL) in frame 0, the mock keeps "
-                     "the frame sent, 2 (codec: storage model)")
-COPTER_PARAM2 = "ArduCopter drops NAV_TAKEOFF param2, the mock keeps it (codec: storage model)"
-LOITER_TIME_P3 = ("ArduPilot reads NAV_LOITER_TIME param3 back as 1 (sent 0; it keeps a loiter "
-                  "direction), the mock echoes 0 (codec: storage model)")
 PLANE_WAYPOINT = ("ArduPlane keeps NAV_WAYPOINT's acceptance radius (param2 20) and drops the hold time "
                   "(param1 60 -> 0); the mock has ArduCopter's storage (codec: per-flavour storage; the mock "
                   "has no plane flavour yet)")
 EMPTY_COUNT = ("an empty list (after MISSION_COUNT 0 or CLEAR_ALL) is MISSION_COUNT 0 on the firmware, "
                "home not counted though item 0 still reads back; the mock counts home, 1 (mockfw)")
-BOOT_NO_SPACE = ("right after a wiped boot ArduPilot refuses the first upload: NO_SPACE, \"Only 0 items are "
-                 "supported\"; the mock accepts it and asks for item 0 (mockfw)")
-BOOT_AFTERMATH = ("the mock's boot upload (accepted, see boot/count) is still open: it re-requests, then "
-                  "times out (mockfw)")
 BEYOND_COUNT = ("a request past the end: ArduPilot answers INVALID_SEQUENCE (MISSION_REQUEST_INT after a "
                 "MISSION_COUNT, legacy MISSION_REQUEST without), the mock MISSION_COUNT + ERROR to both "
                 "(mockfw)")
@@ -47,11 +37,7 @@ TIMEOUT_FLOOR = ("the mock's upload timeout is at least 3 wall seconds (sitl_moc
 TRUNCATING = ("ArduPilot writes an upload in place: the timed-out upload of 3 leaves 3 items; the mock "
               "keeps the previous 4 until an upload completes (its --truncating-upload does as the firmware; "
               "mockfw)")
-BOOT_ARM_TEXT = ("arming right after boot: the firmware says \"Arm: System not initialised\", the mock "
-                 "\"PreArm: Need Position Estimate\" (mockfw: boot)")
 AUTO_TEXT = "AUTO says \"Mission: 1 Takeoff\" on the firmware, nothing on the mock (mockfw)"
-AUTO_ARM_TEXT = ("arming in AUTO: \"Arm: AUTO mode not armable\" on the firmware, \"Arm: Mode not armable\" "
-                 "on the mock (mockfw)")
 PROGRESS = ("the firmware reports MISSION_ITEM_REACHED for the final RTL (4) at touchdown and "
             "MISSION_CURRENT 0 after disarming, with \"Mission: N WP\" / \"Reached command #N\" texts; "
             "the mock stops at current 4, reached 3, and says \"Mission complete, disarming\" "
@@ -66,8 +52,7 @@ def _missions(vehicle: str) -> dict[str, str]:
     out = {}
     for name, count in MISSION_FILES.items():
         get = f"{vehicle}-missions:{name}/download/get"
-        out |= {f"{get} 0": HOME_FIX, f"{get} 1": NAN_YAW, f"{get} 2": NO_LOCATION_FRAME,
-                f"{get} {count - 1}": NO_LOCATION_FRAME}
+        out |= {f"{get} 0": HOME_FIX}
         if vehicle == "plane":
             out |= {f"{get} {seq}": PLANE_WAYPOINT for seq in range(3, count - 1)}
     return out
@@ -75,13 +60,10 @@ def _missions(vehicle: str) -> dict[str, str]:
 
 def _edges(vehicle: str) -> dict[str, str]:
     e = f"{vehicle}-edges:"
-    out = {e + "boot/count": BOOT_NO_SPACE, e + "boot/cancel": BOOT_AFTERMATH,
-           e + "boot/settle": BOOT_AFTERMATH,
-           e + "loiter/download/get 4": LOITER_TIME_P3, e + "empty/download/list": EMPTY_COUNT,
+    out = {e + "empty/download/list": EMPTY_COUNT,
            e + "beyond/request int": BEYOND_COUNT, e + "beyond/request": BEYOND_COUNT,
            e + "timeout/item 0": TIMEOUT_FLOOR, e + "timeout/settle": TIMEOUT_FLOOR,
            e + "timeout/download/list": TRUNCATING, e + "timeout/download/get 3": TRUNCATING}
-    out |= {e + f"loiter/download/get {seq}": NO_LOCATION_FRAME for seq in (5, 6, 7)}
     parts = ("loiter", "empty", "order", "clear", "partial", "cancel", "timeout")
     out |= {e + f"{part}/download/get 0": HOME_FIX for part in parts}
     if vehicle == "copter":  # ArduPlane had re-saved its home (it does so while disarmed): 1, as the mock
@@ -91,12 +73,7 @@ def _edges(vehicle: str) -> dict[str, str]:
 
 KNOWN_DIVERGENCES: dict[str, str] = {
     **_missions("copter"), **_missions("plane"), **_edges("copter"), **_edges("plane"),
-    "copter-flow:boot/arm": BOOT_ARM_TEXT,
     "copter-flow:flow/download/get 0": HOME_FIX,
-    "copter-flow:flow/download/get 1": f"{COPTER_PARAM2}; {NAN_YAW}",
-    "copter-flow:flow/download/get 4": NO_LOCATION_FRAME,
-    "copter-flow:ground/auto disarmed": AUTO_TEXT,
-    "copter-flow:ground/arm in auto": AUTO_ARM_TEXT,
     "copter-flow:takeoff/auto": AUTO_TEXT,
     "copter-flow:mission/to the end": PROGRESS,
 }
