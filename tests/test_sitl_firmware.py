@@ -21,10 +21,7 @@ REPO = Path(__file__).resolve().parents[1]
 ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")])}
 MISSIONS = sorted(p for p in (REPO / "missions").iterdir() if p.suffix != ".md")
 TRANSCRIPTS = sorted((REPO / "tests" / "fixtures" / "sitl").glob("*.json"))
-CODEC_PENDING = ("until branch codec merges, verification compares what ArduPilot does not store (NaN yaw "
-                 "comes back 0, takeoff param2 dropped, frame 0 for commands without a location)")
-BOOT_PENDING = ("right after a wiped boot ArduPilot answers the first upload NO_SPACE (\"Only 0 items are "
-                "supported\") until uavmon waits for the mission storage (branch gcs)")
+
 
 
 def uavmon(*args: str, timeout: float = 180) -> subprocess.CompletedProcess:
@@ -51,14 +48,12 @@ def wait_until_armable(connection: str) -> None:
     assert answer["reached"], "SITL never became armable"
 
 
-@pytest.mark.xfail(strict=False, reason=BOOT_PENDING)
 def test_upload_right_after_boot(sitl_copter, tmp_path):
     """What a user does first: start SITL, upload a mission."""
     mission = REPO / "missions" / "tsp_4x4_nanyuki.waypoints"
     upload_and_download(sitl_copter, mission, tmp_path / "back.waypoints")
 
 
-@pytest.mark.xfail(strict=False, reason=CODEC_PENDING)
 @pytest.mark.parametrize("mission", MISSIONS, ids=[p.name for p in MISSIONS])
 def test_upload_verified_and_download_match_the_mock(mission, sitl_copter, tmp_path):
     """`uavmon mission upload` (verification on) of a missions/ file on an ArduCopter that is
