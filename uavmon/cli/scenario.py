@@ -105,7 +105,7 @@ def add_scenario_arguments(parser: argparse.ArgumentParser, many_datasets: bool 
     g.add_argument("--keep-aspect", action="store_true", help="fit the bounding box without stretching it")
     g.add_argument("--dt-stay", default="60", metavar="MIN",
                    help="an animal staying in a cell makes one event every MIN minutes (default: 60)")
-    g.add_argument("--speed", default=f"{PAPER_SPEED_MPS:.4g}", metavar="M/S",
+    g.add_argument("--speed", default=None, metavar="M/S",
                    help="the UAV's cruise speed; legs take whole rounds at it (default: the paper's "
                         "1 km per 60-s round). A real copter flies slower (ArduCopter SITL tops out "
                         "near 11 m/s): plan a flight at a speed it keeps")
@@ -178,7 +178,6 @@ def scenario_parameters(options: ScenarioOptions, scenario: Scenario) -> dict[st
         "grid": f"{options.rows}x{options.cols}",
         "area_km": [options.area_w_km, options.area_h_km],
         "dt_stay_min": options.dt_stay_min,
-        "speed_mps": options.speed_mps,
         "align_starts": options.align_starts,
         "true_scale": options.true_scale,
         "keep_aspect": options.keep_aspect,
