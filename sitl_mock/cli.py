@@ -120,6 +120,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="vehicle seconds after boot until the EKF has a position and the pre-arm "
                         "checks pass (default: 10; ArduCopter SITL takes 41, and its earlier boot "
                         "stages scale with this)")
+    p.add_argument("--boot-on-connect", action="store_true",
+                   help="as SITL: do not boot (the clock stays at 0) until a ground station connects "
+                        "to the first link")
     p.add_argument("--boot-s", type=non_negative_float("boot-s"), default=None, metavar="S",
                    help="ArduPilot: vehicle seconds until the boot is done ('ArduPilot Ready'); "
                         "before it arming is refused and uploads get NO_SPACE (default: scaled "
@@ -152,7 +155,7 @@ def run(args: argparse.Namespace) -> int:
                           sysid=args.sysid, signing_key=key, fence=fence, alt_limit_m=args.alt_limit,
                           mission_store=args.mission_store, truncating_upload=args.truncating_upload,
                           gcs_failsafe=not args.no_gcs_failsafe, prearm_s=args.ready_s,
-                          boot_s=args.boot_s,
+                          boot_s=args.boot_s, boot_on_connect=args.boot_on_connect,
                           timing=Timing(max_stream_hz=args.max_stream_hz),
                           on_text=on_text if args.verbose else None)
     for companion in args.companion_link:

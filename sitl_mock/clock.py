@@ -29,6 +29,13 @@ class SimClock:
         self._wall = wall
         self._wall0 = wall()
         self.unix0 = time.time()
+        self.held = False  # True: not booted yet, the simulated clock reads 0
+
+    def rebase(self) -> None:
+        """Boot now: simulated time starts again from 0 (a SITL that waited for its GCS)."""
+        self._wall0 = self._wall()
+        self.unix0 = time.time()
+        self.held = False
 
     def wall(self) -> float:
         """Monotonic wall seconds (the base the simulated clock is derived from)."""
@@ -36,6 +43,8 @@ class SimClock:
 
     def now(self) -> float:
         """Simulated seconds since boot."""
+        if self.held:
+            return 0.0
         return (self._wall() - self._wall0) * self.speedup
 
     def wall_of(self, sim_s: float) -> float:

@@ -413,7 +413,8 @@ def start_mock(flavour: str, speedup: float, home: str, cwd: Path | None = None
                ) -> tuple[subprocess.Popen, str]:
     """`python -m sitl_mock` on TCP; the process and the `tcp:` string a GCS opens."""
     mock = subprocess.Popen([sys.executable, "-m", "sitl_mock", "--autopilot", flavour, "--speedup",
-                             f"{speedup:g}", "--home", home, "--link", "tcpin:127.0.0.1:0"],
+                             f"{speedup:g}", "--home", home, "--link", "tcpin:127.0.0.1:0",
+                             "--boot-on-connect"],
                             cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
     line = mock.stdout.readline() if mock.stdout is not None else ""
     found = re.search(r"tcpin:127\.0\.0\.1:(\d+)", line)

@@ -74,7 +74,8 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
                  alt_limit_m: float | None = None, mission_store: str | None = None,
                  truncating_upload: bool = False, gcs_failsafe: bool = True,
                  prearm_s: float | None = None, timing: Timing = Timing(),
-                 on_text: Callable[[str], None] | None = None, boot_s: float | None = None) -> None:
+                 on_text: Callable[[str], None] | None = None, boot_s: float | None = None,
+                 boot_on_connect: bool = False) -> None:
         if autopilot not in FLAVOURS:
             raise BadInput(f"--autopilot: expected one of {', '.join(FLAVOURS)}, got {autopilot!r}")
         if not 1 <= sysid <= 255:
@@ -96,6 +97,10 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
         self.home = home
         self.frame = LocalFrame(home[0], home[1])
         self.clock = SimClock(speedup)
+        # SITL does not boot until a ground station connects to its first TCP port: its
+        # clock, and so the boot's stages, start then (a GCS's first command lands early).
+        self.boot_on_connect = boot_on_connect
+        self.clock.held = boot_on_connect
         self.timing = timing
         self.alt_limit_m = alt_limit_m
         self.gcs_failsafe = gcs_failsafe
@@ -269,6 +274,8 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
     # ================================================================== event loop
     def _run(self) -> None:
         try:
+            if self.boot_on_connect:
+                self._wait_for_first_gcs()
             while not self._stop.is_set():
                 self._wait_for_io()
                 with self._lock:
@@ -276,6 +283,14 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
         except BaseException as exc:
             self._loop_error = exc
             raise
+
+    def _wait_for_first_gcs(self) -> None:
+        """Until someone is connected on the first link; then the clock starts from 0."""
+        first = self.links[0]
+        while not self._stop.is_set() and not first.peers:
+            self._wait_for_io()
+        with self._lock:
+            self.clock.rebase()
 
     @property
     def loop_error(self) -> BaseException | None:

@@ -326,3 +326,17 @@ def test_mavsdk_sees_a_12_item_mission_through_its_rtl_as_on_the_firmware() -> N
         sdk.destroy()
         process.terminate()
         process.wait(10)
+
+
+def test_like_sitl_the_mock_can_wait_for_its_ground_station_to_boot():
+    """SITL does not boot until a GCS connects to its first TCP port, so a GCS that acts at
+    once meets the firmware's first seconds ("Arm: System not initialised")."""
+    import socket
+
+    from sitl_mock import MockVehicle
+
+    with MockVehicle(links=["tcpin:127.0.0.1:0"], autopilot="ardupilot", speedup=50.0,
+                     boot_on_connect=True) as v:
+        assert not v.wait_for(lambda veh: veh.sim_time > 0.0, 0.3)  # nobody connected: no boot
+        with socket.create_connection(("127.0.0.1", v.port()), timeout=5):
+            assert v.wait_for(lambda veh: veh.sim_time > 1.0, 5.0)
