@@ -3,9 +3,12 @@ calls and the same item numbering whatever the autopilot (ArduPilot's home stays
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import pytest
 
 from sitl_mock import MockVehicle
+from sitl_mock.raw_gcs import RawGcs
 from uavmon.mavlink import CommandRejected, FlightMode, Vehicle
 from uavmon.mavlink.missions import list_difference
 from uavmon.mavlink.wire import mavutil
@@ -175,3 +178,22 @@ def test_fence_upload_then_an_item_outside_it_is_refused_and_named(fly, flavour)
     assert failure.seq == 3 and failure.result is not None and failure.result.startswith("MAV_MISSION_")
     assert "the vehicle said:" in str(failure) and "fence" in str(failure).lower()
     assert list_difference(inside, vehicle.download_mission().items, vehicle.flavour) is None
+
+
+def test_an_append_waits_out_a_transfer_another_station_left_open(fly):
+    """ArduPilot DENIES a partial write while it receives a list (another station's, or ours
+    whose first request was lost, while our quicker resend of the opener arrives): the append
+    waits for the vehicle to drop it (8 s of its clock) instead of failing at once."""
+    mock, vehicle = fly("ardupilot")
+    items = survey(mock.home, 2, rtl=False)
+    vehicle.upload_mission(items)
+    other = RawGcs(mock.port(), sysid=254, wait_booted=False)
+    try:
+        other.mav.mission_count_send(1, 1, 5, 0)  # opens an upload and never sends an item
+        assert other.wait(("MISSION_REQUEST_INT", "MISSION_REQUEST"), timeout=3.0) is not None
+        extra = replace(items[-1], param1=5.0)
+        on_board = vehicle.append_mission([extra])
+    finally:
+        other.close()
+    assert len(on_board) == len(items) + 1
+    assert list_difference([*items, extra], vehicle.download_mission().items, vehicle.flavour) is None

@@ -54,6 +54,8 @@ AMBIGUOUS_NACKS = frozenset({mavlink.MAV_MISSION_INVALID_SEQUENCE, mavlink.MAV_M
 FINAL_NACKS = frozenset({mavlink.MAV_MISSION_NO_SPACE, mavlink.MAV_MISSION_DENIED,
                          mavlink.MAV_MISSION_UNSUPPORTED, mavlink.MAV_MISSION_OPERATION_CANCELLED})
 _REQUESTS = ("MISSION_REQUEST", "MISSION_REQUEST_INT")
+BUSY_HOLD_S = 10.0  # vehicle seconds to wait out a transfer open on it (ArduPilot drops one after 8)
+BUSY_HOLD_WALL_FLOOR_S = 4.0  # ...and at least this much wall time, whatever its clock
 WAITS_KEPT = 10_000  # the most recent reply timeouts a protocol remembers (`waits`)
 
 
@@ -175,12 +177,17 @@ class MissionProtocol:
 
         self._serve(f"partial write of {type_name(mission_type)} items "
                     f"{start - seq_offset}..{end - seq_offset}", open_transfer, items, start,
-                    mission_type, seq_offset, progress, ack_resends)
+                    mission_type, seq_offset, progress, ack_resends, copies_denied=True)
 
     def _serve(self, operation: str, open_transfer: Callable[[], None],
                items: Sequence[MissionItem], first: int, mission_type: int, seq_offset: int,
-               progress: Progress | None, ack_resends: int | None = None) -> None:
-        """Answer the vehicle's requests for wire seqs first..first+len-1 until its ACK."""
+               progress: Progress | None, ack_resends: int | None = None,
+               copies_denied: bool = False) -> None:
+        """Answer the vehicle's requests for wire seqs first..first+len-1 until its ACK.
+
+        `copies_denied`: a copy of our opener (resent, or duplicated by the link) that reaches
+        the vehicle once it receives our list is DENIED (ArduPilot's partial write), which is
+        no refusal of our items: after the vehicle asked, such a DENIED is ignored."""
         last = first + len(items) - 1
 
         def fail(detail: str, stage: str, seq: int | None = None, result: int | None = None,
@@ -198,6 +205,7 @@ class MissionProtocol:
             retries = 0
             newest = first - 1  # the newest seq the vehicle asked for (and we answered)
             pending_nack: int | None = None
+            busy: Deadline | None = None  # the vehicle DENIED our opener: a transfer is open on it
             while True:
                 msg = sub.get(deadline.wall_remaining())
                 if msg is None:
@@ -205,6 +213,17 @@ class MissionProtocol:
                         continue
                     started = newest >= first
                     waiting_for = "count" if not started else "ack" if newest == last else "item"
+                    if busy is not None and not started:
+                        if busy.expired():
+                            raise fail(f"the vehicle answered {result_name(mavlink.MAV_MISSION_DENIED)} "
+                                       f"for {busy.describe()}: a transfer is open on it", "count",
+                                       result=mavlink.MAV_MISSION_DENIED, retries=retries)
+                        # It answers, so the link works: ask again without spending the budget.
+                        self._timed_out(deadline)
+                        open_transfer()
+                        exchange.sent()
+                        deadline = self._reply_deadline()
+                        continue
                     if pending_nack not in (None, *AMBIGUOUS_NACKS):
                         raise fail(f"the vehicle refused item {newest - seq_offset} with "
                                    f"{result_name(pending_nack)}", "item", newest,
@@ -266,6 +285,18 @@ class MissionProtocol:
                     self.cancel(mission_type)
                     pending_nack = msg.type
                     continue
+                if newest < first and msg.type == mavlink.MAV_MISSION_DENIED:
+                    # ArduPilot is receiving a list: ours, whose first request was lost (it
+                    # asks again within a second of its clock, while our faster resend of the
+                    # opener is DENIED), or another station's, which it drops after 8 s of its
+                    # clock. Either way wait for it, up to BUSY_HOLD_S of its time.
+                    if busy is None:
+                        busy = Deadline(BUSY_HOLD_S, self.link.clock, BUSY_HOLD_WALL_FLOOR_S)
+                    if not busy.expired():
+                        pending_nack = msg.type
+                        continue
+                if copies_denied and newest >= first and msg.type == mavlink.MAV_MISSION_DENIED:
+                    continue  # the answer to a late copy of our opener; our transfer goes on
                 if newest < first or msg.type in FINAL_NACKS:
                     stage = "count" if newest < first else "item"
                     where = "" if newest < first else f" at item {newest - seq_offset}"
