@@ -388,12 +388,39 @@ class StepResult:
     answer: dict[str, Any]
 
 
+def _path(where: str) -> list[str | int]:
+    """`answer.messages[0].count` -> ["messages", 0, "count"] (below the answer)."""
+    return [int(t) if t.isdigit() else t for t in re.findall(r"[^.\[\]]+", where)][1:]
+
+
+def _accept_either(step: dict[str, Any], answer: dict[str, Any]) -> dict[str, Any]:
+    """A step's `either` names fields the firmware itself answers one way or another by timing
+    (e.g. ArduPlane re-saving home while disarmed turns an empty list's count 0 into 1); a value
+    seen on the firmware there counts as the recorded one."""
+    out = json.loads(json.dumps(_to_json(answer)))
+    for where, allowed in step.get("either", {}).items():
+        *head, last = _path(where)
+        node: Any = out
+        try:
+            for key in head:
+                node = node[key]
+            if node[last] in allowed:
+                recorded: Any = step["answer"]
+                for key in [*head, last]:
+                    recorded = recorded[key]
+                node[last] = recorded
+        except (KeyError, IndexError, TypeError):
+            continue
+    return out
+
+
 def replay(transcript: dict[str, Any], session: Session) -> list[StepResult]:
     """Run every recorded step on `session`'s vehicle; one result per step, in order."""
     results = []
     for step in transcript["steps"]:
         answer = session.run(step)
-        results.append(StepResult(step["id"], differences(step["answer"], answer), answer))
+        results.append(StepResult(step["id"], differences(step["answer"], _accept_either(step, answer)),
+                                  answer))
     return results
 
 
@@ -409,11 +436,18 @@ def mock_flavour(vehicle: str) -> str:
     return "ardupilot"
 
 
-def start_mock(flavour: str, speedup: float, home: str, cwd: Path | None = None
-               ) -> tuple[subprocess.Popen, str]:
+# The firmware's boot as SITL shows it (EKF on GPS at 41.3 vehicle s). SITL starts booting when
+# the ground station connects, the mock when its process starts: its "not initialised" stage is
+# given 5 s (0.5 wall s at x10) so that the recorded "right after boot" steps still land in it
+# however long the connection takes on a loaded machine.
+FIRMWARE_BOOT = ("--ready-s", "41.3", "--boot-s", "5")
+
+
+def start_mock(flavour: str, speedup: float, home: str, cwd: Path | None = None,
+               extra: tuple[str, ...] = ()) -> tuple[subprocess.Popen, str]:
     """`python -m sitl_mock` on TCP; the process and the `tcp:` string a GCS opens."""
     mock = subprocess.Popen([sys.executable, "-m", "sitl_mock", "--autopilot", flavour, "--speedup",
-                             f"{speedup:g}", "--home", home, "--link", "tcpin:127.0.0.1:0"],
+                             f"{speedup:g}", "--home", home, "--link", "tcpin:127.0.0.1:0", *extra],
                             cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
     line = mock.stdout.readline() if mock.stdout is not None else ""
     found = re.search(r"tcpin:127\.0\.0\.1:(\d+)", line)
@@ -436,7 +470,9 @@ def stop_mock(mock: subprocess.Popen) -> None:
 def replay_on_mock(transcript: dict[str, Any], cwd: Path | None = None) -> list[StepResult]:
     """Start the mock flavour matching the transcript's vehicle, replay, stop it."""
     home = ",".join(transcript["home"].split(",")[:3])
-    mock, connection = start_mock(mock_flavour(transcript["vehicle"]), transcript["speedup"], home, cwd)
+    flavour = mock_flavour(transcript["vehicle"])
+    mock, connection = start_mock(flavour, transcript["speedup"], home, cwd,
+                                  FIRMWARE_BOOT if flavour.startswith("ardu") else ())
     try:
         session = Session.open(connection, transcript["speedup"], heartbeat_timeout_s=20.0)
         try:

@@ -37,6 +37,10 @@ TIMEOUT_FLOOR = ("the mock's upload timeout is at least 3 wall seconds (sitl_moc
 TRUNCATING = ("ArduPilot writes an upload in place: the timed-out upload of 3 leaves 3 items; the mock "
               "keeps the previous 4 until an upload completes (its --truncating-upload does as the firmware; "
               "mockfw)")
+BOOT_GUIDED = ("right after boot (arming refused, \"System not initialised\") the firmware still switches to "
+               "GUIDED; the mock stays in STABILIZE until its boot stage is over (mockfw: boot). Seen since "
+               "the replay gives the mock the firmware's boot timeline (sitl_mock/conformance.py "
+               "FIRMWARE_BOOT); before, the mock's 0.6 s boot was over by then, or not, by timing")
 AUTO_TEXT = "AUTO says \"Mission: 1 Takeoff\" on the firmware, nothing on the mock (mockfw)"
 PROGRESS = ("the firmware reports MISSION_ITEM_REACHED for the final RTL (4) at touchdown and "
             "MISSION_CURRENT 0 after disarming, with \"Mission: N WP\" / \"Reached command #N\" texts; "
@@ -60,19 +64,19 @@ def _missions(vehicle: str) -> dict[str, str]:
 
 def _edges(vehicle: str) -> dict[str, str]:
     e = f"{vehicle}-edges:"
-    out = {e + "empty/download/list": EMPTY_COUNT,
-           e + "beyond/request int": BEYOND_COUNT, e + "beyond/request": BEYOND_COUNT,
+    out = {e + "beyond/request int": BEYOND_COUNT, e + "beyond/request": BEYOND_COUNT,
            e + "timeout/item 0": TIMEOUT_FLOOR, e + "timeout/settle": TIMEOUT_FLOOR,
            e + "timeout/download/list": TRUNCATING, e + "timeout/download/get 3": TRUNCATING}
     parts = ("loiter", "empty", "order", "clear", "partial", "cancel", "timeout")
     out |= {e + f"{part}/download/get 0": HOME_FIX for part in parts}
-    if vehicle == "copter":  # ArduPlane had re-saved its home (it does so while disarmed): 1, as the mock
-        out[e + "clear/download/list"] = EMPTY_COUNT
+    if vehicle == "copter":  # ArduPlane re-saves home while disarmed: its count is 0 or 1 ("either")
+        out[e + "empty/download/list"] = out[e + "clear/download/list"] = EMPTY_COUNT
     return out
 
 
 KNOWN_DIVERGENCES: dict[str, str] = {
     **_missions("copter"), **_missions("plane"), **_edges("copter"), **_edges("plane"),
+    "copter-flow:boot/guided": BOOT_GUIDED,
     "copter-flow:flow/download/get 0": HOME_FIX,
     "copter-flow:takeoff/auto": AUTO_TEXT,
     "copter-flow:mission/to the end": PROGRESS,

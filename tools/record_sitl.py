@@ -85,11 +85,20 @@ def ack(step_id: str, result: int, window_s: float = 2.0) -> Step:
     return mission_step(step_id, "MISSION_ACK", {"type": result, "mission_type": 0}, window_s=window_s)
 
 
+def cancel(step_id: str) -> Step:
+    """Our MISSION_ACK OPERATION_CANCELLED mid-upload, then whatever the vehicle says first: a
+    vehicle that ignores it re-requests (the firmware after 1 s, the mock sooner), one that
+    honours it says nothing. Waiting for the first message, not for a window, keeps the answer
+    the same however late a loaded machine lets either of them speak."""
+    return mission_step(step_id, "MISSION_ACK", {"type": mavlink.MAV_MISSION_OPERATION_CANCELLED,
+                                                 "mission_type": 0}, REQUESTS)
+
+
 def settle(step_id: str) -> Step:
     """Listen, sending nothing, until any open upload has surely timed out: the firmware's
-    8 s, and the mock's at least 3 wall seconds, whatever the speedup (so the next step
+    8 s, and the mock's at least 3 wall seconds (6 s of window), whatever the speedup (so the next step
     starts from the same state on both, at any load)."""
-    return {"id": step_id, "send": None, "expect": "mission", "window_s": 40.0, "min_wall_s": 4.0,
+    return {"id": step_id, "send": None, "expect": "mission", "window_s": 40.0, "min_wall_s": 6.0,
             "texts": MISSION_TEXTS}
 
 
@@ -206,11 +215,24 @@ def flow_session(vehicle: str) -> list[Step]:
     ]
 
 
+def either_count(steps: list[Step], vehicle: str) -> list[Step]:
+    """ArduPlane re-saves home while disarmed: an empty list counts 0 or 1 by timing alone."""
+    if vehicle == "plane":
+        for step in steps:
+            if step["id"] in ("empty/download/list", "clear/download/list"):
+                step["either"] = {"answer.messages[0].count": [0, 1]}
+    return steps
+
+
 def edges_session(vehicle: str) -> list[Step]:
+    return either_count(_edges_steps(), vehicle)
+
+
+def _edges_steps() -> list[Step]:
     loiter, five, four = loiter_mission(), plain(5), plain(4)
     return [
         count("boot/count", 3),
-        ack("boot/cancel", mavlink.MAV_MISSION_OPERATION_CANCELLED),
+        cancel("boot/cancel"),
         settle("boot/settle"),
         wait("ready", "armable", 300),
         *upload("loiter/upload", loiter),
@@ -241,7 +263,7 @@ def edges_session(vehicle: str) -> list[Step]:
         count("cancel/count", 5),
         item("cancel/item 0", five[0]),
         item("cancel/item 1", five[1]),
-        ack("cancel/cancel", mavlink.MAV_MISSION_OPERATION_CANCELLED, window_s=3.0),
+        cancel("cancel/cancel"),
         item("cancel/item 2 after", five[2]),
         settle("cancel/settle"),
         *download("cancel/download", 4),
@@ -297,7 +319,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"record_sitl: error: unknown session {unknown[0]!r} (known: {', '.join(SESSIONS)})",
               file=sys.stderr)
         return 2
-    if args.vehicle not in FLOW_VEHICLES:
+    if args.vehicle not in FLOW_VEHICLES and "flow" in names:
+        print(f"record_sitl: note: no flow session for the {args.vehicle} (a copter's takeoff); skipped",
+              file=sys.stderr)
         names = [n for n in names if n != "flow"]
     kind = args.vehicle
     try:
