@@ -80,6 +80,7 @@ POSITION_TIMEOUT_S = 30.0
 ARM_TIMEOUT_S = 120.0  # vehicle seconds for the pre-arm checks to pass after the EKF has position
 RATE_WAIT_WALL_S = 2.0  # how long to let the vehicle's clock show its speedup
 STALL_CHECK_WALL_S = 0.5  # while waiting for an arrival, the longest between checks that it still flies
+WRITE_ROUND_TRIPS = 3  # a partial write: opener -> request, item -> request, item -> ACK
 STALL_CHECK_ROUND_TRIPS = 4  # ...and at least once per this many of the link's round-trip timeouts
 
 
@@ -483,8 +484,16 @@ class FlightLoop:
                 or rolling.current_index != len(rolling.on_board) - 1
                 or not self._holding_at(state.cell, rolling.current_index)):
             return None
-        left_s = math.ceil(max(0.0, decision.hold_end_ms - self.clock.boot_ms_now()) / 1000.0)
+        # The vehicle starts the hold again when the write lands, some round trips from now;
+        # whole seconds rounded down, so it leaves at most a second early, never late.
+        lands_ms = self.clock.boot_ms_now() + self._write_estimate_ms()
+        left_s = math.floor(max(0.0, decision.hold_end_ms - lands_ms) / 1000.0)
         return self.items.waypoint(state.cell, float(left_s))
+
+    def _write_estimate_ms(self) -> float:
+        """Vehicle milliseconds a two-item partial write takes: about three round trips."""
+        rto = self.vehicle.link.resend_timer.rto()
+        return WRITE_ROUND_TRIPS * (rto if rto is not None else 0.05) * self.clock.speedup * 1000.0
 
     def _after_write(self, written, hold_end_ms: float, first: bool) -> None:
         """Idle time of this write, and a restart if the vehicle ended its list meanwhile."""
