@@ -147,6 +147,8 @@ class AutopilotBehaviour:
         now = self.clock.now()
         runner = self.runner
         was_running = runner.running
+        if self.flavour.restarts_nav_on_change and was_running and runner.executing is not None:
+            self._written_while_flying = runner.executing  # checked on the next loop
         runner.set_items(items)
         if self.flavour.name == "px4":
             # PX4 restarts the mission at the `current` of the new upload (or 0).
@@ -171,6 +173,22 @@ class AutopilotBehaviour:
         self.store.current_seq = runner.current
         if self.flavour.name == "px4":
             self.store.save()  # PX4 keeps its mission state (current item) in dataman too
+
+    def _check_mission_change(self, now: float) -> None:
+        """ArduCopter's AUTO, on its next loop after a mission write, flies the waypoint it
+        was flying again from where it is, its hold in full (ModeAuto::run). The source
+        compares the next three nav commands (AP_Mission_ChangeDetector), but SITL restarts
+        on every write seen: an append further ahead, an item rewritten unchanged."""
+        seq, self._written_while_flying = self._written_while_flying, None
+        runner = self.runner
+        if seq is None or self._behaviour() != BEHAVIOUR_MISSION or runner.executing != seq:
+            return
+        if not runner.in_wp_submode():
+            return  # e.g. an AUTO takeoff: nothing said (SITL)
+        if runner.restart_current(now):
+            self.statustext("Auto mission changed, restarted command", SEV_CRITICAL)
+        else:
+            self.statustext("Auto mission changed but failed to restart command", SEV_CRITICAL)
 
     # ================================================================== runner events
     def _on_reached(self, seq: int, t: float) -> None:

@@ -97,6 +97,9 @@ class Flavour:
     position_modes: frozenset[str] = field(default_factory=frozenset)  # modes that need a position
     reached_for_do_items: bool = False  # ArduCopter reports a DO item reached when it has run it
     land_disarms_first: bool = False  # ArduCopter: a mission LAND disarms, the mission restarts
+    # ArduCopter's AUTO (not ArduPlane's): a change in the nav commands ahead restarts the
+    # current one (ModeAuto::run, AP_Mission_ChangeDetector)
+    restarts_nav_on_change: bool = False
 
     def mode_name(self, custom_mode: int) -> str | None:
         for name, number in self.modes.items():
@@ -166,6 +169,7 @@ ARDUPILOT = Flavour(
     position_modes=frozenset({"AUTO", "GUIDED", "LOITER", "RTL", "POSHOLD", "BRAKE"}),
     reached_for_do_items=True,
     land_disarms_first=True,
+    restarts_nav_on_change=True,
 )
 
 PX4 = Flavour(

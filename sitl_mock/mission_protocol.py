@@ -246,9 +246,9 @@ class MissionProtocol:
 
     def _finish_upload_empty(self, peer: Peer, msg: mavlink.MAVLink_message, mission_type: int) -> None:
         self._commit(mission_type, self._empty_list(mission_type), None, None)
+        self._ack_to(peer, msg, ACCEPTED, mission_type)
         if mission_type == MissionType.MISSION and not self.is_px4:
             self.host.statustext("Flight plan received")
-        self._ack_to(peer, msg, ACCEPTED, mission_type)
 
     def _start_upload(self, peer: Peer, msg: mavlink.MAVLink_message, mission_type: int,
                       first: int, last: int, partial: bool) -> None:
@@ -367,10 +367,11 @@ class MissionProtocol:
         unchanged = [replace(i, seq=n) for n, i in enumerate(items)] == self.store.items(up.mission_type)
         if not (self.is_px4 and unchanged):  # PX4 compares checksums: the same list changes nothing
             self._commit(up.mission_type, items, up.current, changed)
-        if up.mission_type == MissionType.MISSION and not self.is_px4:
-            self.host.statustext("Flight plan received")
         self.last_completed = (up.sysid, up.compid, up.mission_type, up.last)
         self._ack(up.peer, up.sysid, up.compid, ACCEPTED, up.mission_type)
+        if up.mission_type == MissionType.MISSION and not self.is_px4:
+            # queued by the firmware, so SITL sends it after the ACK
+            self.host.statustext("Flight plan received")
 
     def _commit(self, mission_type: int, items: list[MissionItem], current: int | None,
                 changed: tuple[int, int] | None) -> None:

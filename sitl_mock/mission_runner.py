@@ -7,8 +7,8 @@ DO_CHANGE_SPEED (param2 m/s) and DO_JUMP (param1 target, param2 repeats, -1 for 
 other accepted DO item is skipped, as the firmware skips what it cannot do.
 
 What happens when the list changes under a flying mission is the vehicle's choice (it calls
-`start` again for PX4, or lets the current item finish for ArduPilot), so this class only
-ever reads `items` when it moves to the next item.
+`start` again for PX4; ArduCopter calls `restart_current` after any write), so this
+class only ever reads `items` when it moves to the next item.
 """
 
 from __future__ import annotations
@@ -62,6 +62,7 @@ class MissionRunner:
         self.running = False
         self.executing: int | None = None  # the nav item being flown, as the firmware keeps a copy
         self.nav_loaded = False  # ArduPilot: a nav command is loaded (MISSION_CURRENT reports it)
+        self.flying_command: int | None = None  # the command `executing` is flown as
         self._jumps_left: dict[int, int] = {}
         self._token = 0  # invalidates callbacks of an item that was abandoned
 
@@ -119,6 +120,26 @@ class MissionRunner:
         self.nav_loaded = False
         self.current = self.first_seq
         self._jumps_left = {}
+
+    def in_wp_submode(self) -> bool:
+        """ArduCopter's AUTO flies this command with its waypoint controller (SubMode::WP):
+        a waypoint, a timed or unlimited loiter, or a located LAND while it flies there; not
+        a takeoff, RTL, descent or circle."""
+        if not self.running or self.executing is None or self.flight.activity == "takeoff":
+            return False
+        command = self.flying_command
+        if command in (CMD_WAYPOINT, CMD_LOITER_UNLIM, CMD_LOITER_TIME):
+            return True
+        return command == CMD_LAND and self.flight.activity == "goto"
+
+    def restart_current(self, t: float) -> bool:
+        """Fly the nav command at the current index again from where the vehicle is, with its
+        hold in full (AP_Mission::restart_current_nav_cmd); False if nothing can restart."""
+        seq = self.executing
+        if not self.running or seq is None or seq < self.first_seq or seq >= len(self.items):
+            return False
+        self._execute(t, seq)
+        return True
 
     def _announce(self, seq: int, item: MissionItem) -> None:
         if self.events.started is not None:
@@ -185,6 +206,7 @@ class MissionRunner:
         self.events.current_changed(seq)
         token = self._token
         command = NAV_LIKE.get(item.command, item.command)
+        self.flying_command = command
         target = self._target(t, item)
 
         def done(t_done: float) -> None:

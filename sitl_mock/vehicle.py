@@ -108,6 +108,7 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
                                    else flat_timeline(self.prearm_s))
         self._boot_checked_t = -math.inf  # stages up to here have been announced
         self._reached_pending: tuple[int, float] | None = None  # ArduCopter sends the latest only
+        self._written_while_flying: int | None = None  # ArduCopter: the nav item a write found
         self._prearm_shown_t = 0.0  # ArduCopter's periodic "PreArm: ..." report
         self._prearm_passed = False
         self._prearm_report_now = False
@@ -329,6 +330,7 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
         self._advance_boot(now)
         self._send_streams(now)  # advances the flight through each telemetry instant in order
         self.flight.advance(now)
+        self._check_mission_change(now)
         self._update_auto_state(now)
         self.protocol.update()
         self._check_failsafe(now)

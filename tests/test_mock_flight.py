@@ -98,7 +98,9 @@ def test_px4_upload_in_flight_restarts_at_the_given_current() -> None:
         gcs.close()
 
 
-def test_ardupilot_keeps_flying_its_item_across_uploads_and_takes_appended_items() -> None:
+def test_ardupilot_restarts_its_item_as_uploaded_again_and_takes_appended_items() -> None:
+    # SITL (tests/fixtures/sitl/restart_on_change.json): a write while AUTO flies a waypoint
+    # restarts the waypoint at the current index, as the new list has it.
     with MockVehicle(autopilot="ardupilot", speedup=400, prearm_s=0.5) as v:
         gcs = RawGcs(v.port())
         items = [home_item(v), item_at(v, 1, 22, 0, 0, 20.0), item_at(v, 2, 16, 1000, 0, 20.0),
@@ -108,9 +110,9 @@ def test_ardupilot_keeps_flying_its_item_across_uploads_and_takes_appended_items
         assert v.wait_for(lambda veh: veh.mission_current == 2 and veh.position_enu()[0] > 50, 10)
         changed = [*items[:2], item_at(v, 2, 16, -500, 0, 20.0), item_at(v, 3, 16, 1000, 500, 20.0)]
         assert gcs.upload(changed) == 0
-        assert v.mission_current == 2  # still flying the copy of item 2 it was given
+        assert v.mission_current == 2  # item 2 again, now at its new place
         assert v.wait_for(lambda veh: any(s == 2 for s, _ in veh.reached_log), 10)
-        assert v.position_enu()[0] == pytest.approx(1000, abs=3)
+        assert v.position_enu()[0] < -400  # at item 2 (-500 m), already leaving it
         # while it flies item 3, the GCS appends item 4 with a partial write
         assert v.wait_for(lambda veh: veh.mission_current == 3, 5)
         gcs.mav.mission_write_partial_list_send(1, 1, 4, 4, 0)
