@@ -99,7 +99,7 @@ def test_px4_upload_in_flight_restarts_at_the_given_current() -> None:
 
 
 def test_ardupilot_restarts_its_item_as_uploaded_again_and_takes_appended_items() -> None:
-    # SITL (tests/fixtures/sitl/restart_on_change.json): a write while AUTO flies a waypoint
+    # SITL (tests/fixtures/sitl/sessions/restart_on_change.json): a write while AUTO flies a waypoint
     # restarts the waypoint at the current index, as the new list has it.
     with MockVehicle(autopilot="ardupilot", speedup=400, prearm_s=0.5) as v:
         gcs = RawGcs(v.port())

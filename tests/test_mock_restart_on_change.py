@@ -1,6 +1,6 @@
 """ArduCopter restarts the nav command it flies when the mission ahead of it changes (issue 12).
 
-Recorded on ArduCopter 4.7 SITL (`tests/fixtures/sitl/restart_on_change.json`): an item
+Recorded on ArduCopter 4.7 SITL (`tests/fixtures/sitl/sessions/restart_on_change.json`): an item
 appended with MISSION_WRITE_PARTIAL_LIST while AUTO flies a waypoint makes the firmware say
 "Auto mission changed, restarted command" (CRITICAL) after "Mission: 2 WP", and fly that
 waypoint again from where it is: en route it goes on to the same waypoint (nothing is
@@ -30,7 +30,7 @@ from uavmon.mission.items import MissionItem
 
 pytestmark = pytest.mark.timeout(180)
 REPO_ROOT = Path(__file__).resolve().parents[1]
-FIXTURE = json.loads((REPO_ROOT / "tests/fixtures/sitl/restart_on_change.json").read_text())
+FIXTURE = json.loads((REPO_ROOT / "tests/fixtures/sitl/sessions/restart_on_change.json").read_text())
 SESSIONS = FIXTURE["sessions"]
 HOME = tuple(FIXTURE["home"])
 ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO_ROOT), os.environ.get("PYTHONPATH", "")])}
