@@ -74,8 +74,13 @@ def test_ardupilot_flies_the_offline_run_and_every_hold_ends_on_the_beat():
     planned = np.array([v.arrival_s + MARGIN_S for v in record.visits[1:len(hold_ends) + 1]])
     assert len(hold_ends) >= len(record.visits) - 2
     arrival_error_s = 1.5 * loop.options.accept_radius_m / record.timing.cruise_mps + 0.05
+    # ArduCopter (and so the mock) starts a held waypoint's hold again when the list behind it
+    # changes: the loop rewrites it with the rest of its hold, whole seconds rounded down from
+    # when the write should land (three smoothed round trips, about half a second each at
+    # 400x): so a hold may also end up to a second early, give or take that estimate.
+    write_error_s = 1.0
     late = hold_ends[1:len(planned)] - planned[1:len(hold_ends)]
-    on_beat = (late >= -arrival_error_s) & (late <= 1.0 + arrival_error_s)
+    on_beat = (late >= -1.0 - write_error_s - arrival_error_s) & (late <= 1.0 + arrival_error_s)
     assert on_beat.all(), (arrival_error_s, late.round(3))
     assert planned[0] <= hold_ends[0] <= planned[0] + 0.5 * MARGIN_S, (hold_ends[0], planned[0])
     # The reported path is the vehicle's: it starts at the start cell and ends by the horizon.

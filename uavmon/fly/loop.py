@@ -491,9 +491,10 @@ class FlightLoop:
         return self.items.waypoint(state.cell, float(left_s))
 
     def _write_estimate_ms(self) -> float:
-        """Vehicle milliseconds a two-item partial write takes: about three round trips."""
-        rto = self.vehicle.link.resend_timer.rto()
-        return WRITE_ROUND_TRIPS * (rto if rto is not None else 0.05) * self.clock.speedup * 1000.0
+        """Vehicle milliseconds a two-item partial write takes: about three round trips (the
+        link's smoothed round trip; before any was measured, none)."""
+        srtt = self.vehicle.link.resend_timer.state().srtt_s
+        return WRITE_ROUND_TRIPS * (srtt or 0.0) * self.clock.speedup * 1000.0
 
     def _after_write(self, written, hold_end_ms: float, first: bool) -> None:
         """Idle time of this write, and a restart if the vehicle ended its list meanwhile."""
