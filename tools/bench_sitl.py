@@ -32,7 +32,7 @@ from tests.sitl_kit import Sitl, SitlFailed, SitlUnavailable, binary_for  # noqa
 from tools.record_sitl import SESSIONS  # noqa: E402
 
 DEFAULT_COMMAND = ("uavmon-fly --connect {connection} --origin 0.29,36.90 --area-km 4 --grid 4 "
-                   "--hours {hours} --planner mdp --quiet")
+                   "--hours {hours} --planner mdp --speed 10 --quiet")
 
 
 def parse_list(text: str) -> list[float]:
