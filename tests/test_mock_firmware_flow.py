@@ -304,19 +304,25 @@ def test_mavsdk_sees_a_12_item_mission_through_its_rtl_as_on_the_firmware() -> N
                   for i in range(2, 11)]
         items.append(SdkItem(11, 2, 20, 0, 1, 0.0, 0.0, 0.0, 0.0, 0, 0, 0.0, 0))
         mission_raw = MissionRaw(system)
-        mission_raw.upload_mission(items)
+        gcs_deadline = time.monotonic() + 30
+
+        def until_accepted(step, what: str) -> None:
+            # As an operator would: a booting ArduCopter refuses an upload (NO_SPACE), arming
+            # and GUIDED (no position yet) for its first seconds.
+            while True:
+                try:
+                    step()
+                    return
+                except Exception as refused:
+                    assert time.monotonic() < gcs_deadline, f"the mock never accepted {what}: {refused}"
+                    time.sleep(0.2)
+
+        until_accepted(lambda: mission_raw.upload_mission(items), "the upload")
         progress: list[tuple[int, int]] = []
         mission_raw.subscribe_mission_progress(lambda p, _ud: progress.append((p.current, p.total)))
         action = Action(system)
-        gcs_deadline = time.monotonic() + 30
-        while True:  # arm when healthy: SITL refuses until its EKF has a position
-            try:
-                action.arm()
-                break
-            except Exception:
-                assert time.monotonic() < gcs_deadline, "the mock never became armable"
-                time.sleep(0.2)
-        action.takeoff()
+        until_accepted(action.arm, "arming")
+        until_accepted(action.takeoff, "the takeoff")
         mission_raw.start_mission()
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline and (12, 12) not in progress:
