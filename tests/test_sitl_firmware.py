@@ -15,6 +15,7 @@ import pytest
 
 from sitl_mock.conformance import Session, read_transcript, replay, start_mock, stop_mock
 from tests.sitl_kit import speedup_from_env
+from uavmon.mission.files import read_mission
 
 pytestmark = [pytest.mark.sitl, pytest.mark.slow, pytest.mark.timeout(600)]
 REPO = Path(__file__).resolve().parents[1]
@@ -59,13 +60,19 @@ def test_upload_verified_and_download_match_the_mock(mission, sitl_copter, tmp_p
     """`uavmon mission upload` (verification on) of a missions/ file on an ArduCopter that is
     ready to fly, then `uavmon mission download`: the same file as the ArduPilot mock gives."""
     wait_until_armable(sitl_copter)
-    from_sitl = upload_and_download(sitl_copter, mission, tmp_path / f"sitl{mission.suffix}")
+    upload_and_download(sitl_copter, mission, tmp_path / f"sitl{mission.suffix}")
     mock, connection = start_mock("ardupilot", 10.0, "0.29,36.90,1800", tmp_path)
     try:
-        from_mock = upload_and_download(connection, mission, tmp_path / f"mock{mission.suffix}")
+        upload_and_download(connection, mission, tmp_path / f"mock{mission.suffix}")
     finally:
         stop_mock(mock)
-    assert from_sitl == from_mock
+    # The same items; home is each vehicle's own (the firmware's GPS fix is 1800.09 m AMSL where
+    # the mock's is its --home exactly: README, "Where the mock departs from the firmware").
+    sitl, mock = (read_mission(tmp_path / f"{who}{mission.suffix}") for who in ("sitl", "mock"))
+    assert sitl.items == mock.items and sitl.fence == mock.fence
+    if sitl.home is not None or mock.home is not None:
+        assert abs(sitl.home.x - mock.home.x) <= 10 and abs(sitl.home.y - mock.home.y) <= 10  # 1e-6 deg
+        assert abs((sitl.home.alt_amsl_m or 0.0) - (mock.home.alt_amsl_m or 0.0)) < 0.5
 
 
 def _live(transcript: dict, connection: str) -> tuple[str | None, list]:

@@ -97,9 +97,13 @@ def run(args: argparse.Namespace) -> int:
     if mission_type == MissionType.MISSION and mission.fence:
         say(f"note: {args.file} also has a geofence; upload it with --type fence")
     with connect(options, say) as vehicle:
+        from uavmon.fly.preflight import Preflight
+
         progress = ProgressLine(f"uploading {len(items)} {kind} items")
-        vehicle.upload_mission(items, mission_type, verify=False, home=home_item(mission),
-                               progress=progress)
+        # A vehicle that has just booted may refuse it for want of mission storage: wait.
+        Preflight(vehicle, say).upload_when_storage_ready(
+            lambda: vehicle.upload_mission(items, mission_type, verify=False, home=home_item(mission),
+                                           progress=progress))
         progress.finish()
         if args.verify:
             say("verifying by read-back ...")
