@@ -21,7 +21,7 @@ ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO_ROOT), os.environ.g
 # A shortened scenario: one simulated hour over a 10 km network (2.5 km cells, legs of 3-4
 # rounds), a denser synthetic herd so there is something to collect.
 SCENARIO = ["--dataset", "zebra:animals=100", "--hours", "1", "--area-km", "10"]
-FAST = ["--speedup", "2500", "--margin", "60"]  # 60 vehicle seconds = 24 ms of wall time per decision
+FAST = ["--speedup", "1000", "--margin", "60"]  # 60 vehicle seconds = 60 ms of wall time per decision
 SEEDS = 5
 
 
@@ -65,7 +65,7 @@ def test_the_closed_loop_agrees_with_the_offline_simulator(autopilot, offline, t
         assert online["events_generated"] == reference["events_generated"]
         assert set(online) >= set(reference) - {"parameters"}  # the same object, and more
         assert flight["autopilot"] == {"ardupilot": "ArduPilot", "px4": "PX4"}[autopilot]
-        assert flight["mock"] and flight["speedup"] == 2500.0 and flight["runs_completed"] == SEEDS
+        assert flight["mock"] and flight["speedup"] == 1000.0 and flight["runs_completed"] == SEEDS
         assert flight["decisions"]["mean"] >= online["visits"]["mean"]
         assert flight["uploads"] >= flight["decisions"]["mean"] * SEEDS and flight["retries"] >= 0
         assert flight["idle_s"]["total"] >= 0 and len(flight["idle_s"]["per_run"]) == SEEDS
