@@ -129,11 +129,12 @@ def scenario_options(args: argparse.Namespace) -> ScenarioOptions:
         hours=hours, area_w_km=width, area_h_km=height, seed=seed_value(args.seed),
         align_starts=bool(args.align_starts), true_scale=bool(args.true_scale),
         keep_aspect=bool(args.keep_aspect), dt_stay_min=positive_float("--dt-stay", args.dt_stay),
-        speed_mps=_speed(getattr(args, "speed", None)),
+        speed_mps=speed_value(getattr(args, "speed", None)),
     )
 
 
-def _speed(text: str | None) -> float:
+def speed_value(text: str | None) -> float:
+    """--speed: the paper's speed when not given; one line naming a bad value."""
     if text is None:
         return PAPER_SPEED_MPS
     speed = positive_float("--speed", text)
