@@ -15,10 +15,10 @@ from collections.abc import Sequence
 
 from sitl_mock.flavour import FLAVOURS
 from sitl_mock.vehicle import DEFAULT_HOME, MockVehicle, Timing
-from uavmon.cli.parser import OneLineParser
 from uavmon.errors import BadInput, UavmonError
 from uavmon.geo.frame import parse_latlon
 from uavmon.mavlink.signing import key_from_options
+from uavmon.oneline_parser import OneLineParser
 
 PROG = "sitl_mock"
 

@@ -33,8 +33,8 @@ from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 
 from sitl_mock.link_faults import FaultModel, Faults, parse_duration, parse_faults, parse_rate
-from uavmon.cli.parser import OneLineParser
 from uavmon.errors import BadInput, UavmonError
+from uavmon.oneline_parser import OneLineParser
 
 PROG = "sitl_mock.lossy_proxy"
 MAX_PEERS = 64

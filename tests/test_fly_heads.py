@@ -10,13 +10,13 @@ import pytest
 
 from sitl_mock import MockVehicle
 from sitl_mock.cluster_heads import ClusterHeads, HeadsRadio
-from uavmon.cli.scenario import ScenarioOptions, build_scenario
 from uavmon.errors import BadInput
 from uavmon.fly.handover import Handover, HandoverSource
 from uavmon.fly.schedule import plan_timing
 from uavmon.geo.frame import LocalFrame
 from uavmon.geo.network import NetworkArea
 from uavmon.model.grid import Grid
+from uavmon.sim.scenario_options import ScenarioOptions, build_scenario
 
 pytestmark = pytest.mark.timeout(60)
 ORIGIN = (0.2930, 36.8990)

@@ -10,13 +10,13 @@ import pytest
 
 from sitl_mock import MockVehicle
 from sitl_mock.cluster_heads import ClusterHeads, HeadsRadio
-from uavmon.cli.scenario import ScenarioOptions, build_scenario
 from uavmon.fly.loop import FlightLoop, FlyOptions
 from uavmon.geo.network import NetworkArea
 from uavmon.mavlink import Vehicle
 from uavmon.planners import make_planner
 from uavmon.sim.batch import run_seed
 from uavmon.sim.engine import fly as fly_offline
+from uavmon.sim.scenario_options import ScenarioOptions, build_scenario
 
 pytestmark = pytest.mark.timeout(90)
 ORIGIN = (0.2930, 36.8990)

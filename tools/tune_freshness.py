@@ -37,7 +37,7 @@ MDP_RUNS = 10
 
 
 def tuning_scenarios() -> list[tuple[str, Any]]:
-    from uavmon.cli.scenario import ScenarioOptions, build_scenario
+    from uavmon.sim.scenario_options import ScenarioOptions, build_scenario
 
     out = []
     for dataset in DATASETS:

@@ -66,7 +66,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _speed(text: str, model_speed: float) -> float | None:
-    from uavmon.cli.scenario import positive_float
+    from uavmon.option_values import positive_float
 
     if text == DEFAULT_SPEED:
         return model_speed
@@ -76,7 +76,7 @@ def _speed(text: str, model_speed: float) -> float | None:
 
 
 def _count(option: str, text: str | None) -> int | None:
-    from uavmon.cli.scenario import positive_int
+    from uavmon.option_values import positive_int
 
     return None if text is None else positive_int(option, text, maximum=100_000)
 
@@ -84,20 +84,14 @@ def _count(option: str, text: str | None) -> int | None:
 def run(args: argparse.Namespace) -> int:
     from uavmon.atomic import check_output_file
     from uavmon.cli.mission_convert import conversion_notes
-    from uavmon.cli.scenario import (
-        ScenarioOptions,
-        build_scenario,
-        parse_area,
-        positive_float,
-        seed_value,
-        unit_float,
-    )
     from uavmon.geo import DEFAULT_ORIGIN, NetworkArea, parse_latlon
     from uavmon.mission.builder import MissionOptions, build_mission
     from uavmon.mission.files import format_of, write_mission
     from uavmon.mission.rollout import planner_cells
     from uavmon.mission.summary import summarise, summary_lines
     from uavmon.model.grid import Grid, parse_grid
+    from uavmon.option_values import positive_float, seed_value, unit_float
+    from uavmon.sim.scenario_options import ScenarioOptions, build_scenario, parse_area
 
     target = format_of(args.output, args.format)
     check_output_file(args.output, "--output")

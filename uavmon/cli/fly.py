@@ -30,9 +30,11 @@ from pathlib import Path
 from typing import Any
 
 from uavmon.cli.link_options import LinkOptions, add_link_arguments, link_options_from
-from uavmon.cli.parser import OneLineParser
-from uavmon.cli.scenario import add_scenario_arguments, positive_float, positive_int, scenario_options
+from uavmon.cli.scenario import add_scenario_arguments
 from uavmon.errors import EXIT_FAILED, BadInput, UavmonError
+from uavmon.oneline_parser import OneLineParser
+from uavmon.option_values import positive_float, positive_int
+from uavmon.sim.scenario_options import scenario_options
 
 PROG = "uavmon-fly"
 DEFAULT_SPEEDUP = 5000.0
@@ -188,8 +190,8 @@ class StopRequest:
 
 def run(args: argparse.Namespace) -> int:
     plan = plan_from(args)
-    from uavmon.cli.scenario import build_scenario
     from uavmon.geo.network import NetworkArea
+    from uavmon.sim.scenario_options import build_scenario
 
     scenario = build_scenario(plan.scenario)
     area = NetworkArea.at(scenario.grid, *plan.origin)
@@ -312,12 +314,12 @@ def _key_bytes(key) -> bytes | None:
 
 def _fly_runs(plan: FlyPlan, scenario, area, stop: StopRequest, view, vehicle, heads, mock,
               radio) -> int:
-    from uavmon.cli.scenario import scenario_parameters
     from uavmon.fly.loop import FlightLoop, FlightStopped, FlyOptions
     from uavmon.fly.result import planner_result
     from uavmon.mavlink.errors import VehicleLost
     from uavmon.planners import make_planner
     from uavmon.sim.batch import run_seed
+    from uavmon.sim.scenario_options import scenario_parameters
 
     options = FlyOptions(alt_m=plan.alt_m, margin_s=plan.margin_s, speedup_hint=plan.speedup,
                          reconnect_timeout_s=plan.reconnect_timeout_s)

@@ -13,8 +13,8 @@ import sys
 from collections.abc import Callable, Sequence
 
 from uavmon import __version__
-from uavmon.cli.parser import OneLineParser
 from uavmon.errors import EXIT_FAILED, UavmonError
+from uavmon.oneline_parser import OneLineParser
 
 # Subcommand modules, in the order `uavmon --help` lists them.
 SUBCOMMAND_MODULES: tuple[str, ...] = ("simulate", "sweep", "plot", "tracks", "export", "mission")

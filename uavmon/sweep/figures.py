@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from uavmon.atomic import write_bytes
-from uavmon.cli.scenario import ScenarioOptions
+from uavmon.sim.scenario_options import ScenarioOptions
 
 # Table column -> (label in figures, the paper's setting or None).
 _DEFAULTS = ScenarioOptions()

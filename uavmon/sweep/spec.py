@@ -20,8 +20,8 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-from uavmon.cli.scenario import DEFAULT_DATASET, ScenarioOptions, scenario_options
 from uavmon.errors import BadInput
+from uavmon.sim.scenario_options import DEFAULT_DATASET, ScenarioOptions, scenario_options
 from uavmon.sweep.values import FLAGS, SWEEPABLE, expand_values, param_name, parse_param
 
 MAX_RUNS = 1_000_000

@@ -7,7 +7,7 @@ VALUES is a comma-separated list whose items are single values or ranges:
 - `a..b` — whole numbers a, a+1, …, b.
 - anything else — one value, passed to the option as typed (`4x5` for --grid).
 Flags (align-starts, true-scale, keep-aspect) take true/false (yes/no, on/off, 1/0).
-The option checks each value itself (`uavmon.cli.scenario`), so the same value is refused
+The option checks each value itself (`uavmon.sim.scenario_options`), so the same value is refused
 with the same words by `simulate` and `sweep`.
 """
 

@@ -16,11 +16,16 @@ from collections import OrderedDict
 from dataclasses import dataclass
 from typing import Any
 
-from uavmon.cli.scenario import ScenarioOptions, TracksSource, scenario_from_tracks, scenario_parameters
 from uavmon.errors import UavmonError
 from uavmon.model.tracks import Tracks
 from uavmon.sim.metrics import RunMetrics
 from uavmon.sim.scenario import Scenario
+from uavmon.sim.scenario_options import (
+    ScenarioOptions,
+    TracksSource,
+    scenario_from_tracks,
+    scenario_parameters,
+)
 
 TRACKS_CACHED = 2  # datasets can be large (13 M fixes for 1,000 zebras); scenarios are small beside them
 SCENARIOS_CACHED = 16
