@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import sys
 
-from uavmon.fly.loop import FlightProgress
+from uavmon.fly.records import FlightProgress
 
 
 class FlyProgress:

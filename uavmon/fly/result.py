@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from uavmon.fly.handover import id_ranges
-from uavmon.fly.loop import FlightRecord
+from uavmon.fly.records import FlightRecord
 from uavmon.sim.metrics import RunMetrics, flight_metrics
 from uavmon.sim.scenario import Scenario
 from uavmon.sim.summary import mean_std, summarise
