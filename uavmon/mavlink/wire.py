@@ -1,4 +1,4 @@
-"""The one place that imports pymavlink, so every link speaks MAVLink 2 with one dialect.
+"""The one place that opens pymavlink's links, so every link speaks MAVLink 2 with one dialect.
 
 pymavlink picks its protocol version and dialect from environment variables at import
 time; setting them here, before the import, keeps the ground station and the mock vehicle
@@ -14,7 +14,8 @@ os.environ.setdefault("MAVLINK20", "1")
 os.environ.setdefault("MAVLINK_DIALECT", "ardupilotmega")
 
 from pymavlink import mavutil
-from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+from uavmon.mission.dialect import mavlink
 
 # If something imported pymavlink before this module, mavutil chose its dialect without the
 # variables above (MAVLink 1, "all"); choose again so connections opened later speak MAVLink 2.

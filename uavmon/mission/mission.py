@@ -68,7 +68,7 @@ def has_position(item: MissionItem) -> bool:
 
 def command_name(command: int) -> str:
     """MAV_CMD name without the prefix (e.g. NAV_WAYPOINT), or the number if unknown."""
-    from uavmon.mavlink.wire import mavlink
+    from uavmon.mission.dialect import mavlink
 
     entry = mavlink.enums.get("MAV_CMD", {}).get(command)
     if entry is None or not entry.name:
