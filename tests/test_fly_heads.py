@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from sitl_mock import MockVehicle
-from sitl_mock.cluster_heads import ClusterHeads, HeadsRadio
 from uavmon.errors import BadInput
 from uavmon.fly.handover import Handover, HandoverSource
+from uavmon.fly.replay_heads import HeadsRadio, ReplayHeads
 from uavmon.fly.schedule import plan_timing
 from uavmon.geo.frame import LocalFrame
 from uavmon.geo.network import NetworkArea
@@ -22,15 +22,15 @@ pytestmark = pytest.mark.timeout(60)
 ORIGIN = (0.2930, 36.8990)
 
 
-def two_heads(range_m: float = 50.0) -> tuple[ClusterHeads, LocalFrame, Grid]:
+def two_heads(range_m: float = 50.0) -> tuple[ReplayHeads, LocalFrame, Grid]:
     grid = Grid(1, 2, 2000.0, 1000.0)  # two 1 km cells, centres at (-500, 0) and (500, 0)
     frame = LocalFrame(*ORIGIN)
     buffers = [(np.array([0.0, 60.0, 120.0, 600.0]), np.array([10.0, 10.0, 5.0, 10.0])),
                (np.array([30.0]), np.array([10.0]))]
-    return ClusterHeads(buffers, grid.centres, frame, range_m), frame, grid
+    return ReplayHeads(buffers, grid.centres, frame, range_m), frame, grid
 
 
-def report(heads: ClusterHeads, frame: LocalFrame, east: float, north: float, boot_ms: int):
+def report(heads: ReplayHeads, frame: LocalFrame, east: float, north: float, boot_ms: int):
     lat, lon = frame.to_latlon(east, north)
     return heads.feed_position(boot_ms, round(float(lat) * 1e7), round(float(lon) * 1e7))
 
@@ -68,7 +68,7 @@ def test_range_is_horizontal_and_reaches_only_its_own_head():
     assert report(heads, frame, 500.0, 19.0, 1000).cell == 1
     assert report(heads, frame, 500.0, 21.0, 1000) is None
     with pytest.raises(ValueError, match="range"):
-        ClusterHeads([(np.zeros(0), np.zeros(0))], np.zeros((1, 2)), frame, 0.0)
+        ReplayHeads([(np.zeros(0), np.zeros(0))], np.zeros((1, 2)), frame, 0.0)
 
 
 def test_the_heads_radio_asks_a_vehicle_for_positions_on_its_own_link_and_offers():
@@ -120,7 +120,7 @@ def test_timing_keeps_every_leg_inside_its_rounds_with_two_margins_to_spare():
 def test_the_network_area_places_heads_at_the_cell_centres():
     scenario = build_scenario(ScenarioOptions(hours=1.0, area_w_km=10.0, area_h_km=10.0))
     area = NetworkArea.at(scenario.grid, *ORIGIN)
-    heads = ClusterHeads.for_scenario(scenario, area.frame)
+    heads = ReplayHeads.for_scenario(scenario, area.frame)
     heads.start(0, lambda offer: None)
     for cell in (0, 5, 15):
         lat, lon = area.centre_latlon(cell)

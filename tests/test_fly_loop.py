@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from sitl_mock import MockVehicle
-from sitl_mock.cluster_heads import ClusterHeads, HeadsRadio
 from uavmon.fly.loop import FlightLoop, FlyOptions
+from uavmon.fly.replay_heads import HeadsRadio, ReplayHeads
 from uavmon.geo.network import NetworkArea
 from uavmon.mavlink import Vehicle
 from uavmon.planners import make_planner
@@ -32,7 +32,7 @@ def fly_in_process(autopilot: str, planner: str, max_items: int = 649, speedup: 
     with MockVehicle(links=["udpin:127.0.0.1:0"], autopilot=autopilot, speedup=speedup,
                      home=(lat, lon, 1800.0)) as mock:
         heads_link = mock.add_link("udpin:127.0.0.1:0", max_stream_hz=200.0)
-        heads = ClusterHeads.for_scenario(scenario, area.frame)
+        heads = ReplayHeads.for_scenario(scenario, area.frame)
         radio = HeadsRadio(heads, f"udpout:127.0.0.1:{heads_link.rsplit(':', 1)[1]}", 8 / MARGIN_S)
         try:
             with Vehicle.connect(f"udpout:127.0.0.1:{mock.port()}") as vehicle:

@@ -7,7 +7,7 @@
 
 `--mock` starts the mock vehicle (`python -m sitl_mock`, its own process) on free loopback
 ports and flies it at `--speedup`; `--connect` flies any MAVLink vehicle. The cluster heads
-are simulated (`sitl_mock.cluster_heads`): they hold the scenario's events, built exactly as
+are simulated (`uavmon.fly.replay_heads`): they hold the scenario's events, built exactly as
 `uavmon simulate` builds them, and watch the vehicle's GLOBAL_POSITION_INT, on a companion
 link of their own (`--mock`, or `--heads-connect`) or on the ground station's link.
 
@@ -274,10 +274,10 @@ def _fly_vehicle(plan: FlyPlan, scenario, area, stop: StopRequest, view, mock, r
 def _cluster_heads(plan: FlyPlan, scenario, area, vehicle, mock, radio):
     """The simulated heads, fed by a link of their own or the ground station's; and how to
     stop feeding them."""
-    from sitl_mock.cluster_heads import ClusterHeads, HeadsRadio
+    from uavmon.fly.replay_heads import HeadsRadio, ReplayHeads
     from uavmon.fly.schedule import plan_timing
 
-    heads = ClusterHeads.for_scenario(scenario, area.frame, plan.range_m)
+    heads = ReplayHeads.for_scenario(scenario, area.frame, plan.range_m)
     key = _key_bytes(plan.link.signing_key)
     if mock is not None:
         timing = plan_timing(scenario, plan.speedup, plan.margin_s)

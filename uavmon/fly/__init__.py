@@ -1,7 +1,7 @@
 """The closed loop: the planner decides, the vehicle flies, the cluster heads hand over.
 
 - `handover`: what the loop needs from a source of handovers (`HandoverSource`, `Handover`):
-  the companion computer's radio on a real aircraft, `sitl_mock.cluster_heads` in simulation.
+  the companion computer's radio on a real aircraft, `uavmon.fly.replay_heads` in simulation.
 - `schedule`: the offline simulator's rounds made into times a vehicle can keep (the
   decision margin, the cruise speed).
 - `path`: the vehicle's clock in flight seconds, and its reported positions.

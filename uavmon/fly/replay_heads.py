@@ -1,4 +1,4 @@
-"""Simulated cluster heads: the sensor network's side of the closed loop.
+"""Replayed cluster heads: the sensor network's side of the closed loop, for any MAVLink vehicle.
 
 Each cell's head buffers the events of a trace (the same events table `uavmon simulate`
 builds: same grid, same rules) on the world clock, which is the vehicle's own
@@ -10,7 +10,7 @@ standard message, so they work with the mock, a SITL or any MAVLink vehicle; eac
 exact for its own time_boot_ms, so sparse reports (a stream thinned at a high speedup) only
 mean fewer offers, never wrong ones.
 
-`ClusterHeads` is the logic (feed it position reports from anywhere); `HeadsRadio` gives it
+`ReplayHeads` is the logic (feed it position reports from anywhere); `HeadsRadio` gives it
 its own MAVLink link to the vehicle: a pymavlink connection and a reader thread that asks
 for GLOBAL_POSITION_INT at a chosen rate. It announces itself as an onboard component, not a
 ground station, so the vehicle's GCS-loss failsafe never mistakes it for one.
@@ -46,7 +46,7 @@ class HeadsStats:
     acknowledged: int = 0  # events the UAV took
 
 
-class ClusterHeads:
+class ReplayHeads:
     """The heads of one network: per-cell event buffers, and who is within range."""
 
     def __init__(self, buffers: Sequence[tuple[np.ndarray, np.ndarray]], centres_en: np.ndarray,
@@ -70,7 +70,7 @@ class ClusterHeads:
         self.stats = HeadsStats()
 
     @classmethod
-    def for_scenario(cls, scenario, frame: LocalFrame, range_m: float = DEFAULT_RANGE_M) -> ClusterHeads:
+    def for_scenario(cls, scenario, frame: LocalFrame, range_m: float = DEFAULT_RANGE_M) -> ReplayHeads:
         """Heads holding a `uavmon.sim.Scenario`'s events, at its grid's cell centres."""
         buffers = [(times, irs) for _, times, irs in scenario.cell_buffers]
         return cls(buffers, scenario.grid.centres, frame, range_m)
@@ -162,7 +162,7 @@ class HeadsRadio:
     rate asked for, in vehicle (simulated) Hz; `signing_key` signs what the radio sends.
     """
 
-    def __init__(self, heads: ClusterHeads, connection: str, position_hz: float,
+    def __init__(self, heads: ReplayHeads, connection: str, position_hz: float,
                  vehicle_sysid: int | None = None, signing_key: bytes | None = None) -> None:
         self.heads = heads
         self.position_hz = float(position_hz)
