@@ -136,9 +136,9 @@ def plan_from(args: argparse.Namespace) -> FlyPlan:
     if args.mock_faults is not None:
         if not args.mock:
             raise BadInput("--mock-faults is for --mock; a real vehicle's radio has faults of its own")
-        from sitl_mock.link_faults import parse_faults
+        from uavmon.cli.mock_radio import parse_mock_faults
 
-        mock_faults = parse_faults(args.mock_faults, "--mock-faults")
+        mock_faults = parse_mock_faults(args.mock_faults)
     if args.mock and args.heads_connect is not None:
         raise BadInput("--heads-connect is for --connect; with --mock the heads get a link of their own")
     watchers = gcs_links(args.gcs, args.mock)

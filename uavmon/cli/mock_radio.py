@@ -4,11 +4,21 @@ Both links of the mock vehicle (the ground station's and the cluster heads') are
 `sitl_mock.lossy_proxy.LossyProxy`, one each, with the same faults in both directions
 (ACKs, heartbeats and position reports included), seeded from the scenario's seed; without
 faults the links are used directly. What each relay did is reported in the flight's JSON.
+
+The bad radio is the mock's gear, not the product's: this module is the CLI's one door to it
+(`tools/layers.py`), so `--mock-faults` is parsed here too.
 """
 
 from __future__ import annotations
 
 from typing import Any
+
+
+def parse_mock_faults(text: str, option: str = "--mock-faults"):
+    """The faults SPEC of the mock's radio (`sitl_mock.link_faults`); BadInput names a bad one."""
+    from sitl_mock.link_faults import parse_faults
+
+    return parse_faults(text, option)
 
 
 class MockRadio:
