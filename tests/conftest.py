@@ -6,7 +6,7 @@ from collections.abc import Iterator
 
 import pytest
 
-from tests.sitl_kit import Sitl, SitlFailed, SitlUnavailable, binary_for, speedup_from_env
+from sitl_mock.ardupilot_sitl import Sitl, SitlFailed, SitlUnavailable, binary_for, speedup_from_env
 
 
 def _sitl(kind: str) -> Iterator[str]:

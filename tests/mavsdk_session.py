@@ -317,7 +317,7 @@ class SitlUnavailable(Exception):
 @dataclass
 class MinimalSitl:
     """A fresh ArduCopter SITL in a scratch directory (it writes eeprom.bin and logs there).
-    The same shape as tests/sitl_kit.py's `Sitl` (`connection`, `check`, `stop`), which
+    The same shape as sitl_mock/ardupilot_sitl.py's `Sitl` (`connection`, `check`, `stop`), which
     replaces it once that module is on this branch."""
 
     binary: Path

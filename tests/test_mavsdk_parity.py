@@ -22,7 +22,7 @@ import pytest
 from mavsdk_session import SessionRecord, mission_items, run_session, running_mock
 
 try:  # the shared SITL kit once it is on this branch; the same interface otherwise
-    from sitl_kit import SitlUnavailable, running_sitl
+    from sitl_mock.ardupilot_sitl import SitlUnavailable, running_sitl
 except ImportError:
     from mavsdk_session import SitlUnavailable, running_sitl
 

@@ -13,8 +13,8 @@ from pathlib import Path
 
 import pytest
 
+from sitl_mock.ardupilot_sitl import speedup_from_env
 from sitl_mock.conformance import Session, read_transcript, replay, start_mock, stop_mock
-from tests.sitl_kit import speedup_from_env
 from uavmon.mission.files import read_mission
 
 pytestmark = [pytest.mark.sitl, pytest.mark.slow, pytest.mark.timeout(600)]

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.sitl_kit import (
+from sitl_mock.ardupilot_sitl import (
     Sitl,
     SitlFailed,
     SitlUnavailable,

@@ -82,8 +82,7 @@ def run_mock(flavour: str, args) -> None:
 
 
 def run_mavsdk(args) -> None:
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-    from mavsdk_autopilot import MavsdkAutopilot
+    from sitl_mock.mavsdk_autopilot import MavsdkAutopilot
 
     port = free_udp_port()
     server = MavsdkAutopilot(port)

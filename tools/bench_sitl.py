@@ -27,8 +27,8 @@ from typing import Any
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
+from sitl_mock.ardupilot_sitl import Sitl, SitlFailed, SitlUnavailable, binary_for  # noqa: E402
 from sitl_mock.conformance import Session  # noqa: E402
-from tests.sitl_kit import Sitl, SitlFailed, SitlUnavailable, binary_for  # noqa: E402
 from tools.record_sitl import SESSIONS  # noqa: E402
 
 DEFAULT_COMMAND = ("uavmon-fly --connect {connection} --origin 0.29,36.90 --area-km 4 --grid 4 "

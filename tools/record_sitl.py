@@ -32,8 +32,8 @@ sys.path.insert(0, str(REPO))
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink  # noqa: E402
 
+from sitl_mock.ardupilot_sitl import HOME, Sitl, SitlFailed, SitlUnavailable, binary_for  # noqa: E402
 from sitl_mock.conformance import FORMAT, Session, write_transcript  # noqa: E402
-from tests.sitl_kit import HOME, Sitl, SitlFailed, SitlUnavailable, binary_for  # noqa: E402
 from uavmon.mission.files import read_mission  # noqa: E402
 from uavmon.mission.items import MissionItem  # noqa: E402
 
