@@ -1,5 +1,5 @@
 """How a watching ground station fares mid-flight: `uavmon-fly --mock --gcs udpout:...` with the
-pymavlink watcher of tests/test_fly_gcs_link.py reading the mission N times while uavmon flies.
+pymavlink watcher of `sitl_mock.watching_gcs` reading the mission N times while uavmon flies.
 
     python tools/bench_gcs_watch.py                  # 10 reads at 500x and at 5000x
 
@@ -11,6 +11,7 @@ flight was still on when the reads were done and ended with exit status 0.
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import subprocess
 import sys
@@ -18,9 +19,10 @@ import time
 from pathlib import Path
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
-sys.path[:0] = [str(REPO_ROOT), str(REPO_ROOT / "tests")]
+sys.path.insert(0, str(REPO_ROOT))
+ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO_ROOT), os.environ.get("PYTHONPATH", "")])}
 
-from test_fly_gcs_link import ARDUCOPTER_AUTO, ARMED, ENV, Watcher  # noqa: E402
+from sitl_mock.watching_gcs import ARDUCOPTER_AUTO, ARMED, Watcher  # noqa: E402
 
 
 def measure(speedup: str, reads: int) -> str:
