@@ -30,7 +30,7 @@ from pathlib import Path
 from typing import Any
 
 from uavmon.cli.link_options import LinkOptions, add_link_arguments, link_options_from
-from uavmon.cli.scenario import add_scenario_arguments
+from uavmon.cli.scenario_arguments import add_scenario_arguments
 from uavmon.errors import EXIT_FAILED, BadInput, UavmonError
 from uavmon.oneline_parser import OneLineParser
 from uavmon.option_values import positive_float, positive_int

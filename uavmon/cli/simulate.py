@@ -11,7 +11,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from uavmon.cli.scenario import add_scenario_arguments
+from uavmon.cli.scenario_arguments import add_scenario_arguments
 from uavmon.option_values import positive_int
 from uavmon.sim.scenario import Scenario
 from uavmon.sim.scenario_options import build_scenario, scenario_options, scenario_parameters

@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from uavmon.cli.scenario import add_scenario_arguments
+from uavmon.cli.scenario_arguments import add_scenario_arguments
 from uavmon.errors import BadInput, OperationFailed
 from uavmon.option_values import positive_float, positive_int
 from uavmon.sweep.values import FLAGS, SWEEPABLE

@@ -2,7 +2,7 @@
 
 `scenario_options(args)` validates them (as typed, strings) into `ScenarioOptions`, one clear
 `BadInput` line per bad value, exit 2; `build_scenario(options)` loads the tracks and prepares
-the shared `Scenario`. The command line registers the options (`uavmon.cli.scenario`); a sweep
+the shared `Scenario`. The command line registers the options (`uavmon.cli.scenario_arguments`); a sweep
 builds one `ScenarioOptions` per cell from the same text, so both refuse the same values.
 """
 
