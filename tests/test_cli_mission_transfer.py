@@ -14,7 +14,7 @@ from mavsdk.plugins.mission_raw_server import MissionRawServerResult
 from sitl_mock import MockVehicle
 from sitl_mock.mavsdk_autopilot import MavsdkAutopilot, as_tuple, free_udp_port
 from uavmon.mavlink.flavour import flavour_for
-from uavmon.mavlink.missions import list_difference
+from uavmon.mavlink.mission_transfers import list_difference
 from uavmon.mavlink.wire import mavlink, mavutil
 from uavmon.mission.files import read_mission
 

@@ -20,7 +20,7 @@ from uavmon.fly.path import FlightClock
 from uavmon.fly.rolling import LONG_HOLD_S, RollingMission
 from uavmon.geo.network import NetworkArea
 from uavmon.mavlink import Vehicle
-from uavmon.mavlink.missions import list_difference
+from uavmon.mavlink.mission_transfers import list_difference
 from uavmon.model.grid import Grid
 from uavmon.planners.tour import closed_tour
 

@@ -20,7 +20,7 @@ from sitl_mock.lossy_proxy import LossyProxy
 from sitl_mock.raw_gcs import RawGcs, waypoints
 from uavmon.mavlink import CommandSettings, MissionTransferFailed, TransferSettings, Vehicle
 from uavmon.mavlink.link_quality import LossMeter, resend_budget
-from uavmon.mavlink.missions import list_difference
+from uavmon.mavlink.mission_transfers import list_difference
 from uavmon.mavlink.wire import mavlink
 from uavmon.mission.items import MissionItem
 

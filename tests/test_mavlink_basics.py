@@ -12,7 +12,7 @@ from uavmon.errors import BadInput
 from uavmon.mavlink.connstr import parse_connection
 from uavmon.mavlink.deadline import Deadline, VehicleClock
 from uavmon.mavlink.flavour import PX4, ArduPilot, FlightMode, flavour_for, px4_custom_mode
-from uavmon.mavlink.missions import item_difference, list_difference
+from uavmon.mavlink.mission_transfers import item_difference, list_difference
 from uavmon.mavlink.signing import SigningKey, key_from_options, parse_key_hex, read_key_file
 from uavmon.mavlink.tlog import TlogWriter
 from uavmon.mavlink.wire import mavlink, mavutil

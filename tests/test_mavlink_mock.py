@@ -10,7 +10,7 @@ import pytest
 from sitl_mock import MockVehicle
 from sitl_mock.raw_gcs import RawGcs
 from uavmon.mavlink import CommandRejected, FlightMode, Vehicle
-from uavmon.mavlink.missions import list_difference
+from uavmon.mavlink.mission_transfers import list_difference
 from uavmon.mavlink.wire import mavutil
 from uavmon.mission.items import (
     CMD_DO_CHANGE_SPEED,

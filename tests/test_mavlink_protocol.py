@@ -10,7 +10,7 @@ from scripted_vehicle import ScriptedVehicle
 from uavmon.mavlink import CommandRejected, CommandSettings, LinkTimeout, MissionTransferFailed, Vehicle
 from uavmon.mavlink.link import Link
 from uavmon.mavlink.mission_protocol import TransferSettings
-from uavmon.mavlink.missions import list_difference
+from uavmon.mavlink.mission_transfers import list_difference
 from uavmon.mavlink.wire import mavlink
 from uavmon.mission.items import CMD_NAV_WAYPOINT, FRAME_GLOBAL, MissionItem, encode_deg
 

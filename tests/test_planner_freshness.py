@@ -15,10 +15,10 @@ from uavmon.model.params import ModelParams
 from uavmon.model.travel import leg_rounds
 from uavmon.planners import make_planner
 from uavmon.planners.base import Visit, tell_mission_end
+from uavmon.planners.final_sweep import FinalSweep, left_behind, route_seconds, sweep_route
 from uavmon.planners.freshness import FreshnessPlanner, FreshnessSettings
 from uavmon.planners.lookahead import STOP, Lookahead, plan_patterns
 from uavmon.planners.rates import CellRates, ExpectedBuffers
-from uavmon.planners.sweep import FinalSweep, left_behind, route_seconds, sweep_route
 from uavmon.sim.batch import run_seed
 from uavmon.sim.engine import fly
 from uavmon.sim.scenario import prepare_scenario

@@ -26,7 +26,7 @@ from uavmon.fly.items import FlightItems
 from uavmon.mavlink import MissionTransferFailed, Vehicle
 from uavmon.mavlink.codec import item_from_message, item_message
 from uavmon.mavlink.flavour import flavour_for
-from uavmon.mavlink.missions import item_difference, list_difference
+from uavmon.mavlink.mission_transfers import item_difference, list_difference
 from uavmon.mavlink.storage import StorageKind, f32, kind_for, stored_form
 from uavmon.mavlink.wire import mavlink
 from uavmon.mission.files import read_mission

@@ -48,7 +48,7 @@ from sitl_mock.link_faults import Faults, parse_faults  # noqa: E402
 from sitl_mock.lossy_proxy import LossyProxy  # noqa: E402
 from sitl_mock.raw_gcs import RawGcs, waypoints  # noqa: E402
 from uavmon.mavlink import MissionTransferFailed, Vehicle  # noqa: E402
-from uavmon.mavlink.missions import list_difference  # noqa: E402
+from uavmon.mavlink.mission_transfers import list_difference  # noqa: E402
 from uavmon.mission.items import MissionItem  # noqa: E402
 
 

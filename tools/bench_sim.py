@@ -3,7 +3,7 @@
 1. The paper's evaluation on real tracks: all four planners x 10 runs x 700 h on buffalo
    (aligned starts, 100 km, 4x4), pinned to one core. Timed: the scenario setup shared
    by all runs (events, buffers, encounter index) and the 40 runs (flight + metrics), best
-   of several repeats. Then the plain per-round loop (`uavmon.sim.reference`) over the same
+   of several repeats. Then the plain per-round loop (`uavmon.sim.per_round`) over the same
    40 runs, checked to give the same VoI, and the ratio.
 2. Scale: a 20x20 grid, 1,000 synthetic zebras over 90 days, 10 runs per planner, in a fresh
    process; wall time per phase and the peak resident memory (ru_maxrss).
@@ -49,7 +49,7 @@ def paper_evaluation(runs: int, repeats: int) -> dict:
     from uavmon.model.params import ModelParams
     from uavmon.planners import make_planner
     from uavmon.sim.batch import run_once, run_seed
-    from uavmon.sim.reference import fly_per_round
+    from uavmon.sim.per_round import fly_per_round
     from uavmon.sim.scenario import prepare_scenario
     from uavmon.traces import load_tracks
 

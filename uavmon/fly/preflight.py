@@ -22,7 +22,7 @@ from typing import TypeVar
 from uavmon.errors import OperationFailed
 from uavmon.mavlink.deadline import Deadline
 from uavmon.mavlink.errors import MissionTransferFailed
-from uavmon.mavlink.telemetry import Home, Position, TelemetryState
+from uavmon.mavlink.telemetry import HomePosition, Position, TelemetryState
 from uavmon.mavlink.wire import mavlink
 
 POSITION_TIMEOUT_S = 120.0  # vehicle seconds for the EKF to use GPS after boot
@@ -69,7 +69,7 @@ class Preflight:
         self.say = say or (lambda line: None)
         self.idle = idle or time.sleep
 
-    def wait_position(self, timeout_s: float = POSITION_TIMEOUT_S) -> Home | Position:
+    def wait_position(self, timeout_s: float = POSITION_TIMEOUT_S) -> HomePosition | Position:
         """Until the vehicle reports a position it can navigate by; returns home if known
         (where it takes off), else that position."""
         telemetry = self.vehicle.telemetry

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 from uavmon.mavlink.errors import CommandRejected, LinkTimeout, MissionTransferFailed, VehicleLost
 from uavmon.mavlink.flavour import FlightMode
-from uavmon.mavlink.missions import list_difference
+from uavmon.mavlink.mission_transfers import list_difference
 
 REGAIN_ANNOUNCE_WAIT_S = 3.0  # wall: for the link to say whether the vehicle rebooted
 RETRIES_IN_PLACE = 3  # a step that timed out with the vehicle still there is tried this often

@@ -53,7 +53,7 @@ class Attitude:
 
 
 @dataclass(frozen=True)
-class Home:
+class HomePosition:
     lat_deg: float
     lon_deg: float
     alt_amsl_m: float
@@ -88,7 +88,7 @@ class TelemetryState:
     mode_name: str = ""
     position: Position | None = None
     attitude: Attitude | None = None
-    home: Home | None = None
+    home: HomePosition | None = None
     gps_fix_type: int | None = None
     satellites: int | None = None
     prearm_ok: bool | None = None  # None: the vehicle does not report the pre-arm bit
@@ -218,7 +218,7 @@ class Telemetry:
         self._state.attitude = Attitude(msg.roll, msg.pitch, msg.yaw, int(msg.time_boot_ms))
 
     def _home(self, msg) -> None:
-        self._state.home = Home(msg.latitude / 1e7, msg.longitude / 1e7, msg.altitude / 1000.0)
+        self._state.home = HomePosition(msg.latitude / 1e7, msg.longitude / 1e7, msg.altitude / 1000.0)
 
     def _gps(self, msg) -> None:
         self._state.gps_fix_type = msg.fix_type

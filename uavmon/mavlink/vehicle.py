@@ -30,7 +30,7 @@ from uavmon.mavlink.errors import CommandRejected, LinkTimeout, ModeUnavailable
 from uavmon.mavlink.flavour import ArduPilot, FlightMode, flavour_for
 from uavmon.mavlink.link import Link
 from uavmon.mavlink.mission_protocol import MissionProtocol, Progress, TransferSettings
-from uavmon.mavlink.missions import MissionDownload, Missions
+from uavmon.mavlink.mission_transfers import MissionDownload, MissionTransfers
 from uavmon.mavlink.signing import SigningKey
 from uavmon.mavlink.streams import request_streams
 from uavmon.mavlink.telemetry import Reached, Telemetry, TelemetryState
@@ -58,7 +58,7 @@ class Vehicle:
         self.telemetry = Telemetry(link, self.flavour)
         self.commands = Commands(link, self.telemetry, command_settings)
         self.protocol = MissionProtocol(link, transfer)
-        self.missions = Missions(self.protocol, self.commands, self.telemetry, self.flavour)
+        self.missions = MissionTransfers(self.protocol, self.commands, self.telemetry, self.flavour)
         self.telemetry_rate_hz = telemetry_rate_hz
         self._streams_asked_wall = wall_now()
         self._stream_retry = 0
@@ -139,7 +139,7 @@ class Vehicle:
     def upload_mission(self, items: Sequence[MissionItem], mission_type: int = MissionType.MISSION,
                        *, verify: bool = False, home: MissionItem | None = None,
                        current: int | None = None, progress: Progress | None = None) -> None:
-        """Replace the vehicle's list (see `Missions.upload`)."""
+        """Replace the vehicle's list (see `MissionTransfers.upload`)."""
         self.missions.upload(items, mission_type, verify=verify, home=home, current=current,
                              progress=progress)
 

@@ -32,9 +32,9 @@ from uavmon.model.grid import Grid
 from uavmon.model.params import ModelParams
 from uavmon.model.travel import leg_rounds
 from uavmon.planners.base import Visit
+from uavmon.planners.final_sweep import FinalSweep, sweep_route
 from uavmon.planners.lookahead import BufferModel, Lookahead
 from uavmon.planners.rates import CellRates, ExpectedBuffers
-from uavmon.planners.sweep import FinalSweep, sweep_route
 
 HOUR_S = 3600.0
 

@@ -6,7 +6,7 @@
 - `metrics`: per-run metrics from what a flight also has (visits, path, tracks, events).
 - `encounters`: animals within r of the UAV, per round and as episodes, vectorised.
 - `batch`: many runs with stable per-run seeds, and their summary for the JSON.
-- `reference`: a plain per-round loop of the same model, the check (and benchmark
+- `per_round`: a plain per-round loop of the same model, the check (and benchmark
   baseline) for `engine` + `metrics`.
 """
 

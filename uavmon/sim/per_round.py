@@ -22,7 +22,7 @@ from uavmon.sim.scenario import START_CELL, Scenario
 
 
 @dataclass
-class ReferenceResult:
+class PerRoundResult:
     visits: list[Visit]
     voi_total: float
     events_collected: int
@@ -52,7 +52,7 @@ class _Animal:
         return self.x[j] + f * (self.x[j + 1] - self.x[j]), self.y[j] + f * (self.y[j + 1] - self.y[j])
 
 
-def fly_per_round(scenario: Scenario, planner: Planner, rng: np.random.Generator) -> ReferenceResult:
+def fly_per_round(scenario: Scenario, planner: Planner, rng: np.random.Generator) -> PerRoundResult:
     params, grid = scenario.params, scenario.grid
     round_s, step = params.round_s, params.speed_mps * params.round_s
     radius, b = params.observe_radius_m, params.voi_b_per_min
@@ -63,7 +63,7 @@ def fly_per_round(scenario: Scenario, planner: Planner, rng: np.random.Generator
     animals = [_Animal(tr.t_s[sl].tolist(), tr.x_m[sl].tolist(), tr.y_m[sl].tolist())
                for sl in tr.animal_slices()]
     buffers: list[list[tuple[float, float]]] = [[] for _ in range(grid.n_cells)]
-    result = ReferenceResult([], 0.0, 0, [], 0, 0)
+    result = PerRoundResult([], 0.0, 0, [], 0, 0)
     next_event = 0
 
     def buffer_until(now: float) -> None:

@@ -6,7 +6,7 @@ from sim_kit import random_walk_tracks, small_params
 
 from uavmon.planners import make_planner
 from uavmon.sim.batch import run_once, run_seed
-from uavmon.sim.reference import fly_per_round
+from uavmon.sim.per_round import fly_per_round
 from uavmon.sim.scenario import prepare_scenario
 
 

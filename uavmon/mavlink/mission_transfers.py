@@ -1,4 +1,4 @@
-"""Missions as callers see them, whatever the autopilot: upload, download, clear, append.
+"""MissionTransfers as callers see them, whatever the autopilot: upload, download, clear, append.
 
 Callers give and get items numbered 0..n-1 with no home item. For ArduPilot the mission
 list carries home at seq 0: uploads put one there (the vehicle's home if known) and
@@ -120,7 +120,7 @@ def _without_home(progress: Progress | None, offset: int) -> Progress | None:
     return lambda done, total: progress(max(0, done - offset), max(0, total - offset))
 
 
-class Missions:
+class MissionTransfers:
     """Flavour-neutral mission lists on one vehicle (see the module docstring)."""
 
     def __init__(self, protocol: MissionProtocol, commands: Commands, telemetry: Telemetry,
