@@ -65,9 +65,10 @@ from uavmon.mavlink.errors import (
 )
 from uavmon.mavlink.flavour import FlightMode
 from uavmon.mission.items import MissionItem
+from uavmon.model.grid import START_CELL
 from uavmon.model.voi import voi
 from uavmon.planners.base import Planner, Visit, tell_mission_end
-from uavmon.sim.scenario import START_CELL, Scenario
+from uavmon.sim.scenario import Scenario
 
 START_INDEX = 2  # [takeoff, speed, start cell]
 MISSION_STATE_COMPLETE = 5

@@ -15,16 +15,13 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from uavmon.geo.frame import LocalFrame
-from uavmon.model.grid import Grid
+from uavmon.model.grid import START_CELL, Grid
 
 # Most vertices one edge of the area polygon gets. A geofence is drawn with straight lines
 # in latitude/longitude while the area is straight in ENU; putting vertices at the grid's
 # cell boundaries keeps the two within centimetres, and capping them keeps the fence within
 # what autopilots store (ArduPilot keeps a few dozen to a few hundred fence points).
 MAX_VERTICES_PER_EDGE = 16
-
-# The UAV's start cell, the paper's D: the top-left (north-west) cell.
-START_CELL = 0
 
 
 @dataclass(frozen=True)

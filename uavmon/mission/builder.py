@@ -15,7 +15,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 from uavmon.errors import BadInput
-from uavmon.geo.network import START_CELL, NetworkArea
+from uavmon.geo.network import NetworkArea
 from uavmon.mission.items import (
     CMD_DO_CHANGE_SPEED,
     CMD_NAV_LOITER_UNLIM,
@@ -33,6 +33,7 @@ from uavmon.mission.items import (
 from uavmon.mission.limits import Limits
 from uavmon.mission.mission import CellOutline, Home, Mission
 from uavmon.mission.safety import check_mission
+from uavmon.model.grid import START_CELL
 
 ALTITUDE_FRAMES: dict[str, int] = {
     "relative": FRAME_GLOBAL_RELATIVE_ALT_INT,

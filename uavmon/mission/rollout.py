@@ -13,8 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from uavmon.errors import BadInput
-from uavmon.geo.network import START_CELL
-from uavmon.model.grid import Grid
+from uavmon.model.grid import START_CELL, Grid
 from uavmon.model.params import ModelParams
 
 # Planners whose decisions come from what visits taught them: exporting one untrained

@@ -22,6 +22,7 @@ ACTION_DELTAS: tuple[tuple[int, int], ...] = (
     (-1, 0), (0, 1), (1, 0), (0, -1), (-1, 1), (1, 1), (1, -1), (-1, -1), (0, 0),
 )
 STAY = 8
+START_CELL = 0  # the UAV's start, the paper's D: the top-left (north-west) cell
 
 
 @dataclass(frozen=True)

@@ -10,10 +10,11 @@
   baseline) for `engine` + `metrics`.
 """
 
+from uavmon.model.grid import START_CELL
 from uavmon.sim.batch import run_planner, run_seed
 from uavmon.sim.engine import FlightLog, fly
 from uavmon.sim.metrics import RunMetrics, flight_metrics
-from uavmon.sim.scenario import START_CELL, Scenario, prepare_scenario
+from uavmon.sim.scenario import Scenario, prepare_scenario
 
 __all__ = [
     "START_CELL",

@@ -22,9 +22,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from uavmon.model.grid import START_CELL
 from uavmon.planners.base import Planner, Visit, tell_mission_end
 from uavmon.sim.heads import ClusterHeads
-from uavmon.sim.scenario import START_CELL, Scenario
+from uavmon.sim.scenario import Scenario
 
 
 @dataclass

@@ -16,9 +16,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from uavmon.model.grid import START_CELL
 from uavmon.model.travel import LEG_TOL_M
 from uavmon.planners.base import Planner, Visit, tell_mission_end
-from uavmon.sim.scenario import START_CELL, Scenario
+from uavmon.sim.scenario import Scenario
 
 
 @dataclass

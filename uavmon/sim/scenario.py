@@ -27,7 +27,6 @@ from uavmon.model.travel import leg_rounds
 from uavmon.sim.clock import round_samples, whole_rounds
 from uavmon.sim.encounters import EncounterIndex
 
-START_CELL = 0  # the paper's D: the top-left cell
 EVENT_CHUNK_FIXES = 1 << 20  # fixes per group of animals when making events
 
 _CACHES = ("leg_rounds", "leg_flight_s", "cell_buffers", "encounter_index")

@@ -13,11 +13,11 @@ from dataclasses import dataclass
 from typing import Any
 
 from uavmon.errors import BadInput
-from uavmon.model.grid import parse_grid
+from uavmon.model.grid import START_CELL, parse_grid
 from uavmon.model.params import ModelParams
 from uavmon.model.tracks import Tracks
 from uavmon.option_values import positive_float, seed_value, unit_float
-from uavmon.sim.scenario import START_CELL, Scenario, prepare_scenario
+from uavmon.sim.scenario import Scenario, prepare_scenario
 
 DEFAULT_DATASET = "zebra"
 MAX_CELLS = 2500  # 50 x 50: the leg tables grow with the square of the cell count
