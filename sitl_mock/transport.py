@@ -62,7 +62,7 @@ CodecFactory = Callable[[], mavlink.MAVLink]
 class Peer:
     """One ground station on a link: its address and its own codec."""
 
-    def __init__(self, link: Link, address: object, codec: mavlink.MAVLink, now: float) -> None:
+    def __init__(self, link: MockLink, address: object, codec: mavlink.MAVLink, now: float) -> None:
         self.link = link
         self.address = address
         self.codec = codec
@@ -74,7 +74,7 @@ class Peer:
         return f"Peer({self.link.endpoint}, {self.address})"
 
 
-class Link:
+class MockLink:
     """Base: a set of peers behind one endpoint; subclasses do the socket work."""
 
     def __init__(self, endpoint: Endpoint, index: int, codec_factory: CodecFactory) -> None:
@@ -118,7 +118,7 @@ class Link:
         return f"{self.endpoint.kind}:{host}:{port}"
 
 
-class UdpLink(Link):
+class UdpLink(MockLink):
     """udpin (learn peers from what arrives) or udpout (one fixed peer, plus any that answer)."""
 
     def __init__(self, endpoint: Endpoint, index: int, codec_factory: CodecFactory) -> None:
@@ -198,7 +198,7 @@ class UdpLink(Link):
         self.sock.close()
 
 
-class TcpLink(Link):
+class TcpLink(MockLink):
     """tcpin (accept any number of ground stations) or tcp (connect out, reconnect on loss)."""
 
     def __init__(self, endpoint: Endpoint, index: int, codec_factory: CodecFactory) -> None:
@@ -316,7 +316,7 @@ class TcpLink(Link):
             self.listener.close()
 
 
-def open_link(endpoint: Endpoint, index: int, codec_factory: CodecFactory) -> Link:
+def open_link(endpoint: Endpoint, index: int, codec_factory: CodecFactory) -> MockLink:
     if endpoint.kind in ("udpin", "udpout"):
         return UdpLink(endpoint, index, codec_factory)
     return TcpLink(endpoint, index, codec_factory)

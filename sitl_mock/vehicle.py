@@ -38,7 +38,7 @@ from sitl_mock.telemetry import (
     StreamTable,
 )
 from sitl_mock.telemetry_out import TelemetryOut
-from sitl_mock.transport import Endpoint, Link, Peer, open_link, parse_connection
+from sitl_mock.transport import Endpoint, MockLink, Peer, open_link, parse_connection
 from uavmon.errors import BadInput
 from uavmon.geo.frame import DEFAULT_ORIGIN, LocalFrame
 from uavmon.mavlink.signing import SigningKey, parse_key_hex
@@ -164,7 +164,7 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
             self.runner.current = stored_current
 
         endpoints = [parse_connection(text) for text in links]
-        self.links: list[Link] = []
+        self.links: list[MockLink] = []
         self.streams: dict[int, StreamTable] = {}
         try:
             for endpoint in endpoints:
@@ -173,7 +173,7 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
             self._close_links()
             raise
 
-    def _open(self, endpoint: Endpoint, max_stream_hz: float | None = None) -> Link:
+    def _open(self, endpoint: Endpoint, max_stream_hz: float | None = None) -> MockLink:
         index = len(self.links)
         link = open_link(endpoint, index, self._codec_factory(index))
         cap = self.timing.max_stream_hz if max_stream_hz is None else max_stream_hz
@@ -300,7 +300,7 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
     def _wait_for_io(self) -> None:
         readers: list = []
         writers: list = []
-        owner: dict[int, Link] = {}
+        owner: dict[int, MockLink] = {}
         for link in self.links:
             for sock in link.read_sockets():
                 readers.append(sock)
@@ -443,7 +443,7 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
         peer.codec.seq = (peer.codec.seq + 1) % 256
         peer.link.send(peer, data)
 
-    def broadcast(self, msg: mavlink.MAVLink_message, links: Iterable[Link] | None = None) -> None:
+    def broadcast(self, msg: mavlink.MAVLink_message, links: Iterable[MockLink] | None = None) -> None:
         with self._lock:  # also called from other threads (tests, a CLI's own messages)
             for link in (self.links if links is None else links):
                 for peer in list(link.peers):
