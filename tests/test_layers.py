@@ -6,19 +6,29 @@ from __future__ import annotations
 import textwrap
 from pathlib import Path
 
+import pytest
+
 from tools.layers import ROOT, Import, scan, table, violations, wrong_arrow
 
 
-def test_every_import_in_uavmon_sitl_mock_and_tools_runs_downhill():
-    broken = violations(scan())
+@pytest.fixture(scope="module")
+def house() -> list[Import]:
+    """Every import in uavmon/, sitl_mock/ and tools/, read once."""
+    return scan()
+
+
+def test_every_import_in_uavmon_sitl_mock_and_tools_runs_downhill(house):
+    broken = violations(house)
     assert not broken, "imports that run the wrong way:\n" + "\n".join(broken)
 
 
-def test_the_scan_reads_real_files_including_lazy_imports():
-    imports = scan()
+def test_the_scan_reads_real_files_including_lazy_imports_and_registries(house):
+    imports = house
     fly_cli = [imp for imp in imports if imp.importer == "uavmon.cli.fly"]
     # uavmon-fly imports its flight loop inside a function: the scan still sees it
     assert any(imp.imported == "uavmon.fly.loop" for imp in fly_cli)
+    # the planners' registry names its modules for importlib
+    assert any(imp.importer == "uavmon.planners" and imp.imported == "uavmon.planners.mdp" for imp in imports)
     assert table(imports)["base"] == set()
 
 
@@ -46,6 +56,14 @@ def test_a_wrong_arrow_is_reported_with_file_line_and_rule(tmp_path):
         "uavmon/mission/mission.py": "from uavmon.mavlink import wire\n",
         "uavmon/mavlink/__init__.py": "",
         "uavmon/mavlink/wire.py": "from ..mission import mission\n",
+        "uavmon/planners/__init__.py": 'REGISTRY = {"mdp": "uavmon.cli.fly:main"}  # for importlib\n',
+        "uavmon/sim/__init__.py": """\
+            import importlib
+
+
+            def command(name):
+                return importlib.import_module(f"uavmon.cli.{name}")
+            """,
         "uavmon/gadgets/__init__.py": "",
         "uavmon/gadgets/gizmo.py": "from uavmon.model import voi\n",
         "sitl_mock/__init__.py": "",
@@ -60,6 +78,7 @@ def test_a_wrong_arrow_is_reported_with_file_line_and_rule(tmp_path):
     assert set(found) == {
         "uavmon/model/voi.py:5", "uavmon/mission/mission.py:1", "uavmon/gadgets/gizmo.py:1",
         "sitl_mock/vehicle.py:2", "uavmon/cli/fly.py:1", "tools/bench.py:1",
+        "uavmon/planners/__init__.py:1", "uavmon/sim/__init__.py:5",
     }, broken
     assert "uavmon.model.voi → uavmon.sim.engine (model → sim): model sits below sim" in found[
         "uavmon/model/voi.py:5"]
@@ -69,6 +88,8 @@ def test_a_wrong_arrow_is_reported_with_file_line_and_rule(tmp_path):
     assert "sitl_mock may import only" in found["sitl_mock/vehicle.py:2"]
     assert "may import sitl_mock" in found["uavmon/cli/fly.py:1"]
     assert "tools must not import tests" in found["tools/bench.py:1"]
+    assert "uavmon.planners → uavmon.cli.fly (planners → cli)" in found["uavmon/planners/__init__.py:1"]
+    assert "uavmon.sim → uavmon.cli (sim → cli)" in found["uavmon/sim/__init__.py:5"]
 
 
 def test_the_rules_allow_downhill_and_refuse_uphill():

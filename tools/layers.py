@@ -7,7 +7,8 @@ public protocol modules — and nothing above; only the CLI's `--mock` starts it
 `MOCK_STARTERS`. `tools/` and `tests/` may import anything, except that tools never import tests.
 
 Imports are read from the syntax tree, so an import inside a function (a lazy import) counts
-as much as one at the top of the file.
+as much as one at the top of the file; so does a module named in a string for `importlib`
+(a registry entry such as "uavmon.planners.mdp:MdpPlanner", or f"uavmon.cli.{name}").
 
 Usage: `python tools/layers.py` prints the rule breaks (exit 1 if any);
 `python tools/layers.py --table` prints each room and the rooms it imports.
@@ -17,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import ast
+import re
 import sys
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
@@ -38,6 +40,8 @@ MOCK_STARTERS = frozenset({"uavmon.cli.mock_radio"})
 (the mock vehicle itself runs in a process of its own, `uavmon.cli.mock_process`)."""
 
 SCANNED = ("uavmon", "sitl_mock", "tools")
+MODULE_STRING = re.compile(r"(?:uavmon|sitl_mock)(?:\.\w+)+(?::\w+)?")
+"""A string that is a module path (optionally `module:attribute`), as registries write them."""
 TEST_MODULES = frozenset(path.stem for path in (ROOT / "tests").glob("*.py"))
 """Test helpers a file could import by their bare name (tests/ on sys.path)."""
 
@@ -77,6 +81,10 @@ def imports_of(path: Path, root: Path) -> Iterator[Import]:
         if isinstance(node, ast.Import):
             for alias in node.names:
                 yield Import(path, node.lineno, importer, alias.name)
+        elif isinstance(node, ast.Constant | ast.JoinedStr):
+            module = _module_in_string(node, root)
+            if module is not None:
+                yield Import(path, node.lineno, importer, module)
         elif isinstance(node, ast.ImportFrom):
             target = _resolve(node, importer, path.name == "__init__.py")
             yield Import(path, node.lineno, importer, target)
@@ -84,6 +92,21 @@ def imports_of(path: Path, root: Path) -> Iterator[Import]:
                 module = f"{target}.{alias.name}"
                 if _is_module(root, module) and room_of(module) != room_of(target):
                     yield Import(path, node.lineno, importer, module)
+
+
+def _module_in_string(node: ast.Constant | ast.JoinedStr, root: Path) -> str | None:
+    """The module a string names for `importlib`: a whole module path that exists under `root`,
+    or the package an f-string's fixed start names (`f"uavmon.cli.{name}"` → uavmon.cli)."""
+    if isinstance(node, ast.JoinedStr):
+        first = node.values[0] if node.values else None
+        if not (isinstance(first, ast.Constant) and isinstance(first.value, str)):
+            return None
+        package = first.value.rpartition(".")[0]
+        return package if MODULE_STRING.fullmatch(package + ".x") and _is_module(root, package) else None
+    if not isinstance(node.value, str) or not MODULE_STRING.fullmatch(node.value):
+        return None
+    module = node.value.partition(":")[0]
+    return module if _is_module(root, module) else None
 
 
 def _is_module(root: Path, module: str) -> bool:
