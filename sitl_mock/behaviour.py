@@ -12,7 +12,7 @@ import math
 import numpy as np
 
 from sitl_mock import fence
-from sitl_mock.flavour import (
+from sitl_mock.firmware import (
     BEHAVIOUR_HOLD,
     BEHAVIOUR_LAND,
     BEHAVIOUR_MISSION,
@@ -22,39 +22,21 @@ from sitl_mock.flavour import (
     ID_HOME_POSITION,
     ID_MISSION_CURRENT,
     MAV_RESULT_ACCEPTED,
-    MAV_RESULT_DENIED,
-    MAV_RESULT_FAILED,
     MAV_RESULT_TEMPORARILY_REJECTED,
-    MAV_RESULT_UNSUPPORTED,
+    SEV_CRITICAL,
+    SEV_WARNING,
 )
 from sitl_mock.kinematics import Vec3, hold
-from sitl_mock.mission_protocol import SEV_CRITICAL, SEV_WARNING
-from sitl_mock.mission_runner import (
-    CMD_DO_JUMP,
-    CMD_WAYPOINT,
-    MISSION_STATE_COMPLETE,
-    MISSION_STATE_NOT_STARTED,
-)
-from sitl_mock.telemetry import (
-    build,
-)
+from sitl_mock.telemetry import build
 from uavmon.mavlink.wire import mavlink
 from uavmon.mission.items import FRAME_GLOBAL, FRAME_GLOBAL_INT, MissionItem, MissionType
 
 ABSOLUTE_FRAMES = (FRAME_GLOBAL, FRAME_GLOBAL_INT)
 PREARM_DISPLAY_S = 30.0  # AP_Arming PREARM_DISPLAY_PERIOD
-LAND_COMMANDS = (21, 85)  # NAV_LAND, NAV_VTOL_LAND
-# AP_Mission::Mission_Command::type(): the names in "Mission: 3 WP".
-COMMAND_NAMES = {16: "WP", 17: "LoitUnlim", 18: "LoitTurns", 19: "LoitTime", 20: "RTL", 21: "Land",
-                 22: "Takeoff", 30: "ContinueAndChangeAlt", 31: "LoitAltitude", 82: "SplineWP",
-                 84: "VTOLTakeoff", 85: "VTOLLand", 93: "Delay", 112: "CondDelay", 114: "CondDist",
-                 115: "CondYaw", 178: "ChangeSpeed", 179: "SetHome", 181: "SetRelay", 183: "SetServo",
-                 189: "LandStart", 197: "SetROINone", 201: "SetROI", 205: "MountControl",
-                 206: "SetCamTrigDst", 207: "FenceEnable", 211: "Gripper"}
 
 
 class AutopilotBehaviour:
-    """Flight-controller logic, per flavour."""
+    """Flight-controller logic; where firmwares differ it asks `self.flavour` (a `Firmware`)."""
 
     # ================================================================== geometry
     def _en_of(self, lat: float, lon: float) -> tuple[float, float]:
@@ -128,14 +110,14 @@ class AutopilotBehaviour:
             return
         self._prearm_report_now = False
         self._prearm_shown_t = now
-        why = self._copter_prearm_failure(now)
+        why = self._ardupilot_prearm_failure(now)
         if why is not None:
             self.statustext("PreArm: " + why.removeprefix("Arm: "), SEV_CRITICAL)
 
     # ================================================================== mission host hooks
     def executing_seq(self) -> int | None:
         """PX4: its current item, flying or not; ArduPilot: the nav command it is flying."""
-        return self.runner.current if self.flavour.name == "px4" else self.runner.executing
+        return self.flavour.executing_seq(self)
 
     def mission_committed(self, mission_type: int, items: list[MissionItem], current: int | None,
                           changed: tuple[int, int] | None) -> None:
@@ -150,29 +132,7 @@ class AutopilotBehaviour:
         if self.flavour.restarts_nav_on_change and was_running and runner.executing is not None:
             self._written_while_flying = runner.executing  # checked on the next loop
         runner.set_items(items)
-        if self.flavour.name == "px4":
-            # PX4 restarts the mission at the `current` of the new upload (or 0).
-            start = current if current is not None and current < len(items) else 0
-            if not items:
-                runner.pause(now)
-                runner.current = 0
-                if was_running:
-                    self._enter_mode(self.flavour.hold_mode, now)
-                return
-            runner.current = start
-            if runner.state == MISSION_STATE_COMPLETE:
-                runner.state = MISSION_STATE_NOT_STARTED
-            if was_running:
-                runner.start(now, start)
-            else:
-                self._on_current_changed(start)
-        else:
-            # ArduPilot flies the nav command it holds to completion, then reads the new list.
-            if not was_running and runner.current >= len(items):
-                runner.current = runner.first_seq
-        self.store.current_seq = runner.current
-        if self.flavour.name == "px4":
-            self.store.save()  # PX4 keeps its mission state (current item) in dataman too
+        self.flavour.mission_replaced(self, items, current, was_running, now)
 
     def _check_mission_change(self, now: float) -> None:
         """ArduCopter's AUTO, on its next loop after a mission write, flies the waypoint it
@@ -193,13 +153,7 @@ class AutopilotBehaviour:
     # ================================================================== runner events
     def _on_reached(self, seq: int, t: float) -> None:
         self.reached_log.append((seq, t))
-        if self.flavour.name == "ardupilot":
-            self._copter_reached(seq, t)
-            return
-        self.broadcast(mavlink.MAVLink_mission_item_reached_message(seq))
-        if self.flavour.reached_repeats:
-            self._reached_repeats = [[seq, self.flavour.reached_repeats]]
-            self._next_reached_repeat = self.clock.now() + 1.0
+        self.flavour.on_reached(self, seq, t)
 
     def _send_reached_repeats(self, now: float) -> None:
         if not self._reached_repeats or now < self._next_reached_repeat:
@@ -213,26 +167,13 @@ class AutopilotBehaviour:
         else:
             self._next_reached_repeat = now + 1.0
 
-    def _copter_reached(self, seq: int, t: float) -> None:
-        """ArduCopter keeps one pending MISSION_ITEM_REACHED per link and sends the latest: of
-        the items done in one instant (a takeoff already at height and the DO item after it)
-        only the last is reported."""
-        pending = self._reached_pending
-        if pending is not None and abs(pending[1] - t) > 1e-9:
-            self._flush_reached()
-        self._reached_pending = (seq, t)
-        items = self.runner.items
-        if seq < len(items) and items[seq].command == CMD_WAYPOINT:
-            self.statustext(f"Reached command #{seq}")
-
     def _flush_reached(self) -> None:
         pending, self._reached_pending = self._reached_pending, None
         if pending is not None:
             self.broadcast(mavlink.MAVLink_mission_item_reached_message(pending[0]))
 
     def _on_item_started(self, seq: int, item: MissionItem) -> None:
-        if self.flavour.name == "ardupilot" and item.command != CMD_DO_JUMP:
-            self.statustext(f"Mission: {seq} {COMMAND_NAMES.get(item.command, str(item.command))}")
+        self.flavour.on_item_started(self, seq, item)
 
     def _on_current_changed(self, seq: int) -> None:
         self._flush_reached()
@@ -242,33 +183,11 @@ class AutopilotBehaviour:
 
     def _on_mission_complete(self, t: float) -> None:
         self._flush_reached()
-        if self.flavour.name == "ardupilot":
-            # ModeAuto::exit_mission: on the ground disarm, in the air loiter in AUTO (no text).
-            if self.flight.landed:
-                self._disarm_now("Disarming motors")
-            else:
-                self.flight.stop(t, "hold")
-        else:
-            if self.flight.landed:
-                self._start_disarm_timer(self.params["COM_DISARM_LAND"], 0.0)
-            else:  # AUTO.LOITER at the last item's position
-                self.mode = self.flavour.hold_mode
-                self.flight.settle(t)
+        self.flavour.on_mission_complete(self, t)
         self.broadcast(build(ID_MISSION_CURRENT, self.snapshot()))
 
     def _on_touchdown(self, t: float) -> None:
-        if self.flavour.name == "ardupilot":
-            runner = self.runner
-            executing = runner.executing
-            landing = executing is not None and runner.items[executing].command in LAND_COMMANDS
-            if runner.running and not landing:
-                return  # an RTL item: verified, the mission completes, then exit_mission disarms
-            self._disarm_now("Disarming motors", report=executing is None)  # the land detector
-            if executing is not None:  # the disarm reset the mission, still running in AUTO:
-                runner.begin(t)  # it holds item 1 again (SITL)
-                self._heartbeat_now()
-        else:
-            self._start_disarm_timer(self.params["COM_DISARM_LAND"], 0.0)
+        self.flavour.on_touchdown(self, t)
 
     def _start_disarm_timer(self, duration_s: float, floor_s: float) -> None:
         """Disarm after `duration_s` on the ground. Before a first takeoff the wall floor gives a
@@ -282,58 +201,26 @@ class AutopilotBehaviour:
         return self.flavour.mode_behaviour.get(mode or self.mode, BEHAVIOUR_HOLD)
 
     def _heartbeat_now(self) -> None:
-        """ArduCopter sends a HEARTBEAT at once when its mode or arming state changes."""
-        if self.flavour.name == "ardupilot":
+        """ArduPilot sends a HEARTBEAT at once when its mode or arming state changes."""
+        if self.flavour.heartbeat_on_change:
             self.broadcast(build(ID_HEARTBEAT, self.snapshot()))
 
     def set_mode_number(self, custom_mode: int) -> int:
         name = self.flavour.mode_name(int(custom_mode))
         if name is None:
-            return MAV_RESULT_FAILED if self.flavour.name == "ardupilot" else MAV_RESULT_UNSUPPORTED
+            return self.flavour.unknown_mode_result
         return self.set_mode_name(name)
 
     def set_mode_name(self, name: str) -> int:
-        now = self.clock.now()
-        if self.flavour.name == "ardupilot":
-            if name == self.mode:
-                return MAV_RESULT_ACCEPTED  # Copter::set_mode: already there, nothing re-run
-            refusals = self._copter_mode_refusals(name)
-            for text, severity in refusals:
-                self.statustext(text, severity)
-            if refusals:
-                return MAV_RESULT_FAILED
-        else:
-            refusal = self._mode_refusal(name)
-            if refusal is not None:
-                self.statustext(refusal, SEV_WARNING)
-                return MAV_RESULT_TEMPORARILY_REJECTED
-        self._enter_mode(name, now)
+        if name == self.mode and self.flavour.same_mode_is_noop:
+            return MAV_RESULT_ACCEPTED
+        refusals = self.flavour.mode_refusals(self, name)
+        for text, severity in refusals:
+            self.statustext(text, severity)
+        if refusals:
+            return self.flavour.mode_refused_result
+        self._enter_mode(name, self.clock.now())
         return MAV_RESULT_ACCEPTED
-
-    def _copter_mode_refusals(self, name: str) -> list[tuple[str, int]]:
-        """Copter::set_mode: disarmed, every mode is accepted (the arming checks guard later);
-        armed, a mode that needs a position needs one, and AUTO needs a mission that, on the
-        ground, starts with a takeoff. Measured on SITL: ACK FAILED and these texts."""
-        if not self.armed:
-            return []
-        if name in self.flavour.position_modes and not self._ekf_ready():
-            return [(f"Mode change to {name} failed: requires position", SEV_WARNING)]
-        if self._behaviour(name) == BEHAVIOUR_MISSION:
-            failed = (f"Mode change to {name} failed: init failed", SEV_WARNING)
-            if not self.runner.has_mission:
-                return [failed]
-            if self.flight.landed and not self.runner.starts_with_takeoff():
-                return [("Auto: Missing Takeoff Cmd", SEV_CRITICAL), failed]
-        return []
-
-    def _mode_refusal(self, name: str) -> str | None:
-        """PX4 commander's refusals."""
-        behaviour = self._behaviour(name)
-        if behaviour == BEHAVIOUR_MISSION and not self.runner.has_mission:
-            return "Mode change to Mission rejected: no valid mission"
-        if behaviour in (BEHAVIOUR_RTL, BEHAVIOUR_LAND, BEHAVIOUR_TAKEOFF) and not self._ekf_ready():
-            return "Mode change failed: need position estimate"
-        return None
 
     def _enter_mode(self, name: str, now: float) -> None:
         previous = self._behaviour()
@@ -352,19 +239,19 @@ class AutopilotBehaviour:
                 self.flight.land(now, self._on_touchdown)
         elif behaviour == BEHAVIOUR_TAKEOFF:
             if self.armed:
-                self._takeoff_px4(now, self.params["MIS_TAKEOFF_ALT"])
+                self._takeoff_then_hold(now, self.params["MIS_TAKEOFF_ALT"])
         else:
             self.flight.stop(now, "hold")
         self._heartbeat_now()
 
     def _maybe_start_mission(self, now: float) -> None:
-        """Fly the mission if allowed: armed, and for ArduCopter on the ground, auto-armed.
-        ArduCopter runs its mission as soon as it is in AUTO, even disarmed: it holds the first
+        """Fly the mission if allowed: armed, and for ArduPilot on the ground, auto-armed.
+        ArduPilot runs its mission as soon as it is in AUTO, even disarmed: it holds the first
         nav command ("Mission: 1 Takeoff") until it may fly."""
         if self.runner.running:
             return
-        copter = self.flavour.name == "ardupilot"
-        if copter and (not self.armed or (self.flight.landed and not self.auto_armed)):
+        waits = self.flavour.mission_waits_in_auto
+        if waits and (not self.armed or (self.flight.landed and not self.auto_armed)):
             self.runner.begin(now)  # waits for arming and MISSION_START (no throttle stick here)
             return
         if not self.armed:
@@ -386,49 +273,35 @@ class AutopilotBehaviour:
     def prearm_ok(self, t: float) -> bool:
         """The SYS_STATUS pre-arm bit at vehicle time `t`, for the mode the vehicle is in."""
         if self.flavour.staged_boot:
-            return self._copter_prearm_failure(t) is None
+            return self._ardupilot_prearm_failure(t) is None
         return self.readiness.prearm_ok(t, True)
 
-    def _copter_prearm_failure(self, t: float) -> str | None:
+    def _ardupilot_prearm_failure(self, t: float) -> str | None:
         """The first failing pre-arm check, as the arm command's text ("Arm: ...")."""
         why = self.readiness.arm_refusal(t, self.needs_position())
         if why is None and self._behaviour() == BEHAVIOUR_MISSION and not self.runner.has_mission:
             why = "Arm: Mode requires mission"
         return why
 
-    def _copter_arm_refusal(self) -> str | None:
-        """AP_Arming_Copter: pre-arm checks first, then whether the mode allows arming."""
-        why = self._copter_prearm_failure(self.clock.now())
-        if why is None and self.mode not in self.flavour.armable_modes:
-            why = f"Arm: {self.mode} mode not armable"
-        return why
-
     def arm(self, force: bool = False) -> int:
         if self.armed:
             return MAV_RESULT_ACCEPTED
-        if not force and self.flavour.name == "ardupilot":
-            why = self._copter_arm_refusal()
+        if not force:
+            why = self.flavour.arm_refusal(self)
             if why is not None:
                 self.statustext(why, SEV_CRITICAL)
-                return self.flavour.arm_refused_result
-        elif not force:
-            if not self._ekf_ready():
-                self.statustext(self.flavour.arm_refused_text, SEV_CRITICAL)
-                return self.flavour.arm_refused_result
-            if self.mode not in self.flavour.armable_modes:
-                self.statustext("Arming denied: not allowed in this mode", SEV_CRITICAL)
                 return self.flavour.arm_refused_result
         now = self.clock.now()
         self.armed = True
         self.auto_armed = False
         self.flight.stop(now)
-        self._start_disarm_timer(self.params["DISARM_DELAY"] if self.flavour.name == "ardupilot"
-                                 else self.params["COM_DISARM_PRFLT"], self.timing.disarm_floor_s)
-        self.statustext("Arming motors" if self.flavour.name == "ardupilot" else "Armed by external command")
-        if self.flavour.name == "ardupilot":  # home is reset to where it arms, and sent
+        self._start_disarm_timer(self.params[self.flavour.preflight_disarm_param],
+                                 self.timing.disarm_floor_s)
+        self.statustext(self.flavour.arm_text)
+        if self.flavour.resets_home_on_arm:  # home is reset to where it arms, and sent
             self.broadcast(build(ID_HOME_POSITION, self.snapshot()))
-            self._heartbeat_now()
-        if self._behaviour() == BEHAVIOUR_MISSION and self.flavour.name == "px4":
+        self._heartbeat_now()
+        if self._behaviour() == BEHAVIOUR_MISSION and self.flavour.arming_starts_mission:
             self._maybe_start_mission(now)
         return MAV_RESULT_ACCEPTED
 
@@ -436,15 +309,13 @@ class AutopilotBehaviour:
         if not self.armed:
             return MAV_RESULT_ACCEPTED
         if not self.flight.landed and not force:
-            self.statustext("Disarm: vehicle in air" if self.flavour.name == "ardupilot"
-                            else "Disarming denied: not landed", SEV_CRITICAL)
-            return MAV_RESULT_FAILED if self.flavour.name == "ardupilot" else MAV_RESULT_TEMPORARILY_REJECTED
-        self._disarm_now("Disarming motors" if self.flavour.name == "ardupilot"
-                         else "Disarmed by external command")
+            self.statustext(self.flavour.disarm_in_air_text, SEV_CRITICAL)
+            return self.flavour.disarm_in_air_result
+        self._disarm_now(self.flavour.disarm_text)
         return MAV_RESULT_ACCEPTED
 
     def _disarm_now(self, text: str, report: bool = True) -> None:
-        """Disarm; `report`: ArduCopter's MISSION_CURRENT and HEARTBEAT follow at once."""
+        """Disarm; `report`: ArduPilot's MISSION_CURRENT and HEARTBEAT follow at once."""
         now = self.clock.now()
         if not self.armed:
             return
@@ -453,15 +324,15 @@ class AutopilotBehaviour:
         self.auto_armed = False
         self._disarm_timer.stop()
         self.runner.pause(now)
-        if self.flavour.name == "ardupilot":
-            self.runner.reset()  # AP_Arming_Copter::disarm resets the mission
+        if self.flavour.disarm_resets_mission:
+            self.runner.reset()  # AP_Arming::disarm resets the mission
         if not self.flight.landed:  # forced disarm in the air: it falls
             e, n, _ = self.flight.position(now)
             self.flight.leg = hold(now, (e, n, 0.0))
             self.flight.landed = True
         self.flight.stop(now)
         self.statustext(text)
-        if report and self.flavour.name == "ardupilot":
+        if report and self.flavour.reports_disarm_at_once:
             self.broadcast(build(ID_MISSION_CURRENT, self.snapshot()))
             self._heartbeat_now()
 
@@ -470,75 +341,28 @@ class AutopilotBehaviour:
             self._disarm_timer.stop()
             return
         if self._disarm_timer.expired():
-            self._disarm_now("Disarming motors" if self.flavour.name == "ardupilot"
-                             else "Disarmed by auto preflight disarming")
+            self._disarm_now(self.flavour.auto_disarm_text)
 
     def takeoff_command(self, alt: float) -> int:
-        now = self.clock.now()
-        if not self.armed:
-            if self.flavour.name == "ardupilot":
-                return MAV_RESULT_FAILED  # Mode::do_user_takeoff_U_m: refused without a text
-            self.statustext("Takeoff denied: disarmed", SEV_WARNING)
-            return MAV_RESULT_TEMPORARILY_REJECTED
-        if self.flavour.name == "ardupilot":
-            if self.mode != "GUIDED" or not self.flight.landed:
-                return MAV_RESULT_FAILED
-            self.auto_armed = True
-            self.flight.takeoff(now, max(alt, 1.0), lambda t: self.flight.settle(t))
-            return MAV_RESULT_ACCEPTED
-        # PX4: param7 is AMSL; NaN means MIS_TAKEOFF_ALT above home
-        rel = self.params["MIS_TAKEOFF_ALT"] if not math.isfinite(alt) else alt - self.home[2]
-        self.mode = self.flavour.takeoff_mode or self.mode
-        self.runner.pause(now)
-        self._takeoff_px4(now, rel)
-        return MAV_RESULT_ACCEPTED
+        return self.flavour.takeoff_command(self, alt)
 
-    def _takeoff_px4(self, now: float, rel_alt: float) -> None:
+    def _takeoff_then_hold(self, now: float, rel_alt: float) -> None:
+        """Climb to `rel_alt` above home where it is, then hold (PX4's AUTO.TAKEOFF)."""
         def done(t: float) -> None:
             self._enter_mode(self.flavour.hold_mode, t)
         self.flight.takeoff(now, max(rel_alt, 1.0), done)
 
     def mission_start(self, first: int, last: int = 0) -> int:
-        now = self.clock.now()
-        if self.flavour.name == "ardupilot":
-            return self._copter_mission_start(now, first, last)
-        if not self.runner.has_mission:
-            return MAV_RESULT_DENIED
-        if first > 0:
-            self.runner.current = first
-        self._enter_mode(self.flavour.mission_mode, now)
-        return MAV_RESULT_ACCEPTED
-
-    def _copter_mission_start(self, now: float, first: int, last: int) -> int:
-        """handle_MAV_CMD_MISSION_START: AUTO (its refusals), auto-armed, the mission running."""
-        if first != 0 or last != 0:
-            return MAV_RESULT_DENIED  # first/last item are not supported
-        if self._behaviour() != BEHAVIOUR_MISSION:
-            refusals = self._copter_mode_refusals(self.flavour.mission_mode)
-            for text, severity in refusals:
-                self.statustext(text, severity)
-            if refusals:
-                return MAV_RESULT_FAILED
-            self._enter_mode(self.flavour.mission_mode, now)
-        if not self.runner.has_mission:
-            return MAV_RESULT_ACCEPTED  # AUTO with nothing to fly
-        if self.armed:
-            self.auto_armed = True
-            if not self.runner.running:
-                self.runner.start(now)
-        else:
-            self.runner.begin(now)
-        return MAV_RESULT_ACCEPTED
+        return self.flavour.mission_start(self, first, last)
 
     def set_mission_current(self, seq: int) -> int:
         now = self.clock.now()
         count = len(self.runner.items)
         if not (self.runner.first_seq <= seq < count or (seq == 0 and count > self.runner.first_seq)):
-            self.statustext("WPM: WP CURR CMD: Not in list" if self.flavour.name == "px4"
-                            else "Mission item out of range", SEV_WARNING)
-            return MAV_RESULT_DENIED if self.flavour.name == "px4" else MAV_RESULT_FAILED
+            self.statustext(self.flavour.current_out_of_range_text, SEV_WARNING)
+            return self.flavour.current_out_of_range_result
         seq = max(seq, self.runner.first_seq)
-        if self.protocol.upload is not None and self.flavour.name == "px4":
+        if self.protocol.upload is not None and self.flavour.current_refused_while_uploading:
             self.statustext("WPM: IGN WP CURR CMD: Busy", SEV_CRITICAL)
             return MAV_RESULT_TEMPORARILY_REJECTED
         self.runner.set_current(now, seq)
@@ -549,25 +373,25 @@ class AutopilotBehaviour:
     def reposition(self, lat: float, lon: float, alt: float, speed: float) -> int:
         now = self.clock.now()
         if not self.armed or self.flight.landed or not (math.isfinite(lat) and math.isfinite(lon)):
-            return MAV_RESULT_FAILED if self.flavour.name == "ardupilot" else MAV_RESULT_DENIED
-        if self.flavour.name == "ardupilot" and self.mode != "GUIDED":
-            return MAV_RESULT_FAILED
-        if self.flavour.name == "px4":
+            return self.flavour.reposition_refused_result
+        if self.flavour.reposition_mode not in (None, self.mode):
+            return self.flavour.reposition_refused_result
+        if self.flavour.reposition_enters_hold:
             self._enter_mode(self.flavour.hold_mode, now)
         e, n = self._en_of(lat, lon)
         up = alt - self.home[2] if math.isfinite(alt) else self.flight.position(now)[2]
         if speed > 0:
             self.flight.perf.cruise = speed
-        self.flight.goto(now, (e, n, up), self._acceptance_default(), 0.0,
+        self.flight.goto(now, (e, n, up), self.flavour.acceptance_default(self.params), 0.0,
                          lambda t: self.flight.settle(t))
         return MAV_RESULT_ACCEPTED
 
     def _on_position_target(self, msg: mavlink.MAVLink_message) -> None:
         flying_guided = self.mode == "GUIDED" and self.armed and not self.flight.landed
-        if self.flavour.name == "ardupilot" and flying_guided:
+        if self.flavour.follows_position_targets and flying_guided:
             now = self.clock.now()
             e, n = self._en_of(msg.lat_int / 1e7, msg.lon_int / 1e7)
-            self.flight.goto(now, (e, n, float(msg.alt)), self._acceptance_default(), 0.0,
+            self.flight.goto(now, (e, n, float(msg.alt)), self.flavour.acceptance_default(self.params), 0.0,
                              lambda t: self.flight.settle(t))
 
     # ================================================================== failsafe
@@ -581,11 +405,4 @@ class AutopilotBehaviour:
                 or self.flight.landed or not self._failsafe_timer.expired()):
             return
         self.in_failsafe = True
-        if self.flavour.name == "ardupilot":
-            self.statustext("GCS Failsafe", SEV_CRITICAL)
-            self._enter_mode(self.flavour.rtl_mode, now)
-        else:
-            self.statustext("Connection to ground station lost", SEV_CRITICAL)
-            self._enter_mode(self.flavour.hold_mode, now)
-            self._failsafe_action_timer.duration_s = self.params["COM_FAIL_ACT_T"]
-            self._failsafe_action_timer.start()
+        self.flavour.gcs_failsafe(self, now)

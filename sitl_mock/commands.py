@@ -10,13 +10,10 @@ import math
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
-from sitl_mock.flavour import (
+from sitl_mock.firmware import (
     MAV_RESULT_ACCEPTED,
-    MAV_RESULT_DENIED,
-    MAV_RESULT_FAILED,
     MAV_RESULT_TEMPORARILY_REJECTED,
     MAV_RESULT_UNSUPPORTED,
-    px4_custom_mode,
 )
 from sitl_mock.transport import Peer
 from uavmon.mavlink.wire import mavlink
@@ -60,11 +57,7 @@ def _arm(v: MockVehicle, peer: Peer, p: Args, is_int: bool) -> int:
 def _set_mode(v: MockVehicle, peer: Peer, p: Args, is_int: bool) -> int:
     if not as_int(p[0]) & 1:  # MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
         return MAV_RESULT_UNSUPPORTED
-    if v.flavour.name == "px4":
-        custom = px4_custom_mode(as_int(p[1]), as_int(p[2]))
-    else:
-        custom = as_int(p[1])
-    return v.set_mode_number(custom)
+    return v.set_mode_number(v.flavour.custom_mode_of_command(as_int(p[1]), as_int(p[2])))
 
 
 def _takeoff(v: MockVehicle, peer: Peer, p: Args, is_int: bool) -> int:
@@ -165,7 +158,7 @@ def handle_command(v: MockVehicle, peer: Peer, msg: mavlink.MAVLink_message) -> 
         try:
             result = handler(v, peer, args, is_int)
         except (ValueError, OverflowError):  # NaN or inf where an integer was due
-            result = MAV_RESULT_DENIED if v.flavour.name == "px4" else MAV_RESULT_FAILED
+            result = v.flavour.bad_number_result
     v.send(peer, mavlink.MAVLink_command_ack_message(msg.command, result, 0, 0, msg.get_srcSystem(),
                                                      msg.get_srcComponent()))
     # Messages a command asked for follow its ACK, as both firmwares order them.

@@ -1,24 +1,22 @@
-"""How each autopilot judges an uploaded mission item, and what it stores of it.
+"""How each autopilot judges an uploaded mission item: which commands, frames and params it takes.
 
-What is stored is uavmon's firmware storage model (`uavmon.mavlink.storage`, measured on
-SITL), so the mock downloads what the firmware would: ArduPilot keeps only what fits its
-15-byte items (a copter waypoint its hold time in whole seconds, altitudes in centimetres,
-`_INT` frames as their plain twins, commands without a location in frame 0), PX4 stores yaw
-wrapped to [0, 360) and zeroes params it does not use.
+The firmware classes call these (`Firmware.check_item`); what a firmware then stores of an
+accepted item is uavmon's storage model (`Firmware.stored_form`, `uavmon.mavlink.storage`).
+Results are pymavlink's MAV_MISSION_RESULT, through the shared codec (`uavmon.mavlink.codec`).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import replace
+from typing import TYPE_CHECKING
 
-from sitl_mock.flavour import Flavour
-from uavmon.mavlink import storage
-from uavmon.mavlink.codec import POSITIONAL
+from uavmon.mavlink import codec
 from uavmon.mavlink.wire import mavlink
 from uavmon.mission.items import FRAME_MISSION, MissionItem, MissionType
 
-MAV_TYPE_QUADROTOR = mavlink.MAV_TYPE_QUADROTOR  # what the mock vehicle is
+if TYPE_CHECKING:
+    from sitl_mock.firmware import Firmware
+
 NAV_COMMANDS = frozenset({16, 17, 18, 19, 20, 21, 22, 30, 31, 82, 84, 85, 92, 93, 94})
 MISSION_COMMANDS = NAV_COMMANDS | frozenset({
     112, 113, 114, 115, 177, 178, 179, 181, 183, 184, 189, 194, 195, 197, 201, 202, 203, 205,
@@ -42,49 +40,40 @@ PX4_MISSION_FRAME_COMMANDS = frozenset({20, 80, 93, 112, 114, 177, 178, 179, 187
 ARDUPILOT_NAN_PARAM4 = frozenset({16, 17, 21, 22, 84})
 
 
-def check_item(item: MissionItem, flavour: Flavour, mission_type: int, last_seq: int | None = None,
-               on_board: int = 0) -> int:
-    """MAV_MISSION_RESULT for one uploaded item, judged as the flavour does (`last_seq`: the
-    last seq of the upload it belongs to; `on_board`: the items kept around a partial write)."""
+def px4_check(item: MissionItem, firmware: Firmware, mission_type: int) -> int:
+    """MAV_MISSION_RESULT for one uploaded item as PX4 judges it: the frame before the command
+    (parse_mavlink_mission_item)."""
     commands = COMMANDS_BY_TYPE.get(mission_type)
     if commands is None:
-        return mavlink.MAV_MISSION_INVALID
-    if flavour.name == "px4":
-        # PX4 rejects the frame before the command (parse_mavlink_mission_item).
-        if item.frame not in flavour.supported_frames:
-            return mavlink.MAV_MISSION_UNSUPPORTED_FRAME
-        by_frame = PX4_MISSION_FRAME_COMMANDS if item.frame == FRAME_MISSION else PX4_GLOBAL_COMMANDS
-        if item.command not in commands or item.command not in by_frame:
-            return mavlink.MAV_MISSION_UNSUPPORTED
-        return mavlink.MAV_MISSION_ACCEPTED
-    return _ardupilot_check(item, flavour, commands, last_seq, on_board)
+        return codec.INVALID
+    if item.frame not in firmware.supported_frames:
+        return codec.UNSUPPORTED_FRAME
+    by_frame = PX4_MISSION_FRAME_COMMANDS if item.frame == FRAME_MISSION else PX4_GLOBAL_COMMANDS
+    if item.command not in commands or item.command not in by_frame:
+        return codec.UNSUPPORTED
+    return codec.ACCEPTED
 
 
-def _ardupilot_check(item: MissionItem, flavour: Flavour, commands: frozenset[int],
-                     last_seq: int | None, on_board: int) -> int:
-    """As measured on ArduCopter SITL (tests/fixtures/storage/arducopter.json): NaN params
-    first, then the command, then a located command's frame (MAV_FRAME_MISSION included),
-    then a DO_JUMP's target (not 0, and on board or within the upload)."""
+def ardupilot_check(item: MissionItem, firmware: Firmware, mission_type: int, last_seq: int | None,
+                    on_board: int) -> int:
+    """MAV_MISSION_RESULT for one uploaded item as ArduPilot judges it, measured on ArduCopter
+    SITL (tests/fixtures/storage/arducopter.json): NaN params first, then the command, then a
+    located command's frame (MAV_FRAME_MISSION included), then a DO_JUMP's target (not 0, and
+    on board or within the upload; `last_seq`: the upload's last seq, `on_board`: the items
+    kept around a partial write)."""
+    commands = COMMANDS_BY_TYPE.get(mission_type)
+    if commands is None:
+        return codec.INVALID
     for n, value in enumerate(item.params):
         nan_allowed = n == 3 and item.command in ARDUPILOT_NAN_PARAM4
         if math.isinf(value) or (math.isnan(value) and not nan_allowed):
             return mavlink.MAV_MISSION_INVALID_PARAM1 + n
     if item.command not in commands:
-        return mavlink.MAV_MISSION_UNSUPPORTED
-    if item.command in POSITIONAL and item.frame not in flavour.supported_frames:
-        return mavlink.MAV_MISSION_UNSUPPORTED_FRAME
+        return codec.UNSUPPORTED
+    if codec.has_location(item.command) and item.frame not in firmware.supported_frames:
+        return codec.UNSUPPORTED_FRAME
     if item.command == mavlink.MAV_CMD_DO_JUMP:
-        target = storage.stored_form(item, storage.StorageKind.ARDUCOPTER).param1
+        target = firmware.stored_form(item).param1
         if target == 0 or (last_seq is not None and target > last_seq and target >= on_board):
-            return mavlink.MAV_MISSION_ERROR
-    return mavlink.MAV_MISSION_ACCEPTED
-
-
-def storage_kind(flavour: Flavour) -> storage.StorageKind:
-    """The storage model of the mock vehicle (a multicopter) of this flavour."""
-    return storage.kind_for(flavour.autopilot, MAV_TYPE_QUADROTOR)
-
-
-def stored_form(item: MissionItem, flavour: Flavour) -> MissionItem:
-    """The item as a later download will return it (before `current` is filled in)."""
-    return storage.stored_form(replace(item, current=0), storage_kind(flavour))
+            return codec.ERROR
+    return codec.ACCEPTED

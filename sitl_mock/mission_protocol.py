@@ -1,16 +1,10 @@
-"""The vehicle side of the MAVLink mission protocol (mission, fence and rally), per flavour.
+"""The vehicle side of the MAVLink mission protocol (mission, fence and rally): what is shared.
 
-ArduPilot (`MissionItemProtocol.cpp`): one upload at a time per list; a second ground station
-gets DENIED; items are asked for with the legacy MISSION_REQUEST; an out-of-order item gets an
-INVALID_SEQUENCE NACK and the transfer goes on; re-requests every second; a transfer silent
-for 8 s ends with OPERATION_CANCELLED and "Mission upload timeout"; the uploaded seq 0 is
-ignored (home stays there); MISSION_WRITE_PARTIAL_LIST replaces or appends a range.
-
-PX4 (`mavlink_mission.cpp`): MISSION_REQUEST_INT throughout, re-requested every 250 ms; an
-out-of-order item is dropped silently (the re-request asks again); another ground station's
-MISSION_COUNT gets MAV_MISSION_ERROR; a transfer silent for 5 s is abandoned with the
-STATUSTEXT "Operation timeout" and no ACK; a duplicate last item after completion is ACKed
-again; no partial writes.
+`MissionProtocol` runs the transfers (one upload at a time, re-requests, timeouts, the items
+judged and stored by the firmware, downloads) and leaves to its firmware's subclass what the
+firmwares answer differently: `sitl_mock.mission_protocol_ardupilot` and
+`sitl_mock.mission_protocol_px4`; a firmware names its own (`Firmware.mission_protocol`).
+Items are decoded and encoded by the codec the ground station uses (`uavmon.mavlink.codec`).
 
 Both keep the previous list until an upload completes (PX4 writes to the inactive dataman
 slot). Real ArduPilot truncates and overwrites in place as items arrive; that is available
@@ -21,36 +15,27 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
-from typing import Protocol
+from typing import TYPE_CHECKING, ClassVar, Protocol
 
 from sitl_mock.clock import SimClock, Timer
-from sitl_mock.flavour import Flavour
-from sitl_mock.item_rules import check_item, stored_form
+from sitl_mock.firmware import SEV_CRITICAL, SEV_INFO, SEV_WARNING
 from sitl_mock.mission_store import MissionStore
-from sitl_mock.readiness import mission_storage_limit
 from sitl_mock.transport import Peer
-from uavmon.mavlink.codec import (
-    ACCEPTED,
-    DENIED,
-    ERROR,
-    INVALID,
-    INVALID_SEQUENCE,
-    NO_SPACE,
-    OPERATION_CANCELLED,
-    UNSUPPORTED,
-    item_from_message,
-    item_message,
-)
+from uavmon.mavlink.codec import ACCEPTED, DENIED, ERROR, UNSUPPORTED, item_from_message, item_message
 from uavmon.mavlink.wire import mavlink
 from uavmon.mission.items import MissionItem, MissionType
 
-SEV_CRITICAL, SEV_WARNING, SEV_INFO = 2, 4, 6
+if TYPE_CHECKING:
+    from sitl_mock.firmware import Firmware
+
+__all__ = ["SEV_CRITICAL", "SEV_INFO", "SEV_WARNING", "MissionHost", "MissionProtocol", "Upload"]
+LISTS = (MissionType.MISSION, MissionType.FENCE, MissionType.RALLY)
 
 
 class MissionHost(Protocol):
     """What the protocol needs from the vehicle around it."""
 
-    flavour: Flavour
+    flavour: Firmware
     clock: SimClock
 
     def send(self, peer: Peer, msg: mavlink.MAVLink_message) -> None: ...
@@ -80,38 +65,35 @@ class Upload:
     timeout: Timer | None = None
 
 
-@dataclass
-class Download:
-    """PX4's SENDLIST state for one link (ArduPilot answers requests without state)."""
-
-    peer: Peer
-    sysid: int
-    compid: int
-    mission_type: int
-    count: int
-    next_seq: int = 0
-    timeout: Timer | None = None
-
-
 def is_mavlink1(msg: mavlink.MAVLink_message) -> bool:
     buf = getattr(msg, "_msgbuf", b"")
     return bool(buf) and buf[0] == mavlink.PROTOCOL_MARKER_V1
 
 
 class MissionProtocol:
-    """Answers mission messages for one vehicle; `update()` runs its timers."""
+    """Answers mission messages for one vehicle; `update()` runs its timers. A firmware's
+    subclass fills in the answers marked "the firmware's" below."""
+
+    # The firmware's words and habits.
+    unknown_list_result: ClassVar[int]  # MISSION_ACK for a mission_type it does not know
+    lists_need_mavlink2: ClassVar[bool] = False  # fence and rally over MAVLink 2 only
+    plan_received_text: ClassVar[str | None] = None  # said after a mission upload completes
+    invalid_item_text: ClassVar[str | None] = None  # said when an item is refused
+    abort_severity: ClassVar[int] = SEV_WARNING
+    same_list_is_no_change: ClassVar[bool] = False  # PX4 compares checksums
+    count_before_beyond_error: ClassVar[bool] = False  # a request past the end: MISSION_COUNT too
+    can_truncate_upload: ClassVar[bool] = False  # ArduPilot writes in place (truncating_upload)
 
     def __init__(self, host: MissionHost, store: MissionStore, *, truncating_upload: bool = False,
                  rerequest_floor_s: float = 0.2, timeout_floor_s: float = 3.0) -> None:
         self.host = host
         self.store = store
         self.flavour = host.flavour
-        self.truncating_upload = truncating_upload and self.flavour.name == "ardupilot"
+        self.truncating_upload = truncating_upload and self.can_truncate_upload
         self.rerequest_floor_s = rerequest_floor_s
         self.timeout_floor_s = timeout_floor_s
         self.upload: Upload | None = None
-        self.downloads: dict[int, Download] = {}  # PX4, by link index
-        self.last_completed: tuple[int, int, int, int] | None = None  # PX4 duplicate-last-item re-ACK
+        self.last_completed: tuple[int, int, int, int] | None = None  # (sysid, compid, type, last seq)
         self.handlers: dict[int, Callable[[Peer, mavlink.MAVLink_message], None]] = {
             mavlink.MAVLINK_MSG_ID_MISSION_COUNT: self._on_count,
             mavlink.MAVLINK_MSG_ID_MISSION_ITEM: self._on_item,
@@ -125,11 +107,46 @@ class MissionProtocol:
         }
         self.ensure_home()
 
-    # ----------------------------------------------------------------- helpers
-    @property
-    def is_px4(self) -> bool:
-        return self.flavour.name == "px4"
+    # ----------------------------------------------------------------- the firmware's answers
+    def _count(self, peer: Peer, msg: mavlink.MAVLink_message, mission_type: int) -> None:
+        """MISSION_COUNT for a known list, addressed to us: start an upload, or refuse."""
+        raise NotImplementedError
 
+    def _item_fits(self, peer: Peer, msg: mavlink.MAVLink_message, up: Upload, mission_type: int) -> bool:
+        """Whether an item that arrived during `up` is the one asked for (else answered here)."""
+        raise NotImplementedError
+
+    def _item_outside_transfer(self, peer: Peer, msg: mavlink.MAVLink_message, mission_type: int) -> None:
+        """An item when no upload runs (ArduPilot ignores it)."""
+
+    def _may_list(self, peer: Peer, msg: mavlink.MAVLink_message, mission_type: int,
+                  items: list[MissionItem]) -> bool:
+        """Whether MISSION_REQUEST_LIST is answered with a MISSION_COUNT (else answered here)."""
+        raise NotImplementedError
+
+    def _may_send_item(self, peer: Peer, msg: mavlink.MAVLink_message, mission_type: int) -> bool:
+        """Whether a MISSION_REQUEST(_INT) is answered with an item (else answered here)."""
+        raise NotImplementedError
+
+    def _current_flag(self, item: MissionItem, executing: int | None) -> int:
+        """The `current` a downloaded mission item carries."""
+        raise NotImplementedError
+
+    def _clear_refused(self, peer: Peer, msg: mavlink.MAVLink_message, kinds: list[int]) -> bool:
+        """Whether MISSION_CLEAR_ALL is refused while an upload runs (answered here)."""
+        raise NotImplementedError
+
+    def _timed_out(self, up: Upload) -> None:
+        """An upload went silent for the firmware's transfer timeout."""
+        raise NotImplementedError
+
+    def _on_partial(self, peer: Peer, msg: mavlink.MAVLink_message) -> None:
+        """MISSION_WRITE_PARTIAL_LIST (PX4 has no handler for it)."""
+
+    def _on_ack(self, peer: Peer, msg: mavlink.MAVLink_message) -> None:
+        """MISSION_ACK from a ground station (ArduPilot reads none outside an upload)."""
+
+    # ----------------------------------------------------------------- helpers
     def ensure_home(self) -> None:
         """ArduPilot's mission always has home at seq 0 (count 1 when 'empty')."""
         if not self.flavour.home_at_seq0:
@@ -166,10 +183,10 @@ class MissionProtocol:
 
     def _mission_type_ok(self, peer: Peer, msg: mavlink.MAVLink_message) -> int | None:
         mission_type = getattr(msg, "mission_type", 0)
-        if mission_type not in (MissionType.MISSION, MissionType.FENCE, MissionType.RALLY):
-            self._ack_to(peer, msg, UNSUPPORTED if not self.is_px4 else INVALID, mission_type)
+        if mission_type not in LISTS:
+            self._ack_to(peer, msg, self.unknown_list_result, mission_type)
             return None
-        if mission_type != MissionType.MISSION and is_mavlink1(msg) and not self.is_px4:
+        if mission_type != MissionType.MISSION and is_mavlink1(msg) and self.lists_need_mavlink2:
             self.host.statustext("Need mavlink2 for item transfer", SEV_WARNING)
             self._ack_to(peer, msg, UNSUPPORTED, mission_type)
             return None
@@ -178,66 +195,21 @@ class MissionProtocol:
     def list_for_download(self, mission_type: int) -> list[MissionItem]:
         return self.store.items(mission_type)
 
+    def _same_partner(self, msg: mavlink.MAVLink_message) -> bool:
+        up = self.upload
+        return up is not None and (msg.get_srcSystem(), msg.get_srcComponent()) == (up.sysid, up.compid)
+
+    def _say_plan_received(self, mission_type: int) -> None:
+        if mission_type == MissionType.MISSION and self.plan_received_text:
+            self.host.statustext(self.plan_received_text)
+
     # ----------------------------------------------------------------- upload
     def _on_count(self, peer: Peer, msg: mavlink.MAVLink_message) -> None:
         if not self._for_us(msg):
             return
         mission_type = self._mission_type_ok(peer, msg)
-        if mission_type is None:
-            return
-        if self.is_px4:
-            self._px4_count(peer, msg, mission_type)
-        else:
-            self._ardupilot_count(peer, msg, mission_type)
-
-    def _same_partner(self, msg: mavlink.MAVLink_message) -> bool:
-        up = self.upload
-        return up is not None and (msg.get_srcSystem(), msg.get_srcComponent()) == (up.sysid, up.compid)
-
-    def _ardupilot_count(self, peer: Peer, msg: mavlink.MAVLink_message, mission_type: int) -> None:
-        up = self.upload
-        if up is not None and up.mission_type == mission_type:
-            if not self._same_partner(msg):
-                self._ack_to(peer, msg, DENIED, mission_type)
-                return
-            self.upload = None  # the same GCS restarts its upload
-        limit = mission_storage_limit(self.host, mission_type)  # 0 while booting
-        if msg.count > limit:
-            self._ack_to(peer, msg, NO_SPACE, mission_type)
-            self.host.statustext(f"Only {limit} items are supported", SEV_WARNING)
-            return
-        if self.truncating_upload and mission_type == MissionType.MISSION:
-            kept = self.store.items(mission_type)[: max(msg.count, 1)]
-            self._commit(mission_type, kept, None, None)
-        if msg.count == 0:
-            self._finish_upload_empty(peer, msg, mission_type)
-            return
-        self._start_upload(peer, msg, mission_type, 0, msg.count - 1, partial=False)
-
-    def _px4_count(self, peer: Peer, msg: mavlink.MAVLink_message, mission_type: int) -> None:
-        up = self.upload
-        if self.downloads.get(peer.link.index) is not None:
-            self.host.statustext("WPM: IGN MISSION_COUNT: Busy", SEV_CRITICAL)
-            self._ack_to(peer, msg, ERROR, mission_type)
-            return
-        if up is not None:
-            if not self._same_partner(msg) or up.peer.link is not peer.link:
-                self._ack_to(peer, msg, ERROR, mission_type)
-                return
-            if up.expected == 0:  # our first request was lost: ask again
-                self._touch(up)
-                self._request(up)
-                return
-            self.host.statustext("WPM: REJ. CMD: Busy", SEV_CRITICAL)
-            self._ack(up.peer, up.sysid, up.compid, ERROR, mission_type)
-            return
-        if msg.count > self.flavour.item_limits[mission_type]:
-            self._ack_to(peer, msg, NO_SPACE, mission_type)
-            return
-        if msg.count == 0:
-            self._finish_upload_empty(peer, msg, mission_type)
-            return
-        self._start_upload(peer, msg, mission_type, 0, msg.count - 1, partial=False)
+        if mission_type is not None:
+            self._count(peer, msg, mission_type)
 
     def _empty_list(self, mission_type: int) -> list[MissionItem]:
         """What a cleared list holds: nothing, or ArduPilot's home."""
@@ -247,8 +219,7 @@ class MissionProtocol:
     def _finish_upload_empty(self, peer: Peer, msg: mavlink.MAVLink_message, mission_type: int) -> None:
         self._commit(mission_type, self._empty_list(mission_type), None, None)
         self._ack_to(peer, msg, ACCEPTED, mission_type)
-        if mission_type == MissionType.MISSION and not self.is_px4:
-            self.host.statustext("Flight plan received")
+        self._say_plan_received(mission_type)
 
     def _start_upload(self, peer: Peer, msg: mavlink.MAVLink_message, mission_type: int,
                       first: int, last: int, partial: bool) -> None:
@@ -276,41 +247,12 @@ class MissionProtocol:
         mission_type = getattr(msg, "mission_type", 0)
         if up is None:
             self._item_outside_transfer(peer, msg, mission_type)
-            return
-        if self.is_px4:
-            if not self._same_partner(msg):
-                self.host.statustext("REJ. MIS ITEM: partner id mismatch", SEV_CRITICAL)
-                return
-            if mission_type != up.mission_type:
-                self._ack(up.peer, up.sysid, up.compid, ERROR, up.mission_type)
-                return
-            self._touch(up)
-            if msg.seq != up.expected:
-                return  # PX4 drops it; the re-request asks again
-        else:
-            if mission_type != up.mission_type:
-                return  # another list's protocol is idle (ArduPilot: no link, no answer)
-            if msg.seq != up.expected:
-                self._ack_to(peer, msg, INVALID_SEQUENCE, mission_type)
-                return
-            if not self._same_partner(msg):
-                self._ack_to(peer, msg, DENIED, mission_type)
-                return
-        self._accept_item(up, item_from_message(msg))
-
-    def _item_outside_transfer(self, peer: Peer, msg: mavlink.MAVLink_message, mission_type: int) -> None:
-        if not self.is_px4:
-            return  # ArduPilot ignores items when it is not receiving
-        done = self.last_completed
-        if done is not None and done == (msg.get_srcSystem(), msg.get_srcComponent(), mission_type, msg.seq):
-            self._ack_to(peer, msg, ACCEPTED, mission_type)  # the GCS missed our ACK
-            return
-        self.host.statustext("IGN MISSION_ITEM: No transfer", SEV_CRITICAL)
-        self._ack_to(peer, msg, ERROR, mission_type)
+        elif self._item_fits(peer, msg, up, mission_type):
+            self._accept_item(up, item_from_message(msg))
 
     def _abort(self, up: Upload, result: int, text: str | None) -> None:
         if text:
-            self.host.statustext(text, SEV_CRITICAL if self.is_px4 else SEV_WARNING)
+            self.host.statustext(text, self.abort_severity)
         self._ack(up.peer, up.sysid, up.compid, result, up.mission_type)
         self.upload = None
 
@@ -322,9 +264,9 @@ class MissionProtocol:
             item = self.host.home_item()
         else:
             on_board = len(self.store.items(up.mission_type)) if up.partial else 0
-            result = check_item(item, self.flavour, up.mission_type, up.last, on_board)
+            result = self.flavour.check_item(item, up.mission_type, up.last, on_board)
             if result != ACCEPTED:
-                self._abort(up, result, "IGN MISSION_ITEM: Invalid item" if self.is_px4 else None)
+                self._abort(up, result, self.invalid_item_text)
                 return
             refusal = self.host.limit_check(item, up.mission_type)
             if refusal is not None:
@@ -332,7 +274,7 @@ class MissionProtocol:
                 return
             if item.current and up.mission_type == MissionType.MISSION:
                 up.current = seq
-            item = stored_form(replace(item, mission_type=up.mission_type), self.flavour)
+            item = self.flavour.stored_form(replace(item, mission_type=up.mission_type))
         up.items[seq] = item
         if self.truncating_upload and up.mission_type == MissionType.MISSION:
             self._write_in_place(up.mission_type, seq, item)
@@ -365,37 +307,17 @@ class MissionProtocol:
             items = [up.items[s] for s in range(up.first, up.last + 1)]
             changed = None
         unchanged = [replace(i, seq=n) for n, i in enumerate(items)] == self.store.items(up.mission_type)
-        if not (self.is_px4 and unchanged):  # PX4 compares checksums: the same list changes nothing
+        if not (self.same_list_is_no_change and unchanged):
             self._commit(up.mission_type, items, up.current, changed)
         self.last_completed = (up.sysid, up.compid, up.mission_type, up.last)
         self._ack(up.peer, up.sysid, up.compid, ACCEPTED, up.mission_type)
-        if up.mission_type == MissionType.MISSION and not self.is_px4:
-            # queued by the firmware, so SITL sends it after the ACK
-            self.host.statustext("Flight plan received")
+        self._say_plan_received(up.mission_type)  # queued by the firmware: SITL sends it after the ACK
 
     def _commit(self, mission_type: int, items: list[MissionItem], current: int | None,
                 changed: tuple[int, int] | None) -> None:
         renumbered = [replace(item, seq=i) for i, item in enumerate(items)]
         self.store.replace(mission_type, renumbered)
         self.host.mission_committed(mission_type, renumbered, current, changed)
-
-    def _on_partial(self, peer: Peer, msg: mavlink.MAVLink_message) -> None:
-        if not self._for_us(msg):
-            return
-        mission_type = getattr(msg, "mission_type", 0)
-        if not self.flavour.partial_writes:
-            return  # PX4 has no handler for MISSION_WRITE_PARTIAL_LIST
-        count = len(self.store.items(mission_type))
-        start, end = msg.start_index, msg.end_index  # ArduPilot compares them unsigned: -1 is huge
-        if start > count or end > count or end < start or start < 0:
-            self.host.statustext("Flight plan update rejected", SEV_WARNING)
-            self._ack_to(peer, msg, ERROR, mission_type)
-            return
-        up = self.upload
-        if up is not None and up.mission_type == mission_type and not self._same_partner(msg):
-            self._ack_to(peer, msg, DENIED, mission_type)
-            return
-        self._start_upload(peer, msg, mission_type, start, end, partial=True)
 
     # ----------------------------------------------------------------- download
     def _on_request_list(self, peer: Peer, msg: mavlink.MAVLink_message) -> None:
@@ -405,108 +327,40 @@ class MissionProtocol:
         if mission_type is None:
             return
         items = self.list_for_download(mission_type)
-        if self.is_px4:
-            current = self.downloads.get(peer.link.index)
-            if current is not None and current.next_seq >= current.count:
-                current = None  # all sent, the ACK was lost: a new list request may proceed
-            sender = (msg.get_srcSystem(), msg.get_srcComponent())
-            if current is not None and (current.mission_type != mission_type
-                                        or (current.sysid, current.compid) != sender):
-                self.host.statustext("Mission download request ignored, already active")
-                return
-            if self.upload is not None and self.upload.peer.link is peer.link:
-                self.host.statustext("Mission download request ignored, already active")
-                return
-            dl = Download(peer=peer, sysid=msg.get_srcSystem(), compid=msg.get_srcComponent(),
-                          mission_type=mission_type, count=len(items))
-            dl.timeout = self._timer(self.flavour.transfer_timeout_s, self.timeout_floor_s)
-            self.downloads[peer.link.index] = dl
-        elif self.upload is not None and self.upload.mission_type == mission_type:
-            self._ack_to(peer, msg, DENIED, mission_type)
-            return
-        self.host.send(peer, mavlink.MAVLink_mission_count_message(
-            msg.get_srcSystem(), msg.get_srcComponent(), len(items), mission_type))
+        if self._may_list(peer, msg, mission_type, items):
+            self.host.send(peer, mavlink.MAVLink_mission_count_message(
+                msg.get_srcSystem(), msg.get_srcComponent(), len(items), mission_type))
 
     def _on_request(self, peer: Peer, msg: mavlink.MAVLink_message) -> None:
         if not self._for_us(msg):
             return
         mission_type = getattr(msg, "mission_type", 0)
         as_int = msg.get_msgId() == mavlink.MAVLINK_MSG_ID_MISSION_REQUEST_INT
-        if self.upload is not None and not self.is_px4 and self.upload.mission_type == mission_type:
-            self._ack_to(peer, msg, DENIED, mission_type)
+        if not self._may_send_item(peer, msg, mission_type):
             return
         items = self.list_for_download(mission_type)
-        if self.is_px4 and not self._px4_download_step(peer, msg, mission_type):
-            return
         if msg.seq >= len(items):
-            if not self.is_px4:
+            if self.count_before_beyond_error:
                 self.host.send(peer, mavlink.MAVLink_mission_count_message(
                     msg.get_srcSystem(), msg.get_srcComponent(), len(items), mission_type))
             self._ack_to(peer, msg, ERROR, mission_type)
             return
-        self.host.send(peer, self._item_message(items[msg.seq], msg, as_int))
-
-    def _px4_download_step(self, peer: Peer, msg: mavlink.MAVLink_message, mission_type: int) -> bool:
-        dl = self.downloads.get(peer.link.index)
-        if dl is None:
-            return False  # PX4 silently ignores requests outside a download
-        if (msg.get_srcSystem(), msg.get_srcComponent()) != (dl.sysid, dl.compid):
-            self.host.statustext("WPM: REJ. CMD: partner id mismatch", SEV_CRITICAL)
-            return False
-        if mission_type != dl.mission_type:
-            return False
-        assert dl.timeout is not None
-        dl.timeout.start()
-        if msg.seq == dl.next_seq and dl.next_seq < dl.count:
-            dl.next_seq += 1
-            return True
-        if msg.seq == dl.next_seq - 1:
-            return True
-        del self.downloads[peer.link.index]
-        self._ack_to(peer, msg, ERROR, mission_type)
-        self.host.statustext("WPM: REJ. CMD: Req. WP was unexpected", SEV_CRITICAL)
-        return False
-
-    def _item_message(self, item: MissionItem, request: mavlink.MAVLink_message,
-                      as_int: bool) -> mavlink.MAVLink_message:
-        executing = self.host.executing_seq()
-        if item.mission_type != MissionType.MISSION:
-            current = 0
-        elif self.is_px4:
-            current = 1 if executing == item.seq else 0
-        else:
-            # ArduPilot compares the item's *command id* with the current nav index
-            # (MissionItemProtocol_Waypoints::get_item); a ground station sees exactly that.
-            current = 1 if item.command == (executing if executing is not None else 0xFFFF) else 0
-        return item_message(item, request.get_srcSystem(), request.get_srcComponent(),
-                            legacy=not as_int, current=current)
-
-    def _on_ack(self, peer: Peer, msg: mavlink.MAVLink_message) -> None:
-        if not self.is_px4:
-            return
-        dl = self.downloads.get(peer.link.index)
-        if dl is not None and (msg.get_srcSystem(), msg.get_srcComponent()) == (dl.sysid, dl.compid):
-            del self.downloads[peer.link.index]
-            return
-        up = self.upload
-        if (up is not None and msg.type == OPERATION_CANCELLED and self._same_partner(msg)):
-            self.upload = None  # the GCS gave up
+        item = items[msg.seq]
+        current = 0 if item.mission_type != MissionType.MISSION else self._current_flag(
+            item, self.host.executing_seq())
+        self.host.send(peer, item_message(item, msg.get_srcSystem(), msg.get_srcComponent(),
+                                          legacy=not as_int, current=current))
 
     # ----------------------------------------------------------------- clear / timers
     def _on_clear_all(self, peer: Peer, msg: mavlink.MAVLink_message) -> None:
         if not self._for_us(msg):
             return
         mission_type = getattr(msg, "mission_type", 0)
-        kinds = list(MissionType) if mission_type == 255 else [mission_type]
-        if any(k not in (0, 1, 2) for k in kinds):
+        kinds = list(MissionType) if mission_type == mavlink.MAV_MISSION_TYPE_ALL else [mission_type]
+        if any(k not in LISTS for k in kinds):
             self._ack_to(peer, msg, ERROR, mission_type)
             return
-        busy = self.upload is not None and (self.is_px4 or self.upload.mission_type in kinds)
-        if busy:
-            if self.is_px4:
-                self.host.statustext("WPM: IGN CLEAR CMD: Busy", SEV_CRITICAL)
-                return
-            self._ack_to(peer, msg, ERROR, mission_type)
+        if self.upload is not None and self._clear_refused(peer, msg, kinds):
             return
         for kind in kinds:
             self._commit(kind, self._empty_list(kind), None, None)
@@ -519,19 +373,9 @@ class MissionProtocol:
             assert up.timeout is not None
             if up.timeout.expired():
                 self.upload = None
-                if self.is_px4:
-                    self.host.statustext("Operation timeout", SEV_CRITICAL)
-                else:
-                    self._ack(up.peer, up.sysid, up.compid, OPERATION_CANCELLED, up.mission_type)
-                    self.host.statustext("Mission upload timeout", SEV_WARNING)
+                self._timed_out(up)
             elif up.rerequest is not None and up.rerequest.expired():
                 self._request(up)
-        for index, dl in list(self.downloads.items()):
-            assert dl.timeout is not None
-            if dl.timeout.expired():
-                del self.downloads[index]
-                if dl.next_seq < dl.count:
-                    self.host.statustext("Operation timeout", SEV_CRITICAL)
 
     def next_wall_due(self) -> float:
         due = float("inf")
@@ -539,7 +383,4 @@ class MissionProtocol:
             for timer in (self.upload.timeout, self.upload.rerequest):
                 if timer is not None:
                     due = min(due, timer.wall_due())
-        for dl in self.downloads.values():
-            if dl.timeout is not None:
-                due = min(due, dl.timeout.wall_due())
         return due

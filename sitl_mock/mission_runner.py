@@ -16,11 +16,14 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-from sitl_mock.flavour import Flavour
 from sitl_mock.flight import Flight
 from sitl_mock.kinematics import Vec3
 from uavmon.mission.items import MissionItem
+
+if TYPE_CHECKING:
+    from sitl_mock.firmware import Firmware
 
 MISSION_STATE_NO_MISSION, MISSION_STATE_NOT_STARTED, MISSION_STATE_ACTIVE = 1, 2, 3
 MISSION_STATE_PAUSED, MISSION_STATE_COMPLETE = 4, 5
@@ -29,6 +32,7 @@ CMD_WAYPOINT, CMD_LOITER_UNLIM, CMD_LOITER_TURNS, CMD_LOITER_TIME = 16, 17, 18, 
 CMD_RTL, CMD_LAND, CMD_TAKEOFF, CMD_SPLINE_WAYPOINT = 20, 21, 22, 82
 CMD_VTOL_TAKEOFF, CMD_VTOL_LAND = 84, 85
 CMD_DO_JUMP, CMD_DO_CHANGE_SPEED = 177, 178
+LAND_COMMANDS = (CMD_LAND, CMD_VTOL_LAND)
 NAV_LIKE = {CMD_SPLINE_WAYPOINT: CMD_WAYPOINT, CMD_VTOL_TAKEOFF: CMD_TAKEOFF, CMD_VTOL_LAND: CMD_LAND}
 NAV = {CMD_WAYPOINT, CMD_LOITER_UNLIM, CMD_LOITER_TURNS, CMD_LOITER_TIME, CMD_RTL, CMD_LAND,
        CMD_TAKEOFF, 92, 93, 94} | set(NAV_LIKE)
@@ -49,7 +53,7 @@ class RunnerEvents:
 class MissionRunner:
     """Executes `items` on a `Flight`, from `current` on."""
 
-    def __init__(self, flight: Flight, flavour: Flavour, to_enu: Callable[[MissionItem], Vec3],
+    def __init__(self, flight: Flight, flavour: Firmware, to_enu: Callable[[MissionItem], Vec3],
                  events: RunnerEvents) -> None:
         self.flight = flight
         self.flavour = flavour
@@ -269,7 +273,7 @@ class MissionRunner:
         else:
             e, n, _ = self.to_enu(item)
         up = self.to_enu(item)[2]
-        if up == 0.0 and item.command == CMD_WAYPOINT and self.flavour.name == "ardupilot":
+        if up == 0.0 and item.command == CMD_WAYPOINT and self.flavour.zero_alt_keeps_altitude:
             up = here[2]  # ArduPilot: altitude 0 means "keep the current altitude"
         return (e, n, up)
 

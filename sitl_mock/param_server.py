@@ -58,11 +58,4 @@ class ParamServer:
             self._failsafe_timer.duration_s = max(p[name], 0.1)
 
     def _rtl_params(self) -> tuple[float, float]:
-        if self.flavour.name == "ardupilot":
-            return self.params["RTL_ALT"] / 100.0, self.params["RTL_LOIT_TIME"] / 1000.0
-        return self.params["RTL_RETURN_ALT"], self.params["RTL_LAND_DELAY"]
-
-    def _acceptance_default(self) -> float:
-        if self.flavour.name == "ardupilot":
-            return self.params["WPNAV_RADIUS"] / 100.0
-        return self.params["NAV_ACC_RAD"]
+        return self.flavour.rtl_params(self.params)

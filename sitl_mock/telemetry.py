@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from sitl_mock.flavour import (
+from sitl_mock.firmware import (
     ID_ATTITUDE,
     ID_EXTENDED_SYS_STATE,
     ID_GLOBAL_POSITION_INT,

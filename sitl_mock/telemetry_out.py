@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 
-from sitl_mock.flavour import (
+from sitl_mock.firmware import (
     BEHAVIOUR_HOLD,
     BEHAVIOUR_MISSION,
     ID_HEARTBEAT,
@@ -31,9 +31,9 @@ from sitl_mock.telemetry import (
 from sitl_mock.transport import Peer
 from uavmon.mavlink.wire import mavlink
 
-MAV_TYPE_QUADROTOR = 2
-MAV_STATE_BOOT, MAV_STATE_STANDBY, MAV_STATE_ACTIVE, MAV_STATE_CRITICAL = 1, 3, 4, 5
-FLAG_CUSTOM, FLAG_AUTO, FLAG_GUIDED, FLAG_STABILIZE, FLAG_MANUAL_INPUT, FLAG_ARMED = 1, 4, 8, 16, 64, 128
+FLAG_CUSTOM = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+FLAG_STABILIZE = mavlink.MAV_MODE_FLAG_STABILIZE_ENABLED
+FLAG_ARMED = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
 MAX_STREAM_INSTANTS_PER_ROUND = 5000  # bounds one loop round's catch-up after a stall
 
 
@@ -76,12 +76,10 @@ class TelemetryOut:
         return True
 
     def _autopilot_version(self) -> mavlink.MAVLink_message:
-        version = (4 << 24) | (5 << 16) | (7 << 8) | 255 if self.flavour.name == "ardupilot" else \
-            (1 << 24) | (14 << 16) | (3 << 8) | 255
-        vendor, product = (0x1209, 0x5741) if self.flavour.name == "ardupilot" else (0x26AC, 0x0011)
+        vendor, product = self.flavour.usb_ids
         return mavlink.MAVLink_autopilot_version_message(
-            self.flavour.capabilities, version, 0, 0, 0, list(b"5afe17a1"), [0] * 8, [0] * 8,
-            vendor, product, 0x4D4F434B00000000 | self.sysid)
+            self.flavour.capabilities, self.flavour.firmware_version, 0, 0, 0, list(b"5afe17a1"),
+            [0] * 8, [0] * 8, vendor, product, 0x4D4F434B00000000 | self.sysid)
 
     def snapshot(self) -> Snapshot:
         """The vehicle's state for telemetry, now."""
@@ -96,9 +94,6 @@ class TelemetryOut:
             self._last_heading = heading
         total, seq, state = self._mission_progress_numbers()
         ready = self.readiness
-        copter = self.flavour.name == "ardupilot"
-        fixed = ready.has_gps_fix(now)
-        healthy = ready.position_ok(now)
         return Snapshot(
             time_boot_ms=self.clock.time_boot_ms(now), unix_usec=self.clock.unix_usec(now),
             lat_e7=round(float(lat) * 1e7), lon_e7=round(float(lon) * 1e7),
@@ -109,13 +104,9 @@ class TelemetryOut:
             mission_seq=seq, mission_total=total, mission_state=state,
             in_mission_mode=self._behaviour() == BEHAVIOUR_MISSION,
             home_lat_e7=round(self.home[0] * 1e7), home_lon_e7=round(self.home[1] * 1e7),
-            home_alt_m=self.home[2], healthy=healthy, mav_type=MAV_TYPE_QUADROTOR,
+            home_alt_m=self.home[2], healthy=ready.position_ok(now), mav_type=self.flavour.mav_type,
             autopilot=self.flavour.autopilot, prearm_ok=self.prearm_ok(now),
-            # ArduCopter SITL's GPS: no fix and no satellites, then fix type 6 with 10.
-            gps_fix=(6 if fixed else 0) if copter else (3 if healthy else 1),
-            gps_sats=(10 if fixed else 0) if copter else (12 if healthy else 3),
-            position_known=fixed or not copter, home_known=ready.home_set(now) or not copter,
-            ekf_flags=ready.ekf_flags(now) if copter else None, mission_mode_off=0 if copter else 2)
+            **self.flavour.gps_report(ready, now))
 
     def _mission_progress_numbers(self) -> tuple[int, int, int]:
         """MISSION_CURRENT's total, seq and mission_state. ArduPilot counts without home,
@@ -134,27 +125,14 @@ class TelemetryOut:
         return (count if count > 0 else 65535), runner.current, runner.state
 
     def _base_mode(self) -> int:
-        flags = FLAG_CUSTOM | FLAG_STABILIZE
-        if self.flavour.name == "ardupilot":
-            flags |= FLAG_MANUAL_INPUT
-        if self._behaviour() != BEHAVIOUR_HOLD or self.mode.startswith("AUTO") or self.mode == "GUIDED":
-            flags |= FLAG_GUIDED | (FLAG_AUTO if self.flavour.name == "px4" else 0)
+        guided = self._behaviour() != BEHAVIOUR_HOLD or self.mode.startswith("AUTO") or self.mode == "GUIDED"
+        flags = FLAG_CUSTOM | FLAG_STABILIZE | self.flavour.base_mode_flags(guided)
         if self.armed:
             flags |= FLAG_ARMED
         return flags
 
     def _system_status(self, now: float) -> int:
-        if self.flavour.name == "ardupilot":  # GCS_MAVLINK_Copter::vehicle_system_status
-            if not self.readiness.initialised(now):
-                return MAV_STATE_BOOT
-            if self.in_failsafe:
-                return MAV_STATE_CRITICAL
-            return MAV_STATE_STANDBY if self.flight.landed else MAV_STATE_ACTIVE
-        if not self.readiness.position_ok(now):
-            return MAV_STATE_BOOT if self.flavour.name == "px4" else MAV_STATE_STANDBY
-        if self.in_failsafe:
-            return MAV_STATE_CRITICAL
-        return MAV_STATE_ACTIVE if self.armed else MAV_STATE_STANDBY
+        return self.flavour.system_status(self, now)
 
     # ================================================================== streams & params
     def set_message_interval(self, peer: Peer, msg_id: int, interval_us: float) -> int:

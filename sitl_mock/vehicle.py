@@ -19,10 +19,8 @@ from sitl_mock import commands, signing
 from sitl_mock import fence as geofence
 from sitl_mock.behaviour import AutopilotBehaviour
 from sitl_mock.clock import SimClock, Timer
-from sitl_mock.flavour import (
-    FLAVOURS,
-    Flavour,
-)
+from sitl_mock.firmware import Firmware
+from sitl_mock.flavour import FLAVOURS
 from sitl_mock.flight import Flight, Performance
 from sitl_mock.kinematics import Vec3
 from sitl_mock.mission_protocol import SEV_INFO, SEV_WARNING, MissionProtocol
@@ -92,7 +90,7 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
             raise BadInput(f"--fence: an inclusion polygon needs at least 3 vertices, got {len(fence)}")
         if not links:
             raise BadInput("--link: at least one link is needed")
-        self.flavour: Flavour = FLAVOURS[autopilot]
+        self.flavour: Firmware = FLAVOURS[autopilot]
         self.sysid = sysid
         self.home = home
         self.frame = LocalFrame(home[0], home[1])
@@ -149,9 +147,9 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
         self.reached_log: list[tuple[int, float]] = []  # (seq, simulated time) of every item reached
 
         self.store = MissionStore(mission_store, autopilot=self.flavour.name)
-        self.protocol = MissionProtocol(self, self.store, truncating_upload=truncating_upload,
-                                        rerequest_floor_s=timing.rerequest_floor_s,
-                                        timeout_floor_s=timing.transfer_timeout_floor_s)
+        self.protocol: MissionProtocol = self.flavour.mission_protocol(
+            self, self.store, truncating_upload=truncating_upload,
+            rerequest_floor_s=timing.rerequest_floor_s, timeout_floor_s=timing.transfer_timeout_floor_s)
         self.runner = MissionRunner(self.flight, self.flavour, self._item_enu, RunnerEvents(
             reached=self._on_reached, current_changed=self._on_current_changed,
             completed=self._on_mission_complete, touched_down=self._on_touchdown,
@@ -160,7 +158,7 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
         self._rebuild_zones()
         # PX4 resumes at the current item it stored; ArduPilot restarts at item 1 after a boot.
         stored_current = self.store.current_seq
-        if self.flavour.name == "px4" and 0 < stored_current < len(self.runner.items):
+        if self.flavour.resumes_stored_current and 0 < stored_current < len(self.runner.items):
             self.runner.current = stored_current
 
         endpoints = [parse_connection(text) for text in links]
@@ -430,8 +428,7 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
         if self.in_failsafe:
             self.in_failsafe = False
             self._failsafe_action_timer.stop()
-            self.statustext("GCS Failsafe Cleared" if self.flavour.name == "ardupilot"
-                            else "Data link regained", SEV_INFO)
+            self.statustext(self.flavour.failsafe_cleared_text, SEV_INFO)
 
     # ================================================================== sending
     def send(self, peer: Peer, msg: mavlink.MAVLink_message) -> None:
