@@ -1,4 +1,4 @@
-"""sitl_mock: a MAVLink mock vehicle (ArduCopter or PX4 flavour) that ground stations fly.
+"""sitl_mock: a MAVLink mock vehicle (ArduCopter, PX4 or ArduPlane flavour) that ground stations fly.
 
 Use it in-process (`MockVehicle(...)` as a context manager) or as `python -m sitl_mock`.
 """

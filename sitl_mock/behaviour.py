@@ -295,8 +295,9 @@ class AutopilotBehaviour:
         self.armed = True
         self.auto_armed = False
         self.flight.stop(now)
-        self._start_disarm_timer(self.params[self.flavour.preflight_disarm_param],
-                                 self.timing.disarm_floor_s)
+        if self.flavour.preflight_disarm_param is not None:
+            self._start_disarm_timer(self.params[self.flavour.preflight_disarm_param],
+                                     self.timing.disarm_floor_s)
         self.statustext(self.flavour.arm_text)
         if self.flavour.resets_home_on_arm:  # home is reset to where it arms, and sent
             self.broadcast(build(ID_HOME_POSITION, self.snapshot()))
@@ -309,7 +310,8 @@ class AutopilotBehaviour:
         if not self.armed:
             return MAV_RESULT_ACCEPTED
         if not self.flight.landed and not force:
-            self.statustext(self.flavour.disarm_in_air_text, SEV_CRITICAL)
+            if self.flavour.disarm_in_air_text:
+                self.statustext(self.flavour.disarm_in_air_text, SEV_CRITICAL)
             return self.flavour.disarm_in_air_result
         self._disarm_now(self.flavour.disarm_text)
         return MAV_RESULT_ACCEPTED
@@ -401,7 +403,8 @@ class AutopilotBehaviour:
             self.statustext("Failsafe: returning to launch", SEV_CRITICAL)
             self._enter_mode(self.flavour.rtl_mode, now)
             return
-        if (not self.gcs_failsafe or not self._gcs_seen or self.in_failsafe or not self.armed
+        if (not self.gcs_failsafe or not self.flavour.gcs_failsafe_enabled(self.params)
+                or not self._gcs_seen or self.in_failsafe or not self.armed
                 or self.flight.landed or not self._failsafe_timer.expired()):
             return
         self.in_failsafe = True

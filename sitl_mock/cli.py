@@ -83,8 +83,8 @@ def sysid_type(text: str) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = OneLineParser(prog=PROG, description="A MAVLink mock vehicle (ArduCopter or PX4 multicopter) "
-                      "that QGroundControl, MAVProxy and MAVSDK can fly.")
+    p = OneLineParser(prog=PROG, description="A MAVLink mock vehicle (ArduCopter or PX4 multicopter, "
+                      "ArduPlane fixed wing) that QGroundControl, MAVProxy and MAVSDK can fly.")
     p.add_argument("--link", action="append", metavar="CONN",
                    help="pymavlink connection string: udpin:HOST:PORT, udpout:HOST:PORT, tcpin:HOST:PORT, "
                         "tcp:HOST:PORT (repeatable; default udpout:127.0.0.1:14550, where a GCS listens)")

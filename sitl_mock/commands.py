@@ -77,6 +77,8 @@ def _rtl(v: MockVehicle, peer: Peer, p: Args, is_int: bool) -> int:
 
 
 def _land(v: MockVehicle, peer: Peer, p: Args, is_int: bool) -> int:
+    if v.flavour.land_mode is None:
+        return MAV_RESULT_UNSUPPORTED  # ArduPlane lands by a mission's NAV_LAND only
     return v.set_mode_name(v.flavour.land_mode)
 
 

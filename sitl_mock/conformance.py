@@ -427,13 +427,8 @@ def replay(transcript: dict[str, Any], session: Session) -> list[StepResult]:
 # ---- the mock, started as a user starts it -----------------------------------------------
 
 def mock_flavour(vehicle: str) -> str:
-    """The mock flavour that stands for a recorded vehicle (ArduPlane falls back to the
-    ArduPilot copter flavour while the mock has no plane: the mission protocol is shared)."""
-    from sitl_mock.flavour import FLAVOURS  # the names only, to pick one
-
-    if vehicle == "plane":
-        return "arduplane" if "arduplane" in FLAVOURS else "ardupilot"
-    return "ardupilot"
+    """The mock flavour (`--autopilot`) that stands for a recorded vehicle."""
+    return "arduplane" if vehicle == "plane" else "ardupilot"
 
 
 # The firmware's boot as SITL shows it (EKF on GPS at 41.3 vehicle s, "not initialised" for the

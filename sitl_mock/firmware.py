@@ -18,6 +18,7 @@ from uavmon.mavlink.wire import mavlink
 from uavmon.mission.items import MissionItem
 
 if TYPE_CHECKING:
+    from sitl_mock.flight import Flight
     from sitl_mock.mission_protocol import MissionProtocol
     from sitl_mock.params import Param, ParamTable
     from sitl_mock.readiness import Readiness
@@ -78,7 +79,7 @@ class Firmware:
     mission_mode: ClassVar[str]  # the mode that flies the uploaded mission
     hold_mode: ClassVar[str]  # where a finished mission or a failsafe hold leaves the vehicle
     rtl_mode: ClassVar[str]
-    land_mode: ClassVar[str]
+    land_mode: ClassVar[str | None]  # ArduPlane has none: a mission's NAV_LAND lands it
     takeoff_mode: ClassVar[str | None]  # PX4 has AUTO.TAKEOFF; ArduCopter takes off in GUIDED
     armable_modes: ClassVar[frozenset[str]]
     position_modes: ClassVar[frozenset[str]] = frozenset()  # modes that need a position
@@ -127,7 +128,7 @@ class Firmware:
     auto_disarm_text: ClassVar[str]
     disarm_in_air_text: ClassVar[str]
     disarm_in_air_result: ClassVar[int]
-    preflight_disarm_param: ClassVar[str]  # seconds armed on the ground before it disarms
+    preflight_disarm_param: ClassVar[str | None]  # seconds armed on the ground before it disarms
     failsafe_cleared_text: ClassVar[str]
     current_out_of_range_text: ClassVar[str]
     current_out_of_range_result: ClassVar[int]
@@ -173,6 +174,12 @@ class Firmware:
         `on_board`: the items kept around a partial write)."""
         raise NotImplementedError
 
+    def make_flight(self) -> Flight:
+        """The airframe at its default speeds (a multicopter: straight legs and hovers)."""
+        from sitl_mock.flight import Flight, Performance
+
+        return Flight(Performance(self.cruise_speed_ms, self.climb_speed_ms, self.descent_speed_ms))
+
     # ------------------------------------------------------------------ parameters
     def default_params(self, sysid: int) -> list[Param]:
         """The parameter table, in the order PARAM_REQUEST_LIST sends it."""
@@ -191,6 +198,14 @@ class Firmware:
     def acceptance_default(self, params: ParamTable) -> float:
         """The waypoint acceptance radius (m) a GUIDED goto or reposition uses."""
         raise NotImplementedError
+
+    def apply_param(self, flight: Flight, name: str, value: float) -> None:
+        """What a PARAM_SET of the firmware's own airframe parameters changes (speeds and radii
+        every firmware shares are applied by the vehicle's parameter server)."""
+
+    def gcs_failsafe_enabled(self, params: ParamTable) -> bool:
+        """Whether losing the ground station triggers the failsafe (the vehicle's option aside)."""
+        return True
 
     # ------------------------------------------------------------------ telemetry
     def gps_report(self, ready: Readiness, now: float) -> dict[str, object]:

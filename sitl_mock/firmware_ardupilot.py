@@ -101,6 +101,15 @@ class ArduPilotFirmware(Firmware):
                    on_board: int) -> int:
         return item_rules.ardupilot_check(item, self, mission_type, last_seq, on_board)
 
+    def default_params(self, sysid: int) -> list[Param]:
+        i = MAV_PARAM_TYPE_INT32
+        return [Param("SYSID_THISMAV", sysid, i), Param("SYSID_MYGCS", 255, i), *self.airframe_params(),
+                Param("MIS_TOTAL", 0, i), Param("MIS_RESTART", 0, i)]
+
+    def airframe_params(self) -> list[Param]:
+        """The vehicle's own parameters, between the system ids and the mission's."""
+        raise NotImplementedError
+
     # ------------------------------------------------------------------ telemetry
     def gps_report(self, ready: Readiness, now: float) -> dict[str, object]:
         # SITL's GPS: no fix and no satellites, then fix type 6 with 10.
@@ -143,7 +152,11 @@ class ArduPilotFirmware(Firmware):
         v._reached_pending = (seq, t)
         items = v.runner.items
         if seq < len(items) and items[seq].command == CMD_WAYPOINT:
-            v.statustext(f"Reached command #{seq}")
+            v.statustext(self.reached_text(v, seq))
+
+    def reached_text(self, v: MockVehicle, seq: int) -> str:
+        """The STATUSTEXT for a waypoint reached."""
+        return f"Reached command #{seq}"
 
     def on_item_started(self, v: MockVehicle, seq: int, item: MissionItem) -> None:
         if item.command != mavlink.MAV_CMD_DO_JUMP:
@@ -251,11 +264,9 @@ class ArduCopterFirmware(ArduPilotFirmware):
     prearm_s = 10.0  # the EKF position; SITL takes 41.3 s (sitl_mock.readiness scales its stages)
     gcs_failsafe_s = 5.0  # FS_GCS_TIMEOUT 5 s, FS_GCS_ENABLE=1 (RTL)
 
-    def default_params(self, sysid: int) -> list[Param]:
+    def airframe_params(self) -> list[Param]:
         i = MAV_PARAM_TYPE_INT32
         return [
-            Param("SYSID_THISMAV", sysid, i),
-            Param("SYSID_MYGCS", 255, i),
             Param("FRAME_CLASS", 1, i),
             Param("WPNAV_SPEED", self.cruise_speed_ms * 100),
             Param("WPNAV_SPEED_UP", self.climb_speed_ms * 100),
@@ -270,8 +281,6 @@ class ArduCopterFirmware(ArduPilotFirmware):
             Param("ARMING_CHECK", 1, i),
             Param("FENCE_ENABLE", 0, i),
             Param("FENCE_ALT_MAX", 100.0),
-            Param("MIS_TOTAL", 0, i),
-            Param("MIS_RESTART", 0, i),
         ]
 
     def rtl_params(self, params: ParamTable) -> tuple[float, float]:

@@ -2,7 +2,8 @@
 
     Firmware (sitl_mock.firmware)                 what every firmware has
     ├── ArduPilotFirmware (sitl_mock.firmware_ardupilot)   the ArduPilot mission protocol, arming
-    │   └── ArduCopterFirmware                    --autopilot ardupilot
+    │   ├── ArduCopterFirmware                    --autopilot ardupilot
+    │   └── ArduPlaneFirmware (sitl_mock.firmware_arduplane)  --autopilot arduplane (fixed wing)
     └── PX4Firmware (sitl_mock.firmware_px4)      --autopilot px4
 
 The vehicle asks its firmware (attributes and methods) wherever two firmwares differ; it never
@@ -13,9 +14,11 @@ from __future__ import annotations
 
 from sitl_mock.firmware import Firmware
 from sitl_mock.firmware_ardupilot import COPTER_MODES, ArduCopterFirmware, ArduPilotFirmware
+from sitl_mock.firmware_arduplane import PLANE_MODES, ArduPlaneFirmware
 from sitl_mock.firmware_px4 import PX4_MODES, PX4Firmware, px4_custom_mode
 
-FLAVOURS: dict[str, Firmware] = {f.name: f for f in (ArduCopterFirmware(), PX4Firmware())}
+FLAVOURS: dict[str, Firmware] = {f.name: f for f in (ArduCopterFirmware(), PX4Firmware(),
+                                                      ArduPlaneFirmware())}
 
-__all__ = ["COPTER_MODES", "FLAVOURS", "PX4_MODES", "ArduCopterFirmware", "ArduPilotFirmware",
-           "Firmware", "PX4Firmware", "px4_custom_mode"]
+__all__ = ["COPTER_MODES", "FLAVOURS", "PLANE_MODES", "PX4_MODES", "ArduCopterFirmware",
+           "ArduPilotFirmware", "ArduPlaneFirmware", "Firmware", "PX4Firmware", "px4_custom_mode"]

@@ -8,6 +8,7 @@ simulated time, so nothing depends on how often the loop wakes up.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -45,8 +46,8 @@ class Flight:
     def velocity(self, t: float) -> Vec3:
         return self.leg.velocity(t)
 
-    def heading_deg(self) -> float | None:
-        return self.leg.heading_deg()
+    def heading_deg(self, t: float | None = None) -> float | None:
+        return self.leg.heading_deg(t)
 
     def landed_state(self) -> int:
         if self.landed:
@@ -116,11 +117,24 @@ class Flight:
 
         self._schedule(reach_t, reached)
 
-    def hold_forever(self, t: float, target: Vec3, radius: float) -> None:
-        """Fly to `target` and stay (LOITER_UNLIM)."""
+    def hold_forever(self, t: float, target: Vec3, radius: float, circle_radius: float = 0.0,
+                     clockwise: bool = True) -> None:
+        """Fly to `target` and stay (LOITER_UNLIM; a multicopter hovers there, so the circle's
+        radius and direction, which a fixed wing flies, do not matter)."""
         self.activity = "goto"
         self._move(t, target)
         self._schedule(float("inf"), None)
+
+    def loiter(self, t: float, target: Vec3, radius: float, hold_s: float, done: Event,
+               circle_radius: float = 0.0, clockwise: bool = True) -> None:
+        """LOITER_TIME: come within `radius` of `target`, stay `hold_s`, then `done`."""
+        self.goto(t, target, radius, hold_s, done)
+
+    def loiter_turns(self, t: float, target: Vec3, radius: float, turns: float, circle_radius: float,
+                     clockwise: bool, done: Event) -> None:
+        """LOITER_TURNS: a multicopter hovers as long as the turns would take at cruise."""
+        hold_s = turns * 2 * math.pi * (circle_radius or 10.0) / self.perf.cruise
+        self.goto(t, target, radius, hold_s, done)
 
     def land(self, t: float, touchdown: Event, at: tuple[float, float] | None = None) -> None:
         """Optionally fly to (east, north) at the current height, then descend and land."""

@@ -53,7 +53,8 @@ class Leg:
             return self.t0
         return self.t0 + self.duration * (1.0 - radius / length)
 
-    def heading_deg(self) -> float | None:
+    def heading_deg(self, t: float | None = None) -> float | None:
+        """The course flown (constant along a straight leg; None when it does not move across)."""
         de, dn = self.end[0] - self.start[0], self.end[1] - self.start[1]
         if math.hypot(de, dn) < 1e-6:
             return None

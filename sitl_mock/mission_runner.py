@@ -13,7 +13,6 @@ class only ever reads `items` when it moves to the next item.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -230,14 +229,14 @@ class MissionRunner:
             flight.takeoff(t, climb_to, lambda t2: self._fly(t2, seq, item) if token == self._token else None)
         elif command == CMD_WAYPOINT:
             flight.goto(t, target, self._radius(item), self._hold_s(item), done)
-        elif command == CMD_LOITER_TIME:
-            flight.goto(t, target, self._radius(item), max(item.param1, 0.0), done)
+        elif command == CMD_LOITER_TIME:  # ArduPlane: always WP_LOITER_RAD, param3's sign the way round
+            flight.loiter(t, target, self._radius(item), max(item.param1, 0.0), done,
+                          clockwise=item.param3 >= 0)
         elif command == CMD_LOITER_TURNS:
-            radius = abs(item.param3) or 10.0
-            flight.goto(t, target, self._radius(item),
-                        max(item.param1, 0.0) * 2 * math.pi * radius / flight.perf.cruise, done)
+            flight.loiter_turns(t, target, self._radius(item), max(item.param1, 0.0), abs(item.param3),
+                                item.param3 >= 0, done)
         elif command in (CMD_LOITER_UNLIM, 92, 93, 94):
-            flight.hold_forever(t, target, self._radius(item))
+            flight.hold_forever(t, target, self._radius(item), abs(item.param3), item.param3 >= 0)
         elif command == CMD_LAND:
             at = (target[0], target[1]) if (item.x or item.y) else None
             flight.land(t, lambda t2: self._landed(t2, seq, command, token), at)

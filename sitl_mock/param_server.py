@@ -54,8 +54,9 @@ class ParamServer:
             self.flight.perf.climb = p[name] / (100.0 if name == "WPNAV_SPEED_UP" else 1.0)
         elif name in ("LAND_SPEED", "MPC_LAND_SPEED"):
             self.flight.perf.descent = p[name] / (100.0 if name == "LAND_SPEED" else 1.0)
-        elif name in ("FS_GCS_TIMEOUT", "COM_DL_LOSS_T"):
+        elif name in ("FS_GCS_TIMEOUT", "COM_DL_LOSS_T", "FS_LONG_TIMEOUT"):
             self._failsafe_timer.duration_s = max(p[name], 0.1)
+        self.flavour.apply_param(self.flight, name, p[name])
 
     def _rtl_params(self) -> tuple[float, float]:
         return self.flavour.rtl_params(self.params)

@@ -89,7 +89,7 @@ class TelemetryOut:
         e, n, up = self.flight.position(now)
         ve, vn, vu = self.flight.velocity(now)
         lat, lon = self.frame.to_latlon(e, n)
-        heading = self.flight.heading_deg()
+        heading = self.flight.heading_deg(now)
         if heading is not None:
             self._last_heading = heading
         total, seq, state = self._mission_progress_numbers()

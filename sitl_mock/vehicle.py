@@ -21,7 +21,7 @@ from sitl_mock.behaviour import AutopilotBehaviour
 from sitl_mock.clock import SimClock, Timer
 from sitl_mock.firmware import Firmware
 from sitl_mock.flavour import FLAVOURS
-from sitl_mock.flight import Flight, Performance
+from sitl_mock.flight import Flight
 from sitl_mock.kinematics import Vec3
 from sitl_mock.mission_protocol import SEV_INFO, SEV_WARNING, MissionProtocol
 from sitl_mock.mission_runner import (
@@ -63,7 +63,8 @@ class Timing:
 
 
 class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
-    """A simulated ArduCopter or PX4 multicopter that ground stations fly over MAVLink."""
+    """A simulated ArduCopter or PX4 multicopter, or ArduPlane fixed wing (`autopilot`, one of
+    `sitl_mock.flavour.FLAVOURS`), that ground stations fly over MAVLink."""
 
     def __init__(self, links: Sequence[str] = ("udpin:127.0.0.1:0",), autopilot: str = "px4",
                  speedup: float = 1.0, home: tuple[float, float, float] = DEFAULT_HOME, sysid: int = 1,
@@ -123,8 +124,7 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
         self._loop_error: BaseException | None = None
 
         self.params = ParamTable(self.flavour, sysid)
-        self.flight = Flight(Performance(self.flavour.cruise_speed_ms, self.flavour.climb_speed_ms,
-                                         self.flavour.descent_speed_ms))
+        self.flight: Flight = self.flavour.make_flight()
         self.mode = self.flavour.boot_mode
         self.armed = False
         self.auto_armed = False  # ArduCopter: the mission may leave the ground

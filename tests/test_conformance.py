@@ -23,9 +23,6 @@ TRANSCRIPTS = sorted(FIXTURES.glob("*.json"))
 # Reasons, shared by the steps they explain; the branch expected to fix each is named.
 HOME_FIX = ("home (seq 0) is the firmware's own position at boot (1800.09 m AMSL; ArduPlane's a few 1e-7 deg "
             "off), the mock reports its --home exactly (mockfw, or the storage model treating home as state)")
-PLANE_WAYPOINT = ("ArduPlane keeps NAV_WAYPOINT's acceptance radius (param2 20) and drops the hold time "
-                  "(param1 60 -> 0); the mock has ArduCopter's storage (codec: per-flavour storage; the mock "
-                  "has no plane flavour yet)")
 EMPTY_COUNT = ("an empty list (after MISSION_COUNT 0 or CLEAR_ALL) is MISSION_COUNT 0 on the firmware, "
                "home not counted though item 0 still reads back; the mock counts home, 1 (mockfw)")
 BEYOND_COUNT = ("a request past the end: ArduPilot answers INVALID_SEQUENCE (MISSION_REQUEST_INT after a "
@@ -54,11 +51,9 @@ MISSION_FILES = {"mdp_zebra_4x4.plan": 53, "mdp_zebra_4x4.waypoints": 53, "tsp_4
 def _missions(vehicle: str) -> dict[str, str]:
     """Each missions/ file: home, takeoff (NaN yaw), DO_CHANGE_SPEED, waypoints, RTL."""
     out = {}
-    for name, count in MISSION_FILES.items():
+    for name in MISSION_FILES:
         get = f"{vehicle}-missions:{name}/download/get"
         out |= {f"{get} 0": HOME_FIX}
-        if vehicle == "plane":
-            out |= {f"{get} {seq}": PLANE_WAYPOINT for seq in range(3, count - 1)}
     return out
 
 

@@ -89,6 +89,22 @@ def stop(process: subprocess.Popen) -> None:
         process.wait(10)
 
 
+def test_the_mock_arduplane_flies_its_visits_as_loiters_and_ends_circling_home(tmp_path):
+    """A fixed wing cannot hold over a cell: each visit is a NAV_LOITER_TIME round the centre
+    (tests/test_mock_plane.py), the read-back matches what was written, and the flight ends
+    with the plane circling over home (a return that waited for it to disarm would time out)."""
+    out = tmp_path / "fly.json"
+    done = run("uavmon.cli.fly", "--mock", "--autopilot", "arduplane", *SCENARIO, *FAST, "--planner", "tsp",
+               "--runs", "1", "--quiet", "--json", str(out))
+    assert done.returncode == 0, done.stderr
+    (result,) = json.loads(out.read_text())
+    flight = result["flight"]
+    assert flight["runs_completed"] == 1 and not result["partial"] and flight["decisions"]["mean"] > 5
+    assert flight["readback"][0]["identical"]
+    # What it collects is not asserted: the plan's legs assume the scenario's cruise speed, which
+    # the plane's AIRSPEED_MAX may not reach until vehicle profiles tell the planner its speeds.
+
+
 def test_fly_an_external_mock_over_connect_with_a_tlog_mavlogdump_reads(tmp_path):
     # 1000x: the 40 s margin is 40 ms of wall time, room for a loaded machine's hiccups.
     mock, (gcs, heads) = start_mock("--autopilot", "px4", "--speedup", "1000", "--link", "udpin:127.0.0.1:0",
@@ -182,7 +198,7 @@ def test_a_lost_vehicle_ends_the_flight_with_partial_results_and_exit_1(tmp_path
     (["--hours", "2"], "give either --mock"),
     (["--mock", "--connect", "udpin:0.0.0.0:14550"], "give either --mock"),
     (["--mock", "--speedup", "fast"], "--speedup: expected a number, got 'fast'"),
-    (["--mock", "--autopilot", "inav"], "--autopilot: expected ardupilot or px4, got 'inav'"),
+    (["--mock", "--autopilot", "inav"], "--autopilot: expected ardupilot, px4 or arduplane, got 'inav'"),
     (["--mock", "--alt", "150"], "--alt: 150 m is above the altitude limit of 120 m"),
     (["--mock", "--origin", "95,10"], "--origin: latitude 95 is outside [-90, 90]"),
     (["--connect", "udpin:0.0.0.0:14550", "--speedup", "10"], "--speedup is for --mock"),

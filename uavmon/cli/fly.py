@@ -41,6 +41,7 @@ DEFAULT_PLANNER = "mdp"
 HEADS_REPORTS_PER_MARGIN = 8.0  # position reports the heads get within one decision margin
 EXIT_INTERRUPTED = 130
 MOCK_HOME_ALT_M = 1800.0
+MOCK_AUTOPILOTS = ("ardupilot", "px4", "arduplane")  # the mock's flavours (sitl_mock.flavour)
 DEFAULT_RECONNECT_TIMEOUT_S = 60.0  # the mock's home altitude AMSL (Nanyuki's plateau)
 
 
@@ -52,7 +53,8 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--mock", action="store_true",
                    help="start the mock vehicle and fly it (the first command to try)")
     v.add_argument("--autopilot", default="ardupilot", metavar="NAME",
-                   help="the mock's flavour: ardupilot or px4 (default: %(default)s)")
+                   help="the mock's flavour: ardupilot (ArduCopter), px4 or arduplane "
+                        "(default: %(default)s)")
     v.add_argument("--speedup", default=None, metavar="K",
                    help=f"the mock's simulated seconds per wall second (default: {DEFAULT_SPEEDUP:g}, less "
                         "when the cells are so small that a decision would get under 20 ms)")
@@ -126,8 +128,9 @@ def plan_from(args: argparse.Namespace) -> FlyPlan:
 
     if args.mock == (args.connect is not None):
         raise BadInput("give either --mock (fly the mock vehicle) or --connect CONN (fly a vehicle)")
-    if args.autopilot not in ("ardupilot", "px4"):
-        raise BadInput(f"--autopilot: expected ardupilot or px4, got {args.autopilot!r}")
+    if args.autopilot not in MOCK_AUTOPILOTS:
+        names = f"{', '.join(MOCK_AUTOPILOTS[:-1])} or {MOCK_AUTOPILOTS[-1]}"
+        raise BadInput(f"--autopilot: expected {names}, got {args.autopilot!r}")
     if not args.mock and args.speedup is not None:
         raise BadInput("--speedup is for --mock; an external vehicle runs at its own speed (measured)")
     mock_faults = None

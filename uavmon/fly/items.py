@@ -2,7 +2,9 @@
 
 Takeoff where the vehicle stands, the cruise speed, and one waypoint per visit at its cell's
 centre (param1 the hold in seconds, param2 the acceptance radius, yaw left to the autopilot),
-in MAV_FRAME_GLOBAL_RELATIVE_ALT_INT as every mission uavmon writes.
+in MAV_FRAME_GLOBAL_RELATIVE_ALT_INT as every mission uavmon writes. A vehicle that holds by
+circling (a fixed wing, `Flavour.holds_by_circling`) gets a NAV_LOITER_TIME at the centre
+instead of a waypoint with a hold: the same seconds, flown round the cell's centre.
 
 Each item is sent as the target firmware stores it (`uavmon.mavlink.storage.stored_form`):
 what a vehicle does not keep is not sent as if it mattered. On ArduCopter a waypoint carries
@@ -20,6 +22,7 @@ from dataclasses import dataclass
 
 from uavmon.geo.network import NetworkArea
 from uavmon.mavlink.storage import StorageKind, stored_form
+from uavmon.mavlink.wire import mavlink
 from uavmon.mission.builder import change_speed_item, positioned_item
 from uavmon.mission.items import CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT, FRAME_GLOBAL_RELATIVE_ALT_INT, MissionItem
 
@@ -30,6 +33,7 @@ class FlightItems:
     alt_m: float
     accept_radius_m: float
     storage: StorageKind = StorageKind.GENERIC  # the target's (`Flavour.storage_kind`)
+    holds_by_circling: bool = False  # the target's (`Flavour.holds_by_circling`)
 
     def _at(self, command: int, lat: float, lon: float, p1: float, p2: float) -> MissionItem:
         item = positioned_item(command, FRAME_GLOBAL_RELATIVE_ALT_INT, lat, lon, self.alt_m,
@@ -41,6 +45,8 @@ class FlightItems:
 
     def waypoint(self, cell: int, hold_s: float) -> MissionItem:
         lat, lon = self.area.centre_latlon(cell)
+        if self.holds_by_circling and hold_s > 0:
+            return self._at(mavlink.MAV_CMD_NAV_LOITER_TIME, lat, lon, hold_s, 0.0)
         return self._at(CMD_NAV_WAYPOINT, lat, lon, hold_s, self.accept_radius_m)
 
     def speed(self, mps: float) -> MissionItem:

@@ -54,6 +54,7 @@ from uavmon.fly.preflight import Preflight
 from uavmon.fly.recovery import LinkRecovery
 from uavmon.fly.rolling import LONG_HOLD_S, RollingMission
 from uavmon.fly.schedule import FlightTiming, plan_timing
+from uavmon.geo.frame import LocalFrame
 from uavmon.geo.network import NetworkArea
 from uavmon.mavlink.errors import (
     CommandRejected,
@@ -192,7 +193,7 @@ class FlightLoop:
         self.path = PathRecorder(vehicle.link, area.frame)
         self.record = FlightRecord(planner.name)
         self.items = FlightItems(area, options.alt_m, options.accept_radius_m,
-                                 vehicle.flavour.storage_kind)
+                                 vehicle.flavour.storage_kind, vehicle.flavour.holds_by_circling)
         self._offers: dict[int, Handover] = {}
         self._counted: set[EventId] = set()
         self._offer_cond = threading.Condition()
@@ -404,7 +405,7 @@ class FlightLoop:
     def _observe_arrival(self, cell: int, departed_ms: float, planned_s: float) -> float:
         """The vehicle's arrival at `cell`, from its reports (waits until it is there)."""
         target = tuple(self.scenario.grid.centres[cell])
-        radius = max(self.options.accept_radius_m, 1.0) * 1.5
+        radius = max(self.options.accept_radius_m, 1.0) * 1.5 + self._circle_radius_m()
         found: list[float] = []
         restarted_wall = [time.monotonic()]
 
@@ -552,8 +553,19 @@ class FlightLoop:
         self._read_back()
         if self.options.return_home:
             self.vehicle.return_to_launch()
+            if self.vehicle.flavour.holds_by_circling:  # ArduPlane's RTL ends circling over home
+                self._wait_vehicle(self._circling_home, LANDING_TIMEOUT_S, "the vehicle to circle over home")
+                return
             self._wait_vehicle(lambda: not self.vehicle.telemetry.armed, LANDING_TIMEOUT_S,
                                "the vehicle to land and disarm")
+
+    def _circling_home(self) -> bool:
+        state = self.vehicle.snapshot()
+        if state.home is None or state.position is None:
+            return False
+        east, north = LocalFrame(state.home.lat_deg, state.home.lon_deg).to_en(
+            state.position.lat_deg, state.position.lon_deg)
+        return math.hypot(float(east), float(north)) <= 1.5 * self._circle_radius_m()
 
     def _read_back(self) -> None:
         """Download the mission and compare it with what the loop wrote (`readback`)."""
@@ -620,13 +632,18 @@ class FlightLoop:
                                   f"not a cell of 0..{n - 1}")
         return cell
 
+    def _circle_radius_m(self) -> float:
+        """How far from a cell's centre the vehicle holds: 0 hovering, a fixed wing's circle."""
+        return self.vehicle.flavour.hold_circle_radius_m
+
     def _holding_at(self, cell: int, index: int) -> bool:
         state = self.vehicle.snapshot()
         if state.mission_current != index or state.position is None:
             return False
         east, north = self.area.frame.to_en(state.position.lat_deg, state.position.lon_deg)
         cx, cy = self.scenario.grid.centres[cell]
-        near = math.hypot(float(east) - cx, float(north) - cy) <= max(self.options.accept_radius_m, 1.0) * 2
+        near = (math.hypot(float(east) - cx, float(north) - cy)
+                <= max(self.options.accept_radius_m, 1.0) * 2 + self._circle_radius_m())
         alt_tolerance = max(1.0, 0.05 * self.options.alt_m)
         return near and abs(state.position.rel_alt_m - self.options.alt_m) <= alt_tolerance
 

@@ -62,6 +62,10 @@ class Flavour:
     restarts_current_on_change = False  # a changed list starts the current item's hold again
     takeoff_altitude_is_amsl = False
     start_mission_with_command = True
+    # A fixed wing cannot hover: it holds over a point by circling it (NAV_LOITER_TIME, not a
+    # waypoint's hold time, which ArduPlane does not store), this far from the point.
+    holds_by_circling = False
+    hold_circle_radius_m = 0.0
 
     def __init__(self, mav_type: int = 0) -> None:
         self.mav_type = mav_type
@@ -127,6 +131,9 @@ _PLANE_NEUTRAL = {FlightMode.GUIDED: "GUIDED", FlightMode.MISSION: "AUTO",
                   FlightMode.HOLD: "LOITER", FlightMode.RTL: "RTL", FlightMode.TAKEOFF: "TAKEOFF"}
 
 
+ARDUPLANE_LOITER_RADIUS_M = 60.0  # WP_LOITER_RAD's default (a vehicle profile may set its own)
+
+
 class ArduPilot(Flavour):
     """ArduPilot (copter numbers; plane numbers when the HEARTBEAT says fixed wing)."""
 
@@ -138,6 +145,8 @@ class ArduPilot(Flavour):
         super().__init__(mav_type)
         plane = mav_type == mavlink.MAV_TYPE_FIXED_WING
         self.restarts_current_on_change = not plane  # ArduCopter's AP_Mission_ChangeDetector
+        self.holds_by_circling = plane
+        self.hold_circle_radius_m = ARDUPLANE_LOITER_RADIUS_M if plane else 0.0
         self._modes = _PLANE_MODES if plane else _COPTER_MODES
         self._neutral = _PLANE_NEUTRAL if plane else _COPTER_NEUTRAL
 
