@@ -1,7 +1,7 @@
 """Record ground-station sessions on ArduPilot SITL as request -> response transcripts.
 
     flock /work/sitl.lock python tools/record_sitl.py --vehicle copter --session all
-    flock /work/sitl.lock python tools/record_sitl.py --vehicle plane --session missions,edges
+    flock /work/sitl.lock python tools/record_sitl.py --vehicle plane --session all
 
 Each session runs on a freshly booted SITL (wiped storage) started from ARDUPILOT_SITL /
 ARDUPLANE_SITL, and is written to tests/fixtures/sitl/<vehicle>-<session>.json; the
@@ -11,6 +11,9 @@ conformance test replays those files against the mock. The sessions:
 - flow (copter): arm right after boot, GUIDED before a position, wait until armable,
   upload a short mission, GUIDED, AUTO disarmed, arm in AUTO, then GUIDED + arm + takeoff
   + AUTO and the mission to its end (RTL, touchdown, disarm);
+- flow (plane): wait until armable, upload one visit as a fixed wing flies it (takeoff, a
+  timed loiter, a waypoint, the approach and NAV_LAND), AUTO disarmed, arm in AUTO (it takes
+  off), climb, and the mission to its end (touchdown, disarm LAND_DISARMDELAY later);
 - edges: an upload right after boot, NAV_LOITER and DO_JUMP items, MISSION_COUNT 0, an
   out-of-sequence item, MISSION_CLEAR_ALL, partial writes, requests beyond the count, an
   upload cancelled half-way and one left to time out.
@@ -46,9 +49,11 @@ REQUESTS = ["MISSION_REQUEST", "MISSION_REQUEST_INT", "MISSION_ACK"]
 MISSION_TEXTS = r"(?i)item|mission|flight plan|upload|timeout"
 COMMAND_TEXTS = r"(?i)^(arm|prearm|disarm|mode|flight mode|mission|takeoff|land)|requires|not armable|refused"
 FLIGHT_TEXTS = r"(?i)^(mission|reached|land|disarm|rtl|takeoff)"
+# ArduPlane's "Reached waypoint #N dist Dm" carries where the controller judged it: not judged.
+PLANE_FLIGHT_TEXTS = r"(?i)^(mission|land|disarm|rtl|takeoff|throttle)"
 NO_TEXTS = r"(?!)"
 COPTER_MODES = {"STABILIZE": 0, "AUTO": 3, "GUIDED": 4, "RTL": 6, "LAND": 9}
-PLANE_MODES = {"MANUAL": 0, "AUTO": 10, "RTL": 11, "GUIDED": 15}
+PLANE_MODES = {"MANUAL": 0, "AUTO": 10, "RTL": 11, "LOITER": 12, "TAKEOFF": 13, "GUIDED": 15}
 
 Step = dict[str, Any]
 
@@ -170,6 +175,15 @@ def short_flight() -> list[MissionItem]:
                  MissionItem(0, 2, 20)])
 
 
+def plane_visit() -> list[MissionItem]:
+    """One visit as a fixed wing flies it: takeoff to 40 m (param1 the minimum pitch), a 30-s
+    loiter round a point 400 m north, a waypoint, the approach from 300 m south of home and
+    NAV_LAND on home (SITL's runway heading is north)."""
+    return wire([nav(22, 0, 0, alt=40.0, params=(15, 0, 0, NAN)),
+                 nav(19, 400, 0, alt=40.0, params=(30, 0, 0, 0)), nav(16, 400, 400, alt=40.0),
+                 nav(16, -300, 0, alt=25.0), nav(21, 0, 0, alt=0.0)])
+
+
 def loiter_mission() -> list[MissionItem]:
     return wire([nav(22, 0, 0), nav(17, 100, 0), nav(18, 100, 100, params=(2, 0, 30, 0)),
                  nav(19, 0, 100, params=(30, 0, 0, 0)), MissionItem(0, 2, 177, 2, 3),
@@ -194,8 +208,24 @@ def missions_session(vehicle: str) -> list[Step]:
     return steps
 
 
+def plane_flow_session() -> list[Step]:
+    flight = plane_visit()
+    return [
+        wait("wait armable", "armable", 300),
+        *upload("flow/upload", flight),
+        *download("flow/download", len(flight)),
+        set_mode("flight/auto disarmed", PLANE_MODES, "AUTO"),
+        arm("flight/arm in auto"),
+        wait("flight/climb", "altitude", 120, alt_m=30.0),
+        wait("flight/to the end", "disarmed", 900, texts=PLANE_FLIGHT_TEXTS,
+             progress_since="flight/arm in auto"),
+    ]
+
+
 def flow_session(vehicle: str) -> list[Step]:
-    modes = COPTER_MODES if vehicle == "copter" else PLANE_MODES
+    if vehicle == "plane":
+        return plane_flow_session()
+    modes = COPTER_MODES
     flight = short_flight()
     return [
         arm("boot/arm"),
@@ -276,7 +306,7 @@ def _edges_steps() -> list[Step]:
 
 SESSIONS: dict[str, Callable[[str], list[Step]]] = {
     "missions": missions_session, "flow": flow_session, "edges": edges_session}
-FLOW_VEHICLES = {"copter"}  # the flow session flies a copter's takeoff; the plane's is another story
+FLOW_VEHICLES = {"copter", "plane"}  # each flies its own way (flow_session)
 
 
 def firmware_name(texts: list[str]) -> str | None:
