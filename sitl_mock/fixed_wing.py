@@ -13,10 +13,10 @@ import math
 from dataclasses import dataclass
 
 from sitl_mock.fixed_wing_paths import (
-    Circle,
-    Line,
-    Path,
+    CirclePiece,
     Piece,
+    StraightPiece,
+    WingPath,
     bearing,
     circle_entry,
     turn_towards,
@@ -59,10 +59,10 @@ class FixedWingFlight(Flight):
         heading = self.leg.heading_deg(t)
         return math.radians(heading) if heading is not None else 0.0
 
-    def _start(self, t: float, pieces: list[Piece], up1: float, goal: tuple[float, float]) -> Path:
+    def _start(self, t: float, pieces: list[Piece], up1: float, goal: tuple[float, float]) -> WingPath:
         up = self.position(t)[2]
         rate = self.perf.climb if up1 >= up else self.perf.descent
-        self.leg = Path(t, tuple(pieces), up, up1, rate, goal)
+        self.leg = WingPath(t, tuple(pieces), up, up1, rate, goal)
         self.landed = False
         return self.leg
 
@@ -71,27 +71,27 @@ class FixedWingFlight(Flight):
         speed = self.airspeed()
         return turn_towards((e, n), self.course(t), point, self.wing.turn_radius(speed), speed)
 
-    def _circle_beside(self, point: tuple[float, float], course: float) -> Circle:
+    def _circle_beside(self, point: tuple[float, float], course: float) -> CirclePiece:
         """The clockwise loiter circle that `point`, flown at `course`, lies on."""
         radius = self.wing.loiter_radius_m
         center = (point[0] + radius * math.sin(course + math.pi / 2),
                   point[1] + radius * math.cos(course + math.pi / 2))
-        return Circle(center, radius, bearing(center, point), True, math.inf, self.airspeed())
+        return CirclePiece(center, radius, bearing(center, point), True, math.inf, self.airspeed())
 
-    def _over(self, t: float, target: Vec3) -> Path:
+    def _over(self, t: float, target: Vec3) -> WingPath:
         """Turn, fly straight over `target`, then circle beside it until told otherwise."""
         pieces = self._track_to(t, (target[0], target[1]))
         last = pieces[-1]
-        course = last.course if isinstance(last, Line) and last.length > 0 else self.course(t)
+        course = last.course if isinstance(last, StraightPiece) and last.length > 0 else self.course(t)
         return self._start(t, [*pieces, self._circle_beside((target[0], target[1]), course)],
                            target[2], (target[0], target[1]))
 
-    def _around(self, t: float, center: Vec3, radius: float, clockwise: bool) -> Path:
+    def _around(self, t: float, center: Vec3, radius: float, clockwise: bool) -> WingPath:
         """Fly onto the circle of `radius` round `center` (tangentially) and round it for ever."""
         e, n, _ = self.position(t)
         middle = (center[0], center[1])
         entry, angle = circle_entry((e, n), middle, radius, clockwise)
-        circle = Circle(middle, radius, angle, clockwise, math.inf, self.airspeed())
+        circle = CirclePiece(middle, radius, angle, clockwise, math.inf, self.airspeed())
         return self._start(t, [*self._track_to(t, entry), circle], center[2], middle)
 
     # -------------------------------------------------------------- activities
@@ -102,7 +102,7 @@ class FixedWingFlight(Flight):
             return
         e, n, up = self.position(t)
         circle = self._circle_beside((e, n), self.course(t))
-        self.leg = Path(t, (circle,), up, up, 0.0, circle.center)
+        self.leg = WingPath(t, (circle,), up, up, 0.0, circle.center)
         self.activity = activity
         self._schedule(math.inf, None)
 
@@ -111,9 +111,10 @@ class FixedWingFlight(Flight):
         e, n, up = self.position(t)
         course, speed = self.course(t), self.airspeed()
         climb_s = max(alt - up, 0.0) / self.perf.climb
-        line = Line((e, n), course, speed * climb_s, speed)
+        line = StraightPiece((e, n), course, speed * climb_s, speed)
         top = line.at(climb_s)[0]
-        self.leg = Path(t, (line, self._circle_beside(top, course)), up, max(alt, up), self.perf.climb, top)
+        circle = self._circle_beside(top, course)
+        self.leg = WingPath(t, (line, circle), up, max(alt, up), self.perf.climb, top)
         self.landed = False
         self.activity = "takeoff"
         self._schedule(t + climb_s, self._finish(done))
@@ -161,10 +162,11 @@ class FixedWingFlight(Flight):
         faster than the sink rate allows (then further on), wings level on the final line."""
         e, n, up = self.position(t)
         speed = self.airspeed()
-        pieces = self._track_to(t, at) if at is not None else [Line((e, n), self.course(t), 0.0, speed)]
+        ahead = [StraightPiece((e, n), self.course(t), 0.0, speed)]
+        pieces = self._track_to(t, at) if at is not None else ahead
         to_point_s = sum(p.duration for p in pieces)
         rate = self.perf.descent if to_point_s <= 0 else min(max(up / to_point_s, 0.1), self.perf.descent)
-        self.leg = Path(t, tuple(pieces), up, 0.0, rate, at or (e, n))
+        self.leg = WingPath(t, tuple(pieces), up, 0.0, rate, at or (e, n))
         self.activity = "land"
         self._schedule(t + up / rate, self._touchdown(touchdown))
 

@@ -1,5 +1,6 @@
 """Closed-form paths of a fixed-wing aircraft: turns limited by the turn rate, straight lines at
-cruise, and circles round a point. It never stops in the air: every path ends in a circle.
+cruise, and circles round a point. It never stops in the air: a path ends in a circle, or
+(a landing) on the ground, where the straight line it sank along meets it.
 
 A path is fixed once started, so the position at any simulated time is one lookup, like the
 multicopter's straight legs (`sitl_mock.kinematics`). Angles are bearings (radians clockwise
@@ -28,7 +29,7 @@ def _on_circle(center: EN, radius: float, angle: float) -> EN:
 
 
 @dataclass(frozen=True)
-class Line:
+class StraightPiece:
     """Straight at `speed` from `start` on bearing `course` for `length` metres."""
 
     start: EN
@@ -48,7 +49,7 @@ class Line:
 
 
 @dataclass(frozen=True)
-class Circle:
+class CirclePiece:
     """Round `center` at `radius`, from bearing `angle0`, `sweep` radians (inf: for ever)."""
 
     center: EN
@@ -69,11 +70,11 @@ class Circle:
         return _on_circle(self.center, self.radius, angle), heading
 
 
-Piece = Line | Circle
+Piece = StraightPiece | CirclePiece
 
 
 @dataclass(frozen=True)
-class Path:
+class WingPath:
     """Pieces flown one after the other from `t0`; the height goes from `up0` towards `up1` at
     `vertical_rate`. `goal` is the point the path is for (a waypoint, a loiter centre)."""
 
@@ -131,7 +132,7 @@ class Path:
         start of the last piece (the circle round the goal, or the goal itself)."""
         t = self.t0
         for piece in self.pieces:
-            if isinstance(piece, Line):
+            if isinstance(piece, StraightPiece):
                 along = (self.goal[0] - piece.start[0]) * math.sin(piece.course) + \
                     (self.goal[1] - piece.start[1]) * math.cos(piece.course)
                 across = math.dist(self.goal, piece.start) ** 2 - along ** 2
@@ -148,7 +149,7 @@ def turn_towards(here: EN, course: float, target: EN, turn_radius: float, speed:
     `target`, then the straight line there. A target inside both turning circles is flown at
     straight (it is too close to turn onto)."""
     if math.dist(here, target) < 1e-6:
-        return [Line(here, course, 0.0, speed)]
+        return [StraightPiece(here, course, 0.0, speed)]
     offside = math.sin(bearing(here, target) - course)  # > 0: the target is to the right
     for clockwise in ((offside >= 0), (offside < 0)):
         side = course + (math.pi / 2 if clockwise else -math.pi / 2)
@@ -164,10 +165,11 @@ def turn_towards(here: EN, course: float, target: EN, turn_radius: float, speed:
         exit_point = _on_circle(center, turn_radius, exit_angle)
         pieces: list[Piece] = []
         if sweep > 1e-6:
-            pieces.append(Circle(center, turn_radius, start_angle, clockwise, sweep, speed))
-        pieces.append(Line(exit_point, bearing(exit_point, target), math.dist(exit_point, target), speed))
+            pieces.append(CirclePiece(center, turn_radius, start_angle, clockwise, sweep, speed))
+        pieces.append(StraightPiece(exit_point, bearing(exit_point, target), math.dist(exit_point, target),
+                                    speed))
         return pieces
-    return [Line(here, bearing(here, target), math.dist(here, target), speed)]
+    return [StraightPiece(here, bearing(here, target), math.dist(here, target), speed)]
 
 
 def circle_entry(here: EN, center: EN, radius: float, clockwise: bool) -> tuple[EN, float]:
