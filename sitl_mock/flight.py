@@ -175,7 +175,8 @@ class Flight:
 
     def _touchdown(self, touchdown: Event) -> Event:
         def landed(t: float) -> None:
-            self.leg = hold(t, self.position(t))
+            e, n, _ = self.position(t)
+            self.leg = hold(t, (e, n, 0.0))  # on the ground, whatever rounding the descent left
             self.landed = True
             self.activity = "idle"
             touchdown(t)
