@@ -170,7 +170,7 @@ ROWS: list[tuple[str, str, str]] = [
     ("uavmon", f"{DOWN} -o x.plan --signing-key {KEY}zz", "--signing-key:"),
     # uavmon-fly (all before a mock starts or a link opens)
     ("uavmon-fly", "--hours 2", "give either --mock"),
-    ("uavmon-fly", "--mock --autopilot inav", "--autopilot: expected ardupilot or px4, got 'inav'"),
+    ("uavmon-fly", "--mock --autopilot inav", "--autopilot: expected ardupilot, px4 or arduplane, got 'inav'"),
     ("uavmon-fly", "--mock --speedup 0", "--speedup:"),
     ("uavmon-fly", "--mock --mock-faults loss=1.5", "--mock-faults loss: a rate must be within 0..1"),
     ("uavmon-fly", "--mock --mock-faults drop=0.1", "--mock-faults: expected NAME=VALUE"),
