@@ -54,15 +54,9 @@ class ParamServer:
             self.flight.perf.climb = p[name] / (100.0 if name == "WPNAV_SPEED_UP" else 1.0)
         elif name in ("LAND_SPEED", "MPC_LAND_SPEED"):
             self.flight.perf.descent = p[name] / (100.0 if name == "LAND_SPEED" else 1.0)
-        elif name in ("FS_GCS_TIMEOUT", "COM_DL_LOSS_T"):
+        elif name in ("FS_GCS_TIMEOUT", "COM_DL_LOSS_T", "FS_LONG_TIMEOUT"):
             self._failsafe_timer.duration_s = max(p[name], 0.1)
+        self.flavour.apply_param(self.flight, name, p[name])
 
     def _rtl_params(self) -> tuple[float, float]:
-        if self.flavour.name == "ardupilot":
-            return self.params["RTL_ALT"] / 100.0, self.params["RTL_LOIT_TIME"] / 1000.0
-        return self.params["RTL_RETURN_ALT"], self.params["RTL_LAND_DELAY"]
-
-    def _acceptance_default(self) -> float:
-        if self.flavour.name == "ardupilot":
-            return self.params["WPNAV_RADIUS"] / 100.0
-        return self.params["NAV_ACC_RAD"]
+        return self.flavour.rtl_params(self.params)
