@@ -17,7 +17,10 @@ mission, fence and rally lists, as https://mavlink.io/en/services/mission.html d
   (ArduPilot does); both get a MISSION_ITEM_INT, which keeps lat/lon exact.
 * A NACK is not always the end: ArduPilot answers an out-of-order item with
   INVALID_SEQUENCE and then carries on requesting. So after a NACK we keep serving
-  requests; only if none comes within the timeout does the NACK fail the transfer. NACKs
+  requests; only if none comes within the timeout does the NACK fail the transfer. Such a
+  NACK of a copy of the item last asked for means the vehicle took it and its request for the
+  next was lost: the next item goes at once, unasked (ArduPilot takes the item it expects,
+  asked or not), once per item, instead of waiting out the vehicle's re-request. NACKs
   that end a transfer by definition (NO_SPACE, DENIED, UNSUPPORTED, OPERATION_CANCELLED), and
   any NACK of the MISSION_COUNT itself, fail it at once.
 * An ACCEPTED ack counts only once every item was sent (a stale ack from an earlier
@@ -204,6 +207,7 @@ class MissionProtocol:
             deadline = self._reply_deadline()
             retries = 0
             newest = first - 1  # the newest seq the vehicle asked for (and we answered)
+            pushed: int | None = None  # newest + 1, sent unasked after an INVALID_SEQUENCE
             pending_nack: int | None = None
             busy: Deadline | None = None  # the vehicle DENIED our opener: a transfer is open on it
             while True:
@@ -212,7 +216,8 @@ class MissionProtocol:
                     if not deadline.expired():
                         continue
                     started = newest >= first
-                    waiting_for = "count" if not started else "ack" if newest == last else "item"
+                    sent_last = last in (newest, pushed)
+                    waiting_for = "count" if not started else "ack" if sent_last else "item"
                     if busy is not None and not started:
                         if busy.expired():
                             raise fail(f"the vehicle answered {result_name(mavlink.MAV_MISSION_DENIED)} "
@@ -240,7 +245,8 @@ class MissionProtocol:
                     retries += 1
                     self.resends += 1
                     if started:
-                        self._send_item(items[newest - first], newest, mission_type)
+                        again = newest if pushed is None else pushed  # a push: the NACK said it has newest
+                        self._send_item(items[again - first], again, mission_type)
                     else:
                         open_transfer()
                     exchange.sent()
@@ -253,10 +259,11 @@ class MissionProtocol:
                             continue  # a request left over from another transfer
                         raise fail(f"the vehicle asked for item {seq - seq_offset}, outside "
                                    f"{first - seq_offset}..{last - seq_offset}", "item", seq)
-                    if seq > newest + 1:
+                    if seq > newest + 1 and not (pushed is not None and seq == pushed + 1):
                         continue  # cannot skip ahead: stale or out of order
                     if seq > newest:
                         newest = seq
+                        pushed = None
                         pending_nack = None
                         retries = 0
                         exchange.answered()  # a round trip, unless we sent that step twice
@@ -272,7 +279,7 @@ class MissionProtocol:
                     continue
                 # MISSION_ACK
                 if msg.type == ACCEPTED:
-                    if first > last or newest == last:
+                    if first > last or last in (newest, pushed):
                         exchange.answered()
                         if progress is not None:
                             progress(len(items), len(items))
@@ -297,6 +304,16 @@ class MissionProtocol:
                         continue
                 if copies_denied and newest >= first and msg.type == mavlink.MAV_MISSION_DENIED:
                     continue  # the answer to a late copy of our opener; our transfer goes on
+                if msg.type == INVALID_SEQUENCE and first <= newest < last and pushed is None:
+                    # A copy of item `newest` came after the vehicle took it (its request for
+                    # the next was lost): ArduPilot takes the item it expects unasked, so send
+                    # it now rather than wait out the vehicle's re-request (a second of its clock).
+                    pushed = newest + 1
+                    self._send_item(items[pushed - first], pushed, mission_type)
+                    exchange.sent()
+                    deadline = self._reply_deadline()
+                    pending_nack = msg.type
+                    continue
                 if newest < first or msg.type in FINAL_NACKS:
                     stage = "count" if newest < first else "item"
                     where = "" if newest < first else f" at item {newest - seq_offset}"
