@@ -11,7 +11,9 @@ seeds), on a real vehicle:
    them), the planner learns, decides the next cell, and that waypoint goes on board while
    the vehicle still holds, before the margin h after V_k runs out (`schedule`).
    ArduPilot's waypoints get the hold that ends at V + h, computed from the vehicle's
-   observed arrival; PX4 leaves when the upload is complete (`rolling`).
+   observed arrival (ArduCopter, which restarts the held waypoint on every write, gets it
+   rewritten with what is left until V + h, and sent on if that write landed late);
+   PX4 leaves when the upload is complete (`rolling`).
 3. A leg whose arrival would fall after the horizon is flown (it is in the path) but collects
    nothing; at the horizon the vehicle returns to launch and lands.
 
@@ -74,6 +76,7 @@ WAKE_WALL_S = 0.01  # the loop looks at the clock at least this often
 EPOCH_LEAD_MARGINS = 0.25  # t = 0 is set this many margins after the vehicle holds at the start
 LATE_TOLERANCE_S = 1.0  # an arrival this little after V is not late (whole-second holds)
 SHORT_VISIT_FRACTION = 0.8  # of the margin: when a visit without a report after V closes
+SEND_ON_MARGINS = 0.5  # a restarted hold ending later than this after its beat is cut short
 TAKEOFF_TIMEOUT_S = 1800.0  # vehicle seconds from mission start to holding at the start cell
 LANDING_TIMEOUT_S = 4 * 3600.0
 POSITION_TIMEOUT_S = 30.0
@@ -151,6 +154,7 @@ class FlightRecord:
     short_visits: int = 0
     late_arrivals: int = 0
     restarts: int = 0
+    send_ons: int = 0  # restarted holds that would have ended late, ended by a jump to the next waypoint
     offers: int = 0
     timing: FlightTiming | None = None
     flight_s: float = 0.0  # how far the flight got on its own clock
@@ -310,7 +314,13 @@ class FlightLoop:
         leave_ms = clock.boot_ms_now()
         timed_hold = self.rolling.appends and state.item_start_ms is not None and not self._open_hold
         if timed_hold:
-            leave_ms = max(leave_ms, state.item_start_ms + state.hold_kept_s * 1000.0)
+            # Idle is measured against the hold the vehicle really has: the one on board
+            # (ArduPilot's whole seconds, from its observed arrival), or, for a vehicle that
+            # starts it again when the list changes, the rest of it until the beat V + h that
+            # the write gives it (`_rest_of_hold`): the beat, however late the vehicle came.
+            if not self.vehicle.flavour.restarts_current_on_change:
+                hold_end_ms = state.item_start_ms + state.hold_kept_s * 1000.0
+            leave_ms = max(leave_ms, hold_end_ms)
         arrive_ms = leave_ms + 1000.0 * timing.leg_s(float(self.scenario.grid.distances[cell][target]))
         next_end_ms = clock.to_boot_ms(timing.round_end_s(next_rounds) + timing.margin_s)
         if not self.rolling.appends:
@@ -319,16 +329,16 @@ class FlightLoop:
             hold_s = 0.0
         else:
             hold_s = float(max(0, math.ceil((next_end_ms - arrive_ms) / 1000.0 - 1e-6)))
-        # Idle is measured against the hold the vehicle really has (ArduPilot's whole seconds).
-        if timed_hold:
-            hold_end_ms = state.item_start_ms + state.hold_kept_s * 1000.0
         return Decision(target, next_rounds, final, hold_s, hold_end_ms, leave_ms)
 
     def _write(self, decision: Decision) -> None:
         """The decided waypoint on board after the current one; the state moves on to it."""
         state = self.state
+        rest = self._rest_of_hold(decision)
         written = self.rolling.advance(self.items.waypoint(decision.target, decision.hold_s),
-                                       decision.hold_end_ms, self._rest_of_hold(decision))
+                                       decision.hold_end_ms, rest)
+        if rest is not None:
+            self._send_on_if_late(rest.param1, decision.hold_end_ms, written.index)
         self._after_write(written, decision.hold_end_ms, first=self._open_hold)
         self._open_hold = False
         self._progress(force=False)
@@ -476,9 +486,11 @@ class FlightLoop:
     # ---- writing ahead ----------------------------------------------------------------
 
     def _rest_of_hold(self, decision: Decision) -> MissionItem | None:
-        """The waypoint being held, with the hold that is left of it, for a vehicle that
-        starts that hold again when the list behind it changes (ArduCopter: appended while it
-        holds, it would stay a whole hold longer and miss the next beat). None otherwise."""
+        """The waypoint being held, with the hold that is left of it until its beat V + h,
+        for a vehicle that starts that hold again when the list behind it changes (ArduCopter:
+        appended while it holds, it would stay a whole hold longer and miss the next beat).
+        Counted to the beat, not to the hold on board, so a vehicle that came late (a late
+        write before) is back on the schedule, and lateness does not add up. None otherwise."""
         rolling, state = self.rolling, self.state
         if (self._open_hold or not rolling.appends or not self.vehicle.flavour.restarts_current_on_change
                 or rolling.current_index != len(rolling.on_board) - 1
@@ -493,8 +505,34 @@ class FlightLoop:
     def _write_estimate_ms(self) -> float:
         """Vehicle milliseconds a two-item partial write takes: about three round trips (the
         link's smoothed round trip; before any was measured, none)."""
+        return WRITE_ROUND_TRIPS * 2.0 * self._one_way_ms()
+
+    def _one_way_ms(self) -> float:
+        """Vehicle milliseconds a message takes to or from the vehicle: half the link's
+        smoothed round trip (none before any was measured)."""
         srtt = self.vehicle.link.resend_timer.state().srtt_s
-        return WRITE_ROUND_TRIPS * (srtt or 0.0) * self.clock.speedup * 1000.0
+        return 0.5 * (srtt or 0.0) * self.clock.speedup * 1000.0
+
+    def _send_on_if_late(self, left_s: float, hold_end_ms: float, next_index: int) -> None:
+        """The rewritten hold started again when the write landed, `left_s` long. A write
+        that landed much later than estimated (lost frames and their resends: at 200x a 20-ms
+        resend timer is 4 s of flight) keeps the vehicle there well past the beat, eating the
+        slack of the next leg. Then, at the beat, send the vehicle on to the waypoint just
+        written (MAV_CMD_DO_SET_MISSION_CURRENT: one round trip, and no mission change, so
+        nothing restarts). If that fails, the hold still ends by itself."""
+        landed_ms = self.clock.boot_ms_now() - self._one_way_ms()  # the ACK left as it landed
+        late_s = (landed_ms - hold_end_ms) / 1000.0 + left_s
+        if left_s <= 0.0 or late_s <= SEND_ON_MARGINS * self.record.timing.margin_s:
+            return
+        held = self.state.cell
+        # Link trouble here is met again by the next step, which recovers from it; the write
+        # is done and must not be repeated.
+        with contextlib.suppress(MissionTransferFailed, CommandRejected, LinkTimeout, VehicleLost):
+            self._wait_vehicle(lambda: self.clock.boot_ms_now() >= hold_end_ms - self._one_way_ms(),
+                               left_s, f"the end of the hold at cell {held}")
+            if self._holding_at(held, next_index - 1):  # else it is on its way already
+                self.vehicle.set_current(next_index)
+                self.record.send_ons += 1
 
     def _after_write(self, written, hold_end_ms: float, first: bool) -> None:
         """Idle time of this write, and a restart if the vehicle ended its list meanwhile."""

@@ -64,6 +64,7 @@ def flight_fields(records: Sequence[FlightRecord], vehicle_info: dict[str, Any])
         "short_visits": int(sum(r.short_visits for r in records)),
         "late_arrivals": int(sum(r.late_arrivals for r in records)),
         "restarts": int(sum(r.restarts for r in records)),
+        "send_ons": int(sum(r.send_ons for r in records)),
         "recoveries": [recovery for r in records for recovery in r.recoveries],
         "reseats": int(sum(r.reseats for r in records)),
         "offers": int(sum(r.offers for r in records)),
