@@ -51,11 +51,12 @@ import numpy as np
 from uavmon.errors import OperationFailed
 from uavmon.fly.handover import EventId, Handover, HandoverSource
 from uavmon.fly.items import FlightItems
+from uavmon.fly.link_budget import WRITE_ROUND_TRIPS, decision_budget_wall_s
 from uavmon.fly.path import FlightClock, PathRecorder
 from uavmon.fly.preflight import Preflight
 from uavmon.fly.recovery import LinkRecovery
 from uavmon.fly.rolling import LONG_HOLD_S, RollingMission
-from uavmon.fly.schedule import FlightTiming, plan_timing
+from uavmon.fly.schedule import LATENCY_BUDGET_WALL_S, FlightTiming, plan_timing
 from uavmon.geo.network import NetworkArea
 from uavmon.mavlink.errors import (
     CommandRejected,
@@ -83,7 +84,6 @@ POSITION_TIMEOUT_S = 30.0
 ARM_TIMEOUT_S = 120.0  # vehicle seconds for the pre-arm checks to pass after the EKF has position
 RATE_WAIT_WALL_S = 2.0  # how long to let the vehicle's clock show its speedup
 STALL_CHECK_WALL_S = 0.5  # while waiting for an arrival, the longest between checks that it still flies
-WRITE_ROUND_TRIPS = 3  # a partial write: opener -> request, item -> request, item -> ACK
 STALL_CHECK_ROUND_TRIPS = 4  # ...and at least once per this many of the link's round-trip timeouts
 
 
@@ -236,7 +236,7 @@ class FlightLoop:
         """Upload the first list, fly to the start cell, set t = 0 and start the heads."""
         scenario, options, clock = self.scenario, self.options, self.clock
         home = self._home_latlon()
-        timing = plan_timing(scenario, clock.speedup, options.margin_s)
+        timing = plan_timing(scenario, clock.speedup, options.margin_s, self._decision_budget_wall_s())
         self.record.timing = timing
         speed = self.items.speed(timing.cruise_mps)
         self.rolling = RollingMission(self.vehicle, clock, speed, options.max_items)
@@ -612,6 +612,13 @@ class FlightLoop:
         self.record.path_t_s, self.record.path_x_m, self.record.path_y_m = t, x, y
 
     # ---- helpers ----------------------------------------------------------------------
+
+    def _decision_budget_wall_s(self) -> float:
+        """Wall time a decision needs on this link, as measured so far (`link_budget`)."""
+        link = self.vehicle.link
+        timer = link.resend_timer
+        return decision_budget_wall_s(LATENCY_BUDGET_WALL_S, link.downlink.loss(), timer.state().srtt_s,
+                                      timer.rto() or timer.floor_s)
 
     def _leave_return_modes(self) -> None:
         """After a previous flight the vehicle sits in RTL or LAND, where PX4 refuses to arm:

@@ -71,14 +71,17 @@ def fastest_speedup(scenario: Scenario) -> float:
     return MAX_MARGIN_FRACTION * shortest_leg_s(scenario) / LATENCY_BUDGET_WALL_S
 
 
-def margin_for(speedup: float, shortest_leg_s: float) -> float:
-    """The decision margin h in vehicle seconds for a vehicle running `speedup` times real time."""
-    wanted = max(MIN_MARGIN_S, speedup * LATENCY_BUDGET_WALL_S)
+def margin_for(speedup: float, shortest_leg_s: float, budget_wall_s: float = LATENCY_BUDGET_WALL_S) -> float:
+    """The decision margin h in vehicle seconds for a vehicle running `speedup` times real
+    time, a decision needing `budget_wall_s` of wall time (`link_budget` for a measured link)."""
+    wanted = max(MIN_MARGIN_S, speedup * budget_wall_s)
     return min(wanted, MAX_MARGIN_FRACTION * shortest_leg_s)
 
 
-def plan_timing(scenario: Scenario, speedup: float, margin_s: float | None = None) -> FlightTiming:
-    """The margin and cruise speed for `scenario` flown at `speedup` (margin given or chosen)."""
+def plan_timing(scenario: Scenario, speedup: float, margin_s: float | None = None,
+                budget_wall_s: float = LATENCY_BUDGET_WALL_S) -> FlightTiming:
+    """The margin and cruise speed for `scenario` flown at `speedup` (margin given, or chosen
+    for a decision that needs `budget_wall_s` of wall time)."""
     params = scenario.params
     legs = np.array(scenario.leg_rounds, dtype=float)
     distances = scenario.grid.distances
@@ -86,7 +89,7 @@ def plan_timing(scenario: Scenario, speedup: float, margin_s: float | None = Non
     round_s = params.round_s
     shortest = shortest_leg_s(scenario)
     if margin_s is None:
-        margin_s = margin_for(speedup, shortest)
+        margin_s = margin_for(speedup, shortest, budget_wall_s)
     if not (math.isfinite(margin_s) and margin_s > 0):
         raise BadInput(f"--margin: expected a positive number of seconds, got {margin_s!r}")
     if 2 * margin_s >= shortest:
