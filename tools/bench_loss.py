@@ -282,6 +282,27 @@ def compare_markdown(rows: list[dict[str, object]]) -> str:
     return "\n".join(lines)
 
 
+def per_seed_markdown(rows: list[dict[str, object]]) -> str:
+    """Each seed's lossy flight against its clean twin (the target is per flight, not summed)."""
+    lines = ["| autopilot | seed | events lossy / clean | VoI lossy / clean | late visits lossy (clean) | "
+             "idle s lossy (clean) | resends |", "|---|---:|---:|---:|---:|---:|---:|"]
+    for r in rows:
+        for s in r["per_seed"]:
+            clean, lossy = s["clean"], s["lossy"]
+            if clean is None or lossy is None:
+                lines.append(f"| {r['flavour']} | {s['seed']} | – | – | – | – | – |")
+                continue
+
+            def ratio(key: str, clean: dict = clean, lossy: dict = lossy) -> str:
+                return f"{100 * lossy[key] / clean[key]:.0f} %" if clean[key] else "–"
+
+            lines.append(f"| {r['flavour']} | {s['seed']} | {lossy['events']:g} / {clean['events']:g} "
+                         f"({ratio('events')}) | {lossy['voi']:.1f} / {clean['voi']:.1f} ({ratio('voi')}) | "
+                         f"{lossy['late']:g} ({clean['late']:g}) | "
+                         f"{lossy['idle_s']:.0f} ({clean['idle_s']:.0f}) | {lossy['retries']:g} |")
+    return "\n".join(lines)
+
+
 def loop_markdown(rows: list[dict[str, object]]) -> str:
     lines = ["| autopilot | loss (each way, both links) | flights completed | events handed over | "
              "counted | lost | counted twice (or never handed over) | resends | late visits | "
@@ -342,7 +363,8 @@ def main() -> int:
                                          indent=1) + "\n")
     if args.markdown:
         tables = [markdown(rows) if rows else "", loop_markdown(loops) if loops else "",
-                  compare_markdown(compares) if compares else ""]
+                  compare_markdown(compares) if compares else "",
+                  per_seed_markdown(compares) if compares else ""]
         print("\n\n".join(t for t in tables if t))
     else:
         print(json.dumps({"transfers": [{k: v for k, v in r.items() if k != "errors"} for r in rows],
