@@ -37,6 +37,7 @@ class FlightRecord:
     short_visits: int = 0
     late_arrivals: int = 0
     restarts: int = 0
+    send_ons: int = 0  # restarted holds that would have ended late, ended by a jump to the next waypoint
     offers: int = 0
     timing: FlightTiming | None = None
     flight_s: float = 0.0  # how far the flight got on its own clock
