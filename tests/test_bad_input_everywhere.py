@@ -266,6 +266,7 @@ def test_help_still_works():
         assert code == 0 and out.startswith("usage: ") and err == ""
 
 
+@pytest.mark.slow
 def test_the_real_entry_points_behave_the_same(workdir):
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO_ROOT), os.environ.get("PYTHONPATH", "")])}
     for module, prog, args in [

@@ -37,6 +37,7 @@ def autopilot():
     server.close()
 
 
+@pytest.mark.slow
 def test_upload_a_waypoints_file_to_mavsdk_and_record_a_tlog(autopilot, tmp_path):
     autopilot.reset()
     tlog = tmp_path / "upload.tlog"
@@ -58,6 +59,7 @@ def test_upload_a_waypoints_file_to_mavsdk_and_record_a_tlog(autopilot, tmp_path
     assert "MISSION_ACK" in dump.stdout and "autopilot : 0" in dump.stdout  # the vehicle's
 
 
+@pytest.mark.slow
 def test_download_to_a_plan_file_round_trips(autopilot, tmp_path):
     autopilot.reset()
     connect = f"udpin:127.0.0.1:{autopilot.gcs_port}"
@@ -77,6 +79,7 @@ def test_malformed_connection_string_is_one_line_and_exit_2():
     assert "bad connection string 'udpin:14550'" in run.stderr
 
 
+@pytest.mark.slow
 def test_unreachable_vehicle_is_exit_1_with_a_timeout_message(tmp_path):
     port = free_udp_port()
     out = tmp_path / "never.waypoints"
@@ -88,6 +91,7 @@ def test_unreachable_vehicle_is_exit_1_with_a_timeout_message(tmp_path):
     assert "Traceback" not in run.stderr and not out.exists()
 
 
+@pytest.mark.slow
 def test_bad_inputs_are_refused_before_any_connection(tmp_path):
     bad = tmp_path / "bad.waypoints"
     bad.write_text("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t95.0\t36.5\t0\t1\n")
@@ -112,6 +116,7 @@ def test_bad_inputs_are_refused_before_any_connection(tmp_path):
 
 @pytest.mark.parametrize("flavour, name", [("ardupilot", "tsp_4x4_nanyuki.waypoints"),
                                            ("px4", "tsp_4x4_nanyuki.plan")])
+@pytest.mark.slow
 def test_round_trip_with_the_mock(flavour, name, tmp_path):
     source = REPO_ROOT / "missions" / name
     out = tmp_path / f"back{source.suffix}"

@@ -44,6 +44,7 @@ def offline(tmp_path_factory) -> dict[str, dict]:
 
 
 @pytest.mark.parametrize("autopilot", ["ardupilot", "px4"])
+@pytest.mark.slow
 def test_the_closed_loop_agrees_with_the_offline_simulator(autopilot, offline, tmp_path):
     out = tmp_path / "fly.json"
     done = run("uavmon.cli.fly", "--mock", "--autopilot", autopilot, *SCENARIO, *FAST, "--planner", "mdp,tsp",
@@ -89,6 +90,7 @@ def stop(process: subprocess.Popen) -> None:
         process.wait(10)
 
 
+@pytest.mark.slow
 def test_fly_an_external_mock_over_connect_with_a_tlog_mavlogdump_reads(tmp_path):
     # 1000x: the 40 s margin is 40 ms of wall time, room for a loaded machine's hiccups.
     mock, (gcs, heads) = start_mock("--autopilot", "px4", "--speedup", "1000", "--link", "udpin:127.0.0.1:0",
@@ -158,6 +160,7 @@ def test_ctrl_c_writes_a_valid_partial_json_stops_the_mock_and_exits_130(tmp_pat
     assert not stat.exists() or stat.read_text().split()[2] == "Z"  # the mock is gone
 
 
+@pytest.mark.slow
 def test_a_lost_vehicle_ends_the_flight_with_partial_results_and_exit_1(tmp_path):
     mock, (gcs, heads) = start_mock("--autopilot", "ardupilot", "--speedup", "500", "--link",
                                     "udpin:127.0.0.1:0", "--companion-link", "udpin:127.0.0.1:0")

@@ -217,6 +217,7 @@ def tlog_messages(path: Path) -> list:
     return found
 
 
+@pytest.mark.slow
 def test_a_second_gcs_with_uavmons_own_identity_watches_downloads_and_commands_mid_flight(tmp_path):
     watcher = Watcher("udpin:127.0.0.1:0")  # QGroundControl's side: it listens, the vehicle sends
     tlog = tmp_path / "uavmon.tlog"
@@ -283,6 +284,7 @@ def test_a_second_gcs_with_uavmons_own_identity_watches_downloads_and_commands_m
 
 
 @pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+@pytest.mark.slow
 def test_ground_stations_that_connect_to_the_vehicle_over_udp_and_tcp(autopilot, tmp_path):
     listening = Watcher("tcpin:127.0.0.1:0")  # the vehicle connects to it (`--gcs tcp:`)
     watchers = [listening]
@@ -355,6 +357,7 @@ def free_udp_port() -> int:
         return probe.getsockname()[1]
 
 
+@pytest.mark.slow
 def test_a_vehicle_shared_through_mavproxy_out_flies_while_a_gcs_with_its_own_id_watches(tmp_path):
     """The README's recipe for a real vehicle: MAVProxy copies everything the vehicle sends to
     every --out, so uavmon hears the watcher's replies too, and must (and does) ignore them."""

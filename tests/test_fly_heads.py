@@ -71,6 +71,7 @@ def test_range_is_horizontal_and_reaches_only_its_own_head():
         ClusterHeads([(np.zeros(0), np.zeros(0))], np.zeros((1, 2)), frame, 0.0)
 
 
+@pytest.mark.slow
 def test_the_heads_radio_asks_a_vehicle_for_positions_on_its_own_link_and_offers():
     """The mock sits on the ground at the first head; the radio, on a companion link with a
     denser stream cap, hears its GLOBAL_POSITION_INT and the head offers its events."""

@@ -55,6 +55,7 @@ def same_visits(record, offline) -> None:
     assert record.decisions == offline.decisions
 
 
+@pytest.mark.slow
 def test_ardupilot_flies_the_offline_run_and_every_hold_ends_on_the_beat():
     # Half the others' speed: the timing is the point here, and the margin (30 s) must stay
     # well above a loaded machine's scheduling hiccups in wall time (150 ms at 200x).
@@ -96,6 +97,7 @@ def test_px4_leaves_when_the_next_waypoint_arrives_and_keeps_its_list_short():
     assert len(loop.rolling.on_board) == 3 and record.writes == record.decisions + 1
 
 
+@pytest.mark.slow
 def test_a_full_ardupilot_list_is_replaced_by_a_short_one_that_keeps_the_hold():
     _, loop, record, offline, _ = fly_in_process("ardupilot", "random", max_items=6)
     assert loop.rolling.compactions >= 3

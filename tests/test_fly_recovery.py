@@ -21,7 +21,7 @@ import pytest
 from sitl_mock import free_tcp_port, free_udp_port
 from sitl_mock.lossy_proxy import LossyProxy
 
-pytestmark = pytest.mark.timeout(120)
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(120)]
 REPO_ROOT = Path(__file__).resolve().parents[1]
 ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO_ROOT), os.environ.get("PYTHONPATH", "")])}
 HOME = "0.2930,36.8990"  # the mock's default home is the network's centre

@@ -22,7 +22,7 @@ from sitl_mock.lossy_proxy import LossyProxy
 from uavmon.mavlink.deadline import wall_now
 from uavmon.mavlink.link import Link
 
-pytestmark = pytest.mark.timeout(60)
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(60)]
 ROUNDS = 40  # heartbeat-thread rounds (0.1 s apart) to race through
 
 

@@ -66,6 +66,7 @@ def mission(home, count: int, alt: float = 20.0) -> list[MissionItem]:
 
 
 @pytest.mark.parametrize("flavour", ["ardupilot", "px4"])
+@pytest.mark.slow
 def test_a_200_item_upload_at_20_percent_loss_each_way_succeeds(flavour):
     with ExitStack() as stack:
         rig = Rig(stack, flavour, Faults(loss=0.2), seed=11)
@@ -78,6 +79,7 @@ def test_a_200_item_upload_at_20_percent_loss_each_way_succeeds(flavour):
 
 
 @pytest.mark.parametrize("flavour, big", [("ardupilot", False), ("px4", True)])
+@pytest.mark.slow
 def test_downloads_under_loss_return_exactly_what_is_on_board(flavour, big):
     with ExitStack() as stack:
         rig = Rig(stack, flavour, Faults(loss=0.2), seed=5)
@@ -97,6 +99,7 @@ def test_downloads_under_loss_return_exactly_what_is_on_board(flavour, big):
 
 
 @pytest.mark.parametrize("flavour, truncating", [("px4", False), ("ardupilot", True)])
+@pytest.mark.slow
 def test_a_hostile_link_never_leaves_a_mission_the_ground_station_does_not_know_about(flavour, truncating):
     """Loss, duplicates, reordering and delay together; ArduPilot overwriting in place as the
     real firmware does. After each upload the vehicle holds the new mission (success) or the
@@ -176,6 +179,7 @@ def test_a_mission_count_nack_is_reported_with_its_reason():
         assert "Only 650 items are supported" in str(caught.value)
 
 
+@pytest.mark.slow
 def test_appends_under_loss_leave_exactly_what_the_ground_station_believes():
     """ArduPilot's one-item partial writes, as the loop appends waypoints: a lost ACK is settled
     by reading back the count and that item; a failed write leaves the list as it was."""
@@ -208,6 +212,7 @@ def _round_trip_run(flavour: str, faults: Faults, seed: int) -> Iterator[Rig]:
 
 
 @pytest.mark.parametrize("flavour", ["ardupilot", "px4"])
+@pytest.mark.slow
 def test_resends_on_a_fast_lossy_link_wait_what_its_round_trip_needs(flavour):
     """Loopback through a relay losing 10 % and duplicating 2 %: after the first exchanges the
     protocol waits far less than the fixed 0.5 s of old before it resends, and it did resend;
@@ -229,6 +234,7 @@ def test_resends_on_a_fast_lossy_link_wait_what_its_round_trip_needs(flavour):
         assert commands.waits[0] < CommandSettings().timeout_s / 2
 
 
+@pytest.mark.slow
 def test_resends_on_a_slow_link_never_come_before_its_round_trip():
     """The same through a relay that holds every datagram 40 ms each way: every wait is at least
     the 80-ms round trip (none resends what is merely on its way), and still below 0.5 s."""

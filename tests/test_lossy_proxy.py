@@ -88,6 +88,7 @@ def test_fates_are_seeded_and_independent_of_what_happened_before():
     assert held and min(held) >= 0.005 + faults.hold
 
 
+@pytest.mark.slow
 def test_the_same_seed_loses_the_same_datagrams():
     faults = Faults(loss=0.3)
     first = relay(faults, seed=3)
@@ -153,6 +154,7 @@ def test_fault_specs_and_their_errors():
             parse_faults(spec, "--forward")
 
 
+@pytest.mark.slow
 def test_cli_relays_and_prints_its_counters_on_sigterm():
     vehicle, gcs = Endpoint(), Endpoint()
     env = {**os.environ, "PYTHONPATH": str(REPO_ROOT)}

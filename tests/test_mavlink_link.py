@@ -23,6 +23,7 @@ def one_waypoint(home) -> list[MissionItem]:
                         y=encode_deg(home[1]), z=30.0)]
 
 
+@pytest.mark.slow
 def test_heartbeat_loss_is_detected_and_a_rebooted_vehicle_is_rejoined():
     port = free_udp_port()
     events: list[str] = []

@@ -180,6 +180,7 @@ def test_fence_upload_then_an_item_outside_it_is_refused_and_named(fly, flavour)
     assert list_difference(inside, vehicle.download_mission().items, vehicle.flavour) is None
 
 
+@pytest.mark.slow
 def test_an_append_waits_out_a_transfer_another_station_left_open(fly):
     """ArduPilot DENIES a partial write while it receives a list (another station's, or ours
     whose first request was lost, while our quicker resend of the opener arrives): the append

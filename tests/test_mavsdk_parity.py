@@ -68,6 +68,7 @@ def mock_record() -> SessionRecord:
 
 
 @pytest.mark.timeout(180)
+@pytest.mark.slow
 def test_mavsdk_flies_the_12_items_on_the_mock_to_the_disarm(mock_record: SessionRecord) -> None:
     assert_flew_to_the_end(mock_record)
     assert summary(mock_record)["steps"] == summary(firmware_record())["steps"]
@@ -76,6 +77,7 @@ def test_mavsdk_flies_the_12_items_on_the_mock_to_the_disarm(mock_record: Sessio
 
 
 @pytest.mark.timeout(180)
+@pytest.mark.slow
 def test_mavsdk_progress_on_the_mock_equals_the_firmware_recording(mock_record: SessionRecord) -> None:
     assert_flew_to_the_end(mock_record)
     firmware = firmware_record()
@@ -93,6 +95,7 @@ def test_a_refused_upload_is_reported_with_mavsdks_error_and_the_session_stops()
     assert record.armed_at_end is False and "Mission item 1 above altitude limit 10 m" in record.texts
 
 
+@pytest.mark.slow
 def test_no_vehicle_is_a_failed_connect_step_not_an_exception() -> None:
     with socket.socket() as probe:
         probe.bind(("127.0.0.1", 0))

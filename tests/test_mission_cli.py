@@ -114,6 +114,7 @@ EXPECTED_LINE = {"header.waypoints": 1, "fields11.waypoints": 4, "nonnumeric.way
 
 
 @pytest.mark.parametrize("name", list(_malformed_files()))
+@pytest.mark.slow
 def test_malformed_files_fail_every_reader_with_the_line(tmp_path, name):
     path = tmp_path / name
     path.write_text(_malformed_files()[name])
@@ -150,6 +151,7 @@ def test_convert_says_what_the_target_drops(tmp_path):
     assert read_mission(tmp_path / "back.plan").items == sample_mission().items
 
 
+@pytest.mark.slow
 def test_example_missions_are_up_to_date(tmp_path):
     done = subprocess.run([sys.executable, "tools/make_missions.py", "--out", str(tmp_path)], cwd=REPO_ROOT,
                           capture_output=True, text=True, timeout=120,

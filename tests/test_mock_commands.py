@@ -31,6 +31,7 @@ def test_ardupilot_guided_takeoff_reposition_and_land() -> None:
         gcs.close()
 
 
+@pytest.mark.slow
 def test_px4_takeoff_to_mis_takeoff_alt_then_rtl() -> None:
     with MockVehicle(autopilot="px4", speedup=100, prearm_s=0.2) as v:
         gcs = RawGcs(v.port())

@@ -83,6 +83,7 @@ def recorded_mission() -> list[MissionItem]:
             MissionItem(5, 2, 20)]
 
 
+@pytest.mark.slow
 def test_an_upload_while_booting_gets_no_space_and_succeeds_once_booted() -> None:
     # upload-first-after-wipe-no-space.tlog: HEARTBEAT still MAV_STATE_BOOT, MISSION_COUNT 53 ->
     # MISSION_ACK NO_SPACE and "Only 0 items are supported"; SITL also refused to arm ("Arm:
@@ -101,6 +102,7 @@ def test_an_upload_while_booting_gets_no_space_and_succeeds_once_booted() -> Non
         assert len(gcs.download() or []) == len(items)
 
 
+@pytest.mark.slow
 def test_position_stays_zero_until_the_gps_fix_then_home_prearm_and_ekf_follow() -> None:
     # SITL (-w, speedups 10 and 20 alike): GPS fix and a position at 10 s, home at 20 s, the
     # pre-arm bit (STABILIZE) at 23.5 s, EKF absolute position at 41.3 s of vehicle time.
@@ -139,6 +141,7 @@ def test_position_stays_zero_until_the_gps_fix_then_home_prearm_and_ekf_follow()
         assert all(p[1:] == (0, 0) for p in positions if p[0] < first_known[0])
 
 
+@pytest.mark.slow
 def test_arming_and_mode_refusals_follow_the_firmware() -> None:
     # SITL: "Arm: <sensor check>" before the pre-arm checks pass; GUIDED accepted while disarmed,
     # its failing checks reported at once ("PreArm: Need Position Estimate"), and arming in it
@@ -172,6 +175,7 @@ def test_arming_and_mode_refusals_follow_the_firmware() -> None:
         assert set_mode(gcs, GUIDED) == ACCEPTED and gcs.command(ARM, 1) == ACCEPTED
 
 
+@pytest.mark.slow
 def test_auto_disarmed_then_guided_takeoff_and_auto_fly_to_the_rtl_touchdown() -> None:
     # arducopter-flow.tlog: AUTO accepted disarmed ("Mission: 1 Takeoff", MISSION_CURRENT 1/5
     # ACTIVE), arming in AUTO refused "Arm: AUTO mode not armable"; GUIDED (1/5 NOT_STARTED),
@@ -233,6 +237,7 @@ def test_mission_start_needs_no_first_item_and_flies_from_the_ground() -> None:
 
 
 
+@pytest.mark.slow
 def test_a_mission_land_disarms_without_reached_and_the_mission_starts_over() -> None:
     # SITL (probe at 10x): NAV_TAKEOFF disarmed FAILED; MISSION_START disarmed with no mission
     # ACCEPTED (AUTO; "PreArm: Mode requires mission"); armed, AUTO without a mission FAILED
@@ -277,6 +282,7 @@ def test_a_mission_land_disarms_without_reached_and_the_mission_starts_over() ->
 
 
 @pytest.mark.timeout(90)
+@pytest.mark.slow
 def test_mavsdk_sees_a_12_item_mission_through_its_rtl_as_on_the_firmware() -> None:
     # Issue 12: MAVSDK flying a 12-item mission on SITL reports progress 12/12 at the final RTL
     # (its MISSION_ITEM_REACHED comes on touchdown); the mock used to stop at 11/12.

@@ -79,6 +79,7 @@ def test_ardupilot_ignores_item_radius_uses_wpnav_radius_and_climbs_at_wpnav_spe
         gcs.close()
 
 
+@pytest.mark.slow
 def test_px4_upload_in_flight_restarts_at_the_given_current() -> None:
     with MockVehicle(autopilot="px4", speedup=100, prearm_s=0.5) as v:
         gcs = RawGcs(v.port())
@@ -98,6 +99,7 @@ def test_px4_upload_in_flight_restarts_at_the_given_current() -> None:
         gcs.close()
 
 
+@pytest.mark.slow
 def test_ardupilot_restarts_its_item_as_uploaded_again_and_takes_appended_items() -> None:
     # SITL (tests/fixtures/sitl/sessions/restart_on_change.json): a write while AUTO flies a waypoint
     # restarts the waypoint at the current index, as the new list has it.
@@ -127,6 +129,7 @@ def test_ardupilot_restarts_its_item_as_uploaded_again_and_takes_appended_items(
 
 
 @pytest.mark.parametrize("flavour", ["ardupilot", "px4"])
+@pytest.mark.slow
 def test_gcs_loss_failsafe_returns_to_launch(flavour: str) -> None:
     timing = Timing(failsafe_floor_s=0.6)
     with MockVehicle(autopilot=flavour, speedup=200, prearm_s=0.5, timing=timing) as v:
@@ -145,6 +148,7 @@ def test_gcs_loss_failsafe_returns_to_launch(flavour: str) -> None:
         assert abs(e) < 0.5 and abs(n) < 0.5 and up == 0.0
 
 
+@pytest.mark.slow
 def test_mission_store_survives_a_restart(tmp_path: Path) -> None:
     store = tmp_path / "vehicle.json"
     with MockVehicle(autopilot="ardupilot", mission_store=str(store)) as v:
@@ -166,6 +170,7 @@ def test_mission_store_survives_a_restart(tmp_path: Path) -> None:
         MockVehicle(autopilot="ardupilot", mission_store=str(store))
 
 
+@pytest.mark.slow
 def test_ardupilot_arming_rules_seen_by_a_gcs() -> None:
     with MockVehicle(autopilot="ardupilot", speedup=1, prearm_s=3600) as v:
         gcs = RawGcs(v.port())

@@ -68,6 +68,7 @@ class Console:
 
 @pytest.mark.timeout(60)
 @pytest.mark.parametrize("flavour", ["ardupilot", "px4"])
+@pytest.mark.slow
 def test_mavproxy_wp_load_then_wp_list_gives_the_file_back(flavour: str, tmp_path: Path) -> None:
     with MockVehicle(autopilot=flavour, speedup=10) as v:
         mission_file = tmp_path / "survey.waypoints"

@@ -56,6 +56,7 @@ def test_ardupilot_invalid_sequence_nack_then_transfer_continues() -> None:
         assert [i.command for i in v.mission_items()] == [16, 22, 16, 16]
 
 
+@pytest.mark.slow
 def test_px4_drops_out_of_order_items_and_re_requests_every_250_ms() -> None:
     with vehicle("px4", speedup=1, timing=Timing()) as v:
         gcs = RawGcs(v.port())
@@ -99,6 +100,7 @@ def test_second_gcs_mid_transfer_is_refused(flavour: str, answer: int) -> None:
 
 
 @pytest.mark.parametrize("flavour", ["ardupilot", "px4"])
+@pytest.mark.slow
 def test_item_outside_fence_or_above_altitude_limit_is_denied(flavour: str) -> None:
     with vehicle(flavour, alt_limit_m=100.0) as v:
         gcs = RawGcs(v.port())
@@ -207,6 +209,7 @@ def test_fence_and_rally_lists_round_trip(flavour: str) -> None:
         assert v.mission_items(2) == []
 
 
+@pytest.mark.slow
 def test_fence_given_at_start_refuses_items_outside_it() -> None:
     home = (0.2930, 36.8990, 1800.0)
     d = 0.0005

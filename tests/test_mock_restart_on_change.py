@@ -28,7 +28,7 @@ import pytest
 from sitl_mock.raw_gcs import RawGcs
 from uavmon.mission.items import MissionItem
 
-pytestmark = pytest.mark.timeout(180)
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(180)]
 REPO_ROOT = Path(__file__).resolve().parents[1]
 FIXTURE = json.loads((REPO_ROOT / "tests/fixtures/sitl/sessions/restart_on_change.json").read_text())
 SESSIONS = FIXTURE["sessions"]

@@ -22,6 +22,7 @@ pytestmark = pytest.mark.timeout(40)
 
 
 @pytest.mark.parametrize("flavour", ["ardupilot", "px4"])
+@pytest.mark.slow
 def test_signing_accepts_the_keyed_gcs_and_rejects_the_others(flavour: str) -> None:
     with MockVehicle(autopilot=flavour, speedup=20, signing_key=KEY, prearm_s=0.5) as v:
         good = RawGcs(v.port(), key=KEY)
@@ -50,6 +51,7 @@ def test_signing_accepts_the_keyed_gcs_and_rejects_the_others(flavour: str) -> N
             gcs.close()
 
 
+@pytest.mark.slow
 def test_signing_key_never_printed(tmp_path: Path) -> None:
     key_file = tmp_path / "key.hex"
     key_file.write_text(KEY.hex() + "\n")

@@ -6,6 +6,8 @@ not reproduce: on these tracks greedy collects more VoI than MDP (README, Result
 """
 
 
+import pytest
+
 from tools.shared_data import DATASETS
 from uavmon.model.params import ModelParams
 from uavmon.sim.batch import run_planner
@@ -14,6 +16,7 @@ from uavmon.sim.summary import summarise
 from uavmon.traces import load_tracks
 
 
+@pytest.mark.slow
 def test_buffalo_mdp_beats_tsp_and_random_and_tsp_delays_match_the_paper():
     params = ModelParams()
     tracks = load_tracks(DATASETS / "buffalo.csv", area_w_m=params.area_w_m, area_h_m=params.area_h_m,

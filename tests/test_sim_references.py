@@ -100,6 +100,7 @@ def uavmon(*args: str) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, timeout=120)
 
 
+@pytest.mark.slow
 def test_simulate_prints_the_bound_and_adds_references_only_when_asked(tmp_path):
     quick = ["simulate", "--dataset", "zebra:days=1", "--hours", "6", "--runs", "2",
              "--planner", "mdp,freshness"]

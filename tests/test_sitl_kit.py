@@ -93,6 +93,7 @@ def test_a_firmware_that_never_listens_is_a_failure_not_a_hang(tmp_path):
     assert sitl.process is not None and sitl.process.poll() == 3
 
 
+@pytest.mark.slow
 def test_the_fixture_skips_in_one_line_without_binaries():
     env = {k: v for k, v in os.environ.items() if k not in ("ARDUPILOT_SITL", "ARDUPLANE_SITL")}
     done = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-rs",

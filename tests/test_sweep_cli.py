@@ -97,6 +97,7 @@ def test_resume_with_more_runs_adds_only_the_new_seeds(small, tmp_path, capsys):
     assert [new["voi_total"][i] for i in kept] == old["voi_total"]
 
 
+@pytest.mark.slow
 def test_failing_runs_are_reported_with_their_parameters_and_others_are_kept(tmp_path, capsys):
     bad = tmp_path / "herd.csv"
     good_rows = ("2020-01-01 00:00:00,31.0,-24.0,a\n2020-01-01 01:00:00,31.02,-24.01,a\n"
@@ -127,6 +128,7 @@ def test_failing_runs_are_reported_with_their_parameters_and_others_are_kept(tmp
     assert not (out / "failures.csv").exists() and manifest(out)["state"] == "complete"
 
 
+@pytest.mark.slow
 def test_ctrl_c_keeps_what_finished_and_resume_completes_it(tmp_path):
     out = tmp_path / "sweep"
     args = ["sweep", "--dataset", "tortoise", "--param", "grid=2..8", "--runs", "30", "--workers", "1",
@@ -232,6 +234,7 @@ def _worker_pids(parent: int) -> list[int]:
 
 
 @pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="needs Linux /proc to find the workers")
+@pytest.mark.slow
 def test_a_killed_worker_fails_only_its_runs(tmp_path):
     out = tmp_path / "sweep"
     args = ["sweep", "--dataset", "tortoise", "--param", "grid=2..8", "--runs", "30", "--workers", "2",

@@ -8,6 +8,8 @@ from sweep_kit import SMALL, outputs, small_sweep_dir, uavmon
 
 from uavmon.cli.main import main
 
+pytestmark = pytest.mark.slow
+
 
 @pytest.fixture(scope="module")
 def cluster():

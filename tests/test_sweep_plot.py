@@ -14,6 +14,7 @@ def small(tmp_path_factory):
     return small_sweep_dir(tmp_path_factory)
 
 
+@pytest.mark.slow
 def test_plot_writes_each_parameters_figure_as_png_and_svg(small, tmp_path, capsys):
     assert main(["plot", str(small / "runs.csv"), "--out", str(tmp_path / "figs")]) == 0
     printed = capsys.readouterr().out.split()
@@ -28,6 +29,7 @@ def test_plot_writes_each_parameters_figure_as_png_and_svg(small, tmp_path, caps
         assert text in svg, text
 
 
+@pytest.mark.slow
 def test_the_held_parameter_is_at_the_papers_setting_when_swept(small, tmp_path):
     runs = read_table(small / "runs.csv", RUN_COLUMNS)
     curves = read_table(small / "voi_curve.csv", CURVE_COLUMNS)
@@ -38,6 +40,7 @@ def test_the_held_parameter_is_at_the_papers_setting_when_swept(small, tmp_path)
     assert "ε 0.2" in grid_svg and "ε 0," not in grid_svg
 
 
+@pytest.mark.slow
 def test_sweep_plots_option_writes_into_the_sweep(tmp_path, capsys):
     out = tmp_path / "sweep"
     assert main(["sweep", "--dataset", "zebra:days=1", "--hours", "3", "--param", "grid=2,3", "--runs", "1",

@@ -24,6 +24,7 @@ def _offset_text(offset: timedelta, colon: bool) -> str:
 
 @settings(max_examples=150, deadline=None)
 @given(st.lists(moments, min_size=1, max_size=20), st.sampled_from([" ", "T"]), st.booleans())
+@pytest.mark.slow
 def test_fixed_layout_column_matches_datetime(values, sep, zulu):
     """A column in one layout (the fast path) parses to exact Unix seconds (ms resolution)."""
     texts = [v.strftime(f"%Y-%m-%d{sep}%H:%M:%S.") + f"{v.microsecond // 1000:03d}" + ("Z" if zulu else "")
@@ -35,6 +36,7 @@ def test_fixed_layout_column_matches_datetime(values, sep, zulu):
 @settings(max_examples=150, deadline=None)
 @given(st.lists(st.tuples(moments, offsets, st.sampled_from(["plain", "Z", "colon", "compact", "date"])),
                 min_size=1, max_size=20))
+@pytest.mark.slow
 def test_mixed_layouts_and_offsets_match_datetime(items):
     texts, expected = [], []
     for moment, offset, style in items:

@@ -29,7 +29,7 @@ from uavmon.mavlink import (
 from uavmon.mavlink.commands import CommandSettings
 from uavmon.mavlink.signing import parse_key_hex
 
-pytestmark = pytest.mark.timeout(60)
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(60)]
 REPO_ROOT = Path(__file__).resolve().parents[1]
 TSP_WAYPOINTS = REPO_ROOT / "missions" / "tsp_4x4_nanyuki.waypoints"
 FILE_HOME = (0.6321352, 36.5621095, 1800.0)  # the home line of that file
