@@ -125,7 +125,6 @@ def test_the_mock_answers_as_the_firmware_did(path, tmp_path):
     assert not problems, "\n".join(problems)
 
 
-@pytest.mark.slow
 def test_a_different_vehicle_is_told_apart(tmp_path):
     """The comparison can fail: ArduCopter's plain upload, which the ArduPilot mock answers as
     the firmware did, replayed against the PX4 mock differs at its first step (PX4 asks with

@@ -2,7 +2,7 @@
 
 What the paper claims and this reproduces: MDP collects more VoI than TSP and random, TSP
 more than random; TSP's median delay is about 200 min with tight quartiles. What it does
-not reproduce: on these tracks greedy collects more VoI than MDP (README, Results).
+not reproduce: on these tracks greedy collects more VoI than MDP (docs/results.md).
 """
 
 

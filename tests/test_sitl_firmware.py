@@ -67,7 +67,7 @@ def test_upload_verified_and_download_match_the_mock(mission, sitl_copter, tmp_p
     finally:
         stop_mock(mock)
     # The same items; home is each vehicle's own (the firmware's GPS fix is 1800.09 m AMSL where
-    # the mock's is its --home exactly: README, "Where the mock departs from the firmware").
+    # the mock's is its --home exactly: docs/mock.md, "Where the mock departs from the firmware").
     sitl, mock = (read_mission(tmp_path / f"{who}{mission.suffix}") for who in ("sitl", "mock"))
     assert sitl.items == mock.items and sitl.fence == mock.fence
     if sitl.home is not None or mock.home is not None:

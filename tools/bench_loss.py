@@ -321,7 +321,7 @@ def main() -> int:
                         help="also fly COMPARE_SCENARIO clean and through 10 %% loss, 2 %% duplicates "
                              "(x200), SEEDS seeds per flavour")
     parser.add_argument("--no-transfers", action="store_true", help="only the closed loop")
-    parser.add_argument("--markdown", action="store_true", help="print the README table")
+    parser.add_argument("--markdown", action="store_true", help="print the tables of docs/reliability.md")
     parser.add_argument("--json", metavar="OUT", help="write every row (with its errors) as JSON")
     args = parser.parse_args()
     settings = [parse_faults(spec) for spec in (args.faults or ["loss=0.05", "loss=0.2"])]

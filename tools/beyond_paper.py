@@ -1,8 +1,8 @@
-"""The README's "Beyond the paper" tables: every planner and both references, on the real
+"""The "Beyond the paper" tables of docs/results.md: every planner and both references, on the real
 buffalo and coati tracks and the two synthetic datasets, on 4x4, 5x5 and 8x8 grids.
 
 Each cell of the tables comes from one `uavmon simulate` command (printed as it runs, and
-listed in the README), whose JSON is kept in --out:
+listed in docs/results.md), whose JSON is kept in --out:
 
     python tools/beyond_paper.py --out beyond/            # runs everything (~15 min, 1 core)
     python tools/beyond_paper.py --out beyond/ --render   # only re-renders the kept JSON

@@ -1,4 +1,4 @@
-"""Print a `uavmon simulate --json` result file as the Markdown table used in the README.
+"""Print a `uavmon simulate --json` result file as the Markdown table used in docs/results.md.
 
     python tools/results_markdown.py OUT.json
 """

@@ -4,7 +4,7 @@
 
 Real metres (no scaling into the network): median fix interval, median and 90th-percentile
 step per fix, and the share of fixes within 1 km of the animal's position one hour earlier
-(see `uavmon.traces.stats`). The table in README.md's "Built-in data" section comes from here.
+(see `uavmon.traces.stats`). The table in docs/data.md comes from here.
 """
 
 from __future__ import annotations

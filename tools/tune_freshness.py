@@ -1,7 +1,7 @@
 """Choose the `freshness` planner's numbers on data it is NOT reported on.
 
 The tuning set is the synthetic generators drawn with other seeds than the reported runs
-(zebra and tortoise, seeds 1-3, their default spans, 4x4 / 5x5 / 8x8 grids); the README's
+(zebra and tortoise, seeds 1-3, their default spans, 4x4 / 5x5 / 8x8 grids); docs/results.md's
 "Beyond the paper" table reports seed 0 and the real buffalo and coati tracks, which this
 tool never reads. Each setting is scored against the paper's MDP on the same scenario
 (10 runs of MDP; `freshness` draws no random numbers, so one run is all its runs):

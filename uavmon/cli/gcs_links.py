@@ -21,7 +21,7 @@ from uavmon.errors import BadInput
 SERVED = ("udpout", "udpin", "tcpin", "tcp")  # what sitl_mock.transport opens ("udp" is udpin)
 REAL_VEHICLE_HINT = ("--gcs is for --mock; to share a real vehicle between uavmon and a ground station, "
                      "fan its link out with MAVProxy (--out) or mavlink-router and give uavmon one output "
-                     "(see the README, 'Watching from a ground station')")
+                     "(see docs/closed-loop.md, 'Watching from a ground station')")
 
 
 def gcs_links(texts: Sequence[str] | None, mock: bool) -> tuple[str, ...]:

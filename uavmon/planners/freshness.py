@@ -41,7 +41,7 @@ HOUR_S = 3600.0
 
 @dataclass(frozen=True)
 class FreshnessSettings:
-    """The planner's own numbers (chosen on synthetic data; see README "Beyond the paper")."""
+    """The planner's own numbers (chosen on synthetic data; see docs/results.md, "Beyond the paper")."""
 
     window_min: float = 120.0  # how far ahead a plan looks
     depth: int = 3  # legs per plan
