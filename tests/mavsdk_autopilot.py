@@ -9,19 +9,11 @@ listens (`udpin:127.0.0.1:PORT`).
 from __future__ import annotations
 
 import math
-import socket
 import threading
 import time
 
 from mavsdk import ComponentType, Configuration, Mavsdk
 from mavsdk.plugins.mission_raw_server import MissionRawServer
-
-
-def free_udp_port() -> int:
-    """A UDP port on 127.0.0.1 that was free a moment ago."""
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
-        probe.bind(("127.0.0.1", 0))
-        return probe.getsockname()[1]
 
 
 class MavsdkAutopilot:

@@ -17,11 +17,8 @@ import contextlib
 import json
 import os
 import re
-import shutil
-import signal
 import subprocess
 import sys
-import tempfile
 import threading
 from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass, field
@@ -308,85 +305,3 @@ def running_mock(speedup: float = 20.0, *extra: str) -> Iterator[str]:
         if mock.poll() is None:
             mock.terminate()
             mock.wait(10)
-
-
-class SitlUnavailable(Exception):
-    """No SITL binary or defaults: the caller skips with this one line."""
-
-
-@dataclass
-class MinimalSitl:
-    """A fresh ArduCopter SITL in a scratch directory (it writes eeprom.bin and logs there).
-    The same shape as tests/sitl_kit.py's `Sitl` (`connection`, `check`, `stop`), which
-    replaces it once that module is on this branch."""
-
-    binary: Path
-    defaults: Path
-    speedup: float = 10.0
-    instance: int = 6
-    process: subprocess.Popen | None = None
-    workdir: Path | None = None
-
-    @property
-    def connection(self) -> str:
-        return f"tcp:127.0.0.1:{5760 + 10 * self.instance}"
-
-    def start(self, listen_timeout_s: float = 60.0) -> MinimalSitl:
-        self.workdir = Path(tempfile.mkdtemp(prefix="sitl-mavsdk-"))
-        self.process = subprocess.Popen(
-            [str(self.binary), "--model", "+", "--speedup", f"{self.speedup:g}", "-I", str(self.instance),
-             "--defaults", str(self.defaults), "-w", "--home", "0.29,36.90,1800,0"],
-            cwd=self.workdir, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-            text=True, start_new_session=True)
-        listening = threading.Event()
-
-        def read() -> None:
-            assert self.process is not None and self.process.stdout is not None
-            for line in self.process.stdout:
-                if "Waiting for connection" in line:
-                    listening.set()
-            listening.set()
-
-        threading.Thread(target=read, daemon=True).start()
-        if not listening.wait(listen_timeout_s) or self.process.poll() is not None:
-            self.stop()
-            raise RuntimeError(f"{self.binary.name} did not listen on {self.connection}")
-        return self
-
-    def check(self) -> None:
-        if self.process is not None and self.process.poll() is not None:
-            raise RuntimeError(f"SITL exited with status {self.process.returncode}")
-
-    def stop(self) -> None:
-        if self.process is not None and self.process.poll() is None:
-            with contextlib.suppress(ProcessLookupError):
-                os.killpg(self.process.pid, signal.SIGTERM)
-            try:
-                self.process.wait(10)
-            except subprocess.TimeoutExpired:
-                os.killpg(self.process.pid, signal.SIGKILL)
-                self.process.wait(10)
-        if self.workdir is not None:
-            shutil.rmtree(self.workdir, ignore_errors=True)
-
-
-@contextlib.contextmanager
-def running_sitl(kind: str = "copter", speedup: float = 10.0, instance: int = 6) -> Iterator[MinimalSitl]:
-    """ArduCopter SITL from ARDUPILOT_SITL, its defaults from the source tree it was built in."""
-    if kind != "copter":
-        raise SitlUnavailable(f"only copter here, not {kind}")
-    value = os.environ.get("ARDUPILOT_SITL")
-    if not value:
-        raise SitlUnavailable("ARDUPILOT_SITL is not set (path to the arducopter SITL binary)")
-    binary = Path(value)
-    if not (binary.is_file() and os.access(binary, os.X_OK)):
-        raise SitlUnavailable(f"ARDUPILOT_SITL={value} is not an executable file")
-    defaults = binary.resolve().parents[3] / "Tools" / "autotest" / "default_params" / "copter.parm"
-    if not defaults.is_file():
-        raise SitlUnavailable(f"no copter.parm beside {binary} (expected {defaults})")
-    sitl = MinimalSitl(binary, defaults, speedup=speedup, instance=instance).start()
-    try:
-        yield sitl
-    finally:
-        sitl.stop()
-

@@ -10,9 +10,9 @@ from pathlib import Path
 
 import pytest
 from mavsdk.plugins.mission_raw_server import MissionRawServerResult
-from mavsdk_autopilot import MavsdkAutopilot, as_tuple, free_udp_port
+from mavsdk_autopilot import MavsdkAutopilot, as_tuple
 
-from sitl_mock import MockVehicle
+from sitl_mock import MockVehicle, free_udp_port
 from uavmon.mavlink.flavour import flavour_for
 from uavmon.mavlink.missions import list_difference
 from uavmon.mavlink.wire import mavlink, mavutil

@@ -5,19 +5,16 @@ valid partial JSON on Ctrl-C or a lost vehicle, and refuses bad options in one l
 from __future__ import annotations
 
 import json
-import os
-import re
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
 import pytest
 
+from tests.processes import ENV, REPO_ROOT, MockProcess, Process, python_module
+
 pytestmark = pytest.mark.timeout(120)
-REPO_ROOT = Path(__file__).resolve().parents[1]
-ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO_ROOT), os.environ.get("PYTHONPATH", "")])}
 # A shortened scenario: one simulated hour over a 10 km network (2.5 km cells, legs of 3-4
 # rounds), a denser synthetic herd so there is something to collect.
 SCENARIO = ["--dataset", "zebra:animals=100", "--hours", "1", "--area-km", "10"]
@@ -25,13 +22,9 @@ FAST = ["--speedup", "1000", "--margin", "60"]  # 60 vehicle seconds = 60 ms of 
 SEEDS = 5
 
 
-def command(module: str, *args: str) -> list[str]:
-    return [sys.executable, "-m", module, *args]
-
-
 def run(module: str, *args: str, timeout: float = 100) -> subprocess.CompletedProcess:
-    return subprocess.run(command(module, *args), cwd=REPO_ROOT, env=ENV, capture_output=True, text=True,
-                          timeout=timeout)
+    return subprocess.run(python_module(module, *args), cwd=REPO_ROOT, env=ENV, capture_output=True,
+                          text=True, timeout=timeout)
 
 
 @pytest.fixture(scope="module")
@@ -74,27 +67,12 @@ def test_the_closed_loop_agrees_with_the_offline_simulator(autopilot, offline, t
         assert [r["identical"] for r in flight["readback"]] == [True] * SEEDS, flight["readback"]
 
 
-def start_mock(*args: str) -> tuple[subprocess.Popen, list[str]]:
-    """`python -m sitl_mock` as a user starts it; returns it and the addresses it printed."""
-    mock = subprocess.Popen(command("sitl_mock", *args), cwd=REPO_ROOT, env=ENV, stdout=subprocess.PIPE,
-                            stderr=subprocess.DEVNULL, text=True)
-    line = mock.stdout.readline()
-    found = re.search(r" on (\S+(?:, \S+)*) \(", line)
-    assert found, line
-    return mock, [a.replace("udpin:", "udpout:") for a in found.group(1).split(", ")]
-
-
-def stop(process: subprocess.Popen) -> None:
-    if process.poll() is None:
-        process.terminate()
-        process.wait(10)
-
-
 @pytest.mark.slow
 def test_fly_an_external_mock_over_connect_with_a_tlog_mavlogdump_reads(tmp_path):
     # 1000x: the 40 s margin is 40 ms of wall time, room for a loaded machine's hiccups.
-    mock, (gcs, heads) = start_mock("--autopilot", "px4", "--speedup", "1000", "--link", "udpin:127.0.0.1:0",
-                                    "--companion-link", "udpin:127.0.0.1:0")
+    mock = MockProcess("--autopilot", "px4", "--speedup", "1000", "--link", "udpin:127.0.0.1:0",
+                       "--companion-link", "udpin:127.0.0.1:0")
+    gcs, heads = mock.connect_strings()
     try:
         out, tlog = tmp_path / "fly.json", tmp_path / "flight.tlog"
         home = ["--origin", "0.2930,36.8990"]  # the mock's default home is the network centre
@@ -112,7 +90,7 @@ def test_fly_an_external_mock_over_connect_with_a_tlog_mavlogdump_reads(tmp_path
         assert flight["readback"] == [{"items": 3, "identical": True}]
         assert result["runs"] == 1 and not result["partial"]
     finally:
-        stop(mock)
+        mock.kill()
     dump = run("pymavlink.tools.mavlogdump", "--types", "MISSION_COUNT,MISSION_ITEM_INT,GLOBAL_POSITION_INT",
                str(tlog), timeout=60)
     assert dump.returncode == 0, dump.stderr
@@ -121,34 +99,21 @@ def test_fly_an_external_mock_over_connect_with_a_tlog_mavlogdump_reads(tmp_path
     assert "command : 16" in dump.stdout  # NAV_WAYPOINT items we sent
 
 
-def flight_in_background(tmp_path: Path, *args: str) -> tuple[subprocess.Popen, Path]:
+def flight_in_background(tmp_path: Path, *args: str) -> tuple[Process, Path]:
     out = tmp_path / "partial.json"
-    process = subprocess.Popen(command("uavmon.cli.fly", *args, "--json", str(out)), cwd=REPO_ROOT,
-                               env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    return process, out
-
-
-def wait_for_line(process: subprocess.Popen, pattern: str, timeout_s: float = 30.0) -> str:
-    end = time.monotonic() + timeout_s
-    while time.monotonic() < end:
-        line = process.stderr.readline()
-        if re.search(pattern, line):
-            return line
-        if not line and process.poll() is not None:
-            break
-    raise AssertionError(f"no line matching {pattern!r} from uavmon-fly")
+    return Process("uavmon.cli.fly", *args, "--json", str(out)), out
 
 
 def test_ctrl_c_writes_a_valid_partial_json_stops_the_mock_and_exits_130(tmp_path):
     process, out = flight_in_background(tmp_path, "--mock", *SCENARIO[:2], "--area-km", "10", "--hours", "50",
                                         "--speedup", "500")
-    started = wait_for_line(process, r"started the mock")
-    mock_pid = int(re.search(r"pid (\d+)", started).group(1))
-    wait_for_line(process, r"connected to ArduPilot")
-    time.sleep(2.5)  # a few simulated hours in
-    process.send_signal(signal.SIGINT)
-    _stdout, stderr = process.communicate(timeout=30)
-    assert process.returncode == 130, stderr
+    _, started = process.wait_match(r"started the mock .*\(pid (\d+)\)")
+    mock_pid = int(started.group(1))
+    process.wait_line(r"connected to ArduPilot")
+    time.sleep(2.5)  # a few simulated hours in (a flight reports no visits on a pipe)
+    process.popen.send_signal(signal.SIGINT)
+    code, _stdout, stderr = process.finish(30)
+    assert code == 130, stderr
     assert "interrupted; results so far written to" in stderr and "Traceback" not in stderr
     [result] = json.loads(out.read_text())
     assert result["partial"] and result["flight"]["ended_by"] == "interrupted"
@@ -162,19 +127,20 @@ def test_ctrl_c_writes_a_valid_partial_json_stops_the_mock_and_exits_130(tmp_pat
 
 @pytest.mark.slow
 def test_a_lost_vehicle_ends_the_flight_with_partial_results_and_exit_1(tmp_path):
-    mock, (gcs, heads) = start_mock("--autopilot", "ardupilot", "--speedup", "500", "--link",
-                                    "udpin:127.0.0.1:0", "--companion-link", "udpin:127.0.0.1:0")
+    mock = MockProcess("--autopilot", "ardupilot", "--speedup", "500", "--link", "udpin:127.0.0.1:0",
+                       "--companion-link", "udpin:127.0.0.1:0")
+    gcs, heads = mock.connect_strings()
     try:
         process, out = flight_in_background(tmp_path, "--connect", gcs, "--heads-connect", heads,
                                             *SCENARIO[:2], "--area-km", "10", "--hours", "50",
                                             "--reconnect-timeout", "3")
-        wait_for_line(process, r"connected to ArduPilot")
-        time.sleep(2.0)
-        stop(mock)  # the vehicle vanishes mid-flight
-        _stdout, stderr = process.communicate(timeout=60)
+        process.wait_line(r"connected to ArduPilot")
+        time.sleep(2.0)  # mid-flight (a flight reports no visits on a pipe)
+        mock.kill()  # the vehicle vanishes mid-flight
+        code, _stdout, stderr = process.finish(60)
     finally:
-        stop(mock)
-    assert process.returncode == 1, stderr
+        mock.kill()
+    assert code == 1, stderr
     assert "heartbeat was lost" in stderr and "Traceback" not in stderr
     assert "did not come back within 3 s" in stderr
     [result] = json.loads(out.read_text())

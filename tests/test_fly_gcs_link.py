@@ -5,10 +5,8 @@ answer each on its own link. Real mock process, real UDP/TCP on 127.0.0.1."""
 
 from __future__ import annotations
 
-import contextlib
 import json
 import os
-import re
 import socket
 import subprocess
 import sys
@@ -20,11 +18,11 @@ from pathlib import Path
 import pytest
 from pymavlink import mavutil
 
+from sitl_mock import free_udp_port
+from tests.processes import ENV, REPO_ROOT, MockProcess, Process
 from uavmon.mavlink.wire import mavlink
 
 pytestmark = pytest.mark.timeout(240)
-REPO_ROOT = Path(__file__).resolve().parents[1]
-ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO_ROOT), os.environ.get("PYTHONPATH", "")])}
 # Four simulated hours at 500x: about half a minute of wall time, long enough to watch.
 FLIGHT = ["--dataset", "zebra:animals=100", "--hours", "4", "--area-km", "10", "--speedup", "500"]
 SAFETY_S = 60.0  # a generous bound for what should take a fraction of it (never a measurement)
@@ -167,33 +165,15 @@ class Watcher:
         self.conn.close()
 
 
-def fly(tmp_path: Path, *args: str) -> tuple[subprocess.Popen, Path, Path]:
-    """uavmon-fly in the background; its stderr goes to a file (read it with `stderr_line`)."""
-    out, err = tmp_path / "fly.json", tmp_path / "stderr.txt"
-    with err.open("w") as handle:
-        process = subprocess.Popen([sys.executable, "-m", "uavmon.cli.fly", *args, "--json", str(out)],
-                                   cwd=REPO_ROOT, env=ENV, stdout=subprocess.DEVNULL, stderr=handle)
-    return process, out, err
+def fly(tmp_path: Path, *args: str) -> tuple[Process, Path]:
+    """uavmon-fly in the background, its stderr lines collected as they come."""
+    out = tmp_path / "fly.json"
+    return Process("uavmon.cli.fly", *args, "--json", str(out), stdout=subprocess.DEVNULL), out
 
 
-def stderr_line(process: subprocess.Popen, err: Path, pattern: str) -> re.Match:
-    """Wait (on the process, not a clock) until uavmon-fly's stderr has a line matching."""
-    for _ in range(int(SAFETY_S / 0.05)):
-        for line in err.read_text().splitlines():
-            found = re.search(pattern, line)
-            if found:
-                return found
-        if process.poll() is not None:
-            break
-        with contextlib.suppress(subprocess.TimeoutExpired):
-            process.wait(0.05)
-    raise AssertionError(f"no line matching {pattern!r}: {err.read_text()[-500:]}")
-
-
-def finish(process: subprocess.Popen, err: Path, out: Path) -> dict:
-    process.wait(SAFETY_S * 3)
-    stderr = err.read_text()
-    assert process.returncode == 0, stderr[-1000:]
+def finish(process: Process, out: Path) -> dict:
+    code, _, stderr = process.finish(SAFETY_S * 3)
+    assert code == 0, stderr[-1000:]
     assert "Traceback" not in stderr
     [result] = json.loads(out.read_text())
     assert result["runs"] == 1 and not result["partial"], result["flight"]
@@ -221,10 +201,11 @@ def tlog_messages(path: Path) -> list:
 def test_a_second_gcs_with_uavmons_own_identity_watches_downloads_and_commands_mid_flight(tmp_path):
     watcher = Watcher("udpin:127.0.0.1:0")  # QGroundControl's side: it listens, the vehicle sends
     tlog = tmp_path / "uavmon.tlog"
-    process, out, err = fly(tmp_path, "--mock", "--autopilot", "ardupilot", *FLIGHT, "--tlog", str(tlog),
+    process, out = fly(tmp_path, "--mock", "--autopilot", "ardupilot", *FLIGHT, "--tlog", str(tlog),
                             "--gcs", f"udpout:127.0.0.1:{watcher.port}")
     try:
-        started = stderr_line(process, err, r"started the mock.*watching ground stations' link\(s\) (\S+)")
+        _, started = process.wait_match(r"started the mock.*watching ground stations' link\(s\) (\S+)",
+                                        SAFETY_S)
         assert started.group(1) == f"udpout:127.0.0.1:{watcher.port}"
         beat = watcher.expect("the vehicle's heartbeat", lambda m: m.get_type() == "HEARTBEAT")
         assert (beat.get_srcComponent(), beat.type) == (1, mavlink.MAV_TYPE_QUADROTOR)
@@ -245,10 +226,10 @@ def test_a_second_gcs_with_uavmons_own_identity_watches_downloads_and_commands_m
         watcher.expect("two more waypoints reached", lambda m: len(watcher.of_type("MISSION_ITEM_REACHED"))
                        >= reached + 2, since=watcher.mark())
         second = watcher.download_mission()
-        assert process.poll() is None, "the flight ended before the watcher had seen it change"
-        result = finish(process, err, out)
+        assert process.popen.poll() is None, "the flight ended before the watcher had seen it change"
+        result = finish(process, out)
     finally:
-        stop(process)
+        process.kill()
         watcher.close()
 
     # What the watcher saw: the vehicle, its telemetry, its STATUSTEXT, its mission changing.
@@ -289,10 +270,10 @@ def test_ground_stations_that_connect_to_the_vehicle_over_udp_and_tcp(autopilot,
     listening = Watcher("tcpin:127.0.0.1:0")  # the vehicle connects to it (`--gcs tcp:`)
     watchers = [listening]
     links = ["udpin:127.0.0.1:0", "tcpin:127.0.0.1:0", f"tcp:127.0.0.1:{listening.port}"]
-    process, out, err = fly(tmp_path, "--mock", "--autopilot", autopilot, *FLIGHT,
+    process, out = fly(tmp_path, "--mock", "--autopilot", autopilot, *FLIGHT,
                             *[arg for link in links for arg in ("--gcs", link)])
     try:
-        found = stderr_line(process, err, r"ground stations' link\(s\) (udpin:\S+), (tcpin:\S+), tcp:")
+        _, found = process.wait_match(r"ground stations' link\(s\) (udpin:\S+), (tcpin:\S+), tcp:", SAFETY_S)
         _, host, port = found.group(1).split(":")
         watchers.append(Watcher(f"udpout:{host}:{port}"))  # the vehicle learns it from its heartbeats
         _, host, port = found.group(2).split(":")
@@ -307,10 +288,10 @@ def test_ground_stations_that_connect_to_the_vehicle_over_udp_and_tcp(autopilot,
                            and m.relative_alt > 50_000)
             mission = watcher.download_mission()
             assert mavlink.MAV_CMD_NAV_WAYPOINT in [item.command for item in mission], mission
-        assert process.poll() is None
-        finish(process, err, out)
+        assert process.popen.poll() is None
+        finish(process, out)
     finally:
-        stop(process)
+        process.kill()
         for watcher in watchers:
             watcher.close()
 
@@ -351,49 +332,39 @@ def test_a_gcs_port_already_in_use_is_the_users_input(tmp_path):
     one_line_exit_2(done, f"--gcs udpin:127.0.0.1:{port}: cannot bind")
 
 
-def free_udp_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
-        probe.bind(("127.0.0.1", 0))
-        return probe.getsockname()[1]
-
-
 @pytest.mark.slow
 def test_a_vehicle_shared_through_mavproxy_out_flies_while_a_gcs_with_its_own_id_watches(tmp_path):
     """The README's recipe for a real vehicle: MAVProxy copies everything the vehicle sends to
     every --out, so uavmon hears the watcher's replies too, and must (and does) ignore them."""
-    mock = ["sitl_mock", "--autopilot", "ardupilot", "--speedup", "500", "--link", "tcpin:127.0.0.1:0",
-            "--companion-link", "udpin:127.0.0.1:0"]
-    vehicle = subprocess.Popen([sys.executable, "-m", *mock], cwd=REPO_ROOT, env=ENV, stdout=subprocess.PIPE,
-                               stderr=subprocess.DEVNULL, text=True)
+    vehicle = MockProcess("--autopilot", "ardupilot", "--speedup", "500", "--link", "tcpin:127.0.0.1:0",
+                          "--companion-link", "udpin:127.0.0.1:0")
     watcher = Watcher("udpin:127.0.0.1:0", source_system=254)
     uavmon_port = free_udp_port()
     mavproxy = process = None
     try:
-        found = re.search(r" on (tcpin:\S+), udpin:(\S+) \(", vehicle.stdout.readline())
-        assert found
-        master = found.group(1).replace("tcpin:", "tcp:")
+        master, heads = vehicle.connect_strings()
         mavproxy = subprocess.Popen(
             [sys.executable, "-m", "MAVProxy.mavproxy", "--master", master, "--out",
              f"udp:127.0.0.1:{watcher.port}", "--out", f"udp:127.0.0.1:{uavmon_port}", "--daemon",
              "--state-basedir", str(tmp_path / "mavproxy"), "--default-modules", ""],
             cwd=tmp_path, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         tlog = tmp_path / "uavmon.tlog"
-        process, out, err = fly(tmp_path, "--connect", f"udpin:127.0.0.1:{uavmon_port}", "--heads-connect",
-                                f"udpout:{found.group(2)}", "--origin", "0.2930,36.8990", *FLIGHT[:-2],
-                                "--tlog", str(tlog))
+        process, out = fly(tmp_path, "--connect", f"udpin:127.0.0.1:{uavmon_port}", "--heads-connect", heads,
+                           "--origin", "0.2930,36.8990", *FLIGHT[:-2], "--tlog", str(tlog))
         watcher.expect("a heartbeat armed in AUTO", lambda m: m.get_type() == "HEARTBEAT"
                        and m.custom_mode == ARDUCOPTER_AUTO and m.base_mode & ARMED)
         mission = watcher.download_mission()
         assert all(item.target_system == 254 for item in mission) and len(mission) >= 2
         ack = watcher.command(CMD_GET_HOME_POSITION)
         assert (ack.result, ack.target_system) == (mavlink.MAV_RESULT_ACCEPTED, 254)
-        assert process.poll() is None, "the flight ended before the watcher had seen it"
-        finish(process, err, out)
+        assert process.popen.poll() is None, "the flight ended before the watcher had seen it"
+        finish(process, out)
     finally:
-        for running in (process, mavproxy):
-            if running is not None:
-                stop(running)
-        stop(vehicle)
+        if process is not None:
+            process.kill()
+        if mavproxy is not None:
+            stop(mavproxy)
+        vehicle.kill()
         watcher.close()
     from_vehicle = [m for m in tlog_messages(tlog) if m.get_srcSystem() == 1]
     # The copy reached uavmon (that is what MAVProxy --out does), addressed to 254: ignored.

@@ -13,8 +13,9 @@ from dataclasses import replace
 
 import pytest
 from mavsdk.plugins.mission_raw_server import MissionRawServerResult
-from mavsdk_autopilot import MavsdkAutopilot, as_tuple, free_udp_port
+from mavsdk_autopilot import MavsdkAutopilot, as_tuple
 
+from sitl_mock import free_udp_port
 from uavmon.fly.items import FlightItems
 from uavmon.fly.path import FlightClock
 from uavmon.fly.rolling import LONG_HOLD_S, RollingMission

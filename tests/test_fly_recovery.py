@@ -7,12 +7,7 @@ same set, none counted twice."""
 from __future__ import annotations
 
 import json
-import os
-import re
 import signal
-import subprocess
-import sys
-import threading
 import time
 from pathlib import Path
 
@@ -20,62 +15,19 @@ import pytest
 
 from sitl_mock import free_tcp_port, free_udp_port
 from sitl_mock.lossy_proxy import LossyProxy
+from tests.processes import MockProcess, Process
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(120)]
-REPO_ROOT = Path(__file__).resolve().parents[1]
-ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO_ROOT), os.environ.get("PYTHONPATH", "")])}
 HOME = "0.2930,36.8990"  # the mock's default home is the network's centre
 SCENARIO = ["--origin", HOME, "--dataset", "zebra:animals=100", "--hours", "1", "--area-km", "10",
             "--margin", "40", "--planner", "mdp"]
 KEY = "9e" * 20 + "41" * 12
 
 
-class Process:
-    """A subprocess whose stderr lines are collected (with their arrival times) as they come."""
-
-    def __init__(self, *args: str) -> None:
-        self.popen = subprocess.Popen([sys.executable, "-m", *args], cwd=REPO_ROOT, env=ENV, text=True,
-                                      stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-        self.lines: list[tuple[float, str]] = []
-        self._reader = threading.Thread(target=self._read, daemon=True)
-        self._reader.start()
-
-    def _read(self) -> None:
-        for line in self.popen.stderr:
-            self.lines.append((time.monotonic(), line.rstrip("\n")))
-
-    def wait_line(self, pattern: str, timeout_s: float = 30.0) -> float:
-        end = time.monotonic() + timeout_s
-        while True:
-            for at, line in list(self.lines):
-                if re.search(pattern, line):
-                    return at
-            if time.monotonic() >= end:
-                break
-            time.sleep(0.02)
-        raise AssertionError(f"no line matching {pattern!r}: {self.stderr()}")
-
-    def finish(self, timeout_s: float = 90.0) -> tuple[int, str, str]:
-        out = self.popen.stdout.read()
-        self.popen.wait(timeout_s)
-        self._reader.join(5)
-        return self.popen.returncode, out, self.stderr()
-
-    def stderr(self) -> str:
-        return "\n".join(line for _, line in self.lines)
-
-    def kill(self, sig: int = signal.SIGTERM) -> None:
-        if self.popen.poll() is None:
-            self.popen.send_signal(sig)
-            self.popen.wait(10)
-
-
-def start_mock(*args: str) -> tuple[Process, list[int]]:
-    mock = Process("sitl_mock", "--speedup", "500", "--home", f"{HOME},1800", *args)
-    line = mock.popen.stdout.readline()
-    ports = [int(p) for p in re.findall(r"(?:udpin|tcpin):127\.0\.0\.1:(\d+)", line)]
-    assert len(ports) == 2, line
-    return mock, ports
+def start_mock(*args: str) -> tuple[MockProcess, list[int]]:
+    mock = MockProcess("--speedup", "500", "--home", f"{HOME},1800", *args)
+    assert len(mock.ports()) == 2, mock.first_line
+    return mock, mock.ports()
 
 
 def completed_once_each(json_path: Path) -> dict:

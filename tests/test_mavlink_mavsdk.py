@@ -10,8 +10,9 @@ import math
 
 import pytest
 from mavsdk.plugins.mission_raw_server import MissionRawServerResult
-from mavsdk_autopilot import MavsdkAutopilot, as_tuple, free_udp_port
+from mavsdk_autopilot import MavsdkAutopilot, as_tuple
 
+from sitl_mock import free_udp_port
 from uavmon.mavlink import MissionTransferFailed, ModeUnavailable, Vehicle
 from uavmon.mavlink.flavour import FlightMode
 from uavmon.mission.items import (

@@ -21,10 +21,7 @@ from pathlib import Path
 import pytest
 from mavsdk_session import SessionRecord, mission_items, run_session, running_mock
 
-try:  # the shared SITL kit once it is on this branch; the same interface otherwise
-    from sitl_kit import SitlUnavailable, running_sitl
-except ImportError:
-    from mavsdk_session import SitlUnavailable, running_sitl
+from tests.sitl_kit import SitlUnavailable, running_sitl
 
 FIXTURE = Path(__file__).parent / "fixtures" / "mavsdk" / "arducopter_12_items.json"
 SITL_SPEEDUP = 10.0

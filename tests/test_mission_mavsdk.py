@@ -5,11 +5,11 @@ autopilot over UDP on 127.0.0.1."""
 from __future__ import annotations
 
 import dataclasses
-import socket
 
 import pytest
 from mission_samples import sample_mission
 
+from sitl_mock import free_udp_port
 from uavmon.mission.items import MissionItem
 from uavmon.mission.qgc_plan import write_plan
 from uavmon.mission.waypoints import write_waypoints
@@ -17,18 +17,12 @@ from uavmon.mission.waypoints import write_waypoints
 pytestmark = pytest.mark.timeout(60)
 
 
-def _free_udp_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 @pytest.fixture(scope="module")
 def mission_raw():
     from mavsdk import ComponentType, Configuration, Mavsdk
     from mavsdk.plugins.mission_raw import MissionRaw
 
-    port = _free_udp_port()
+    port = free_udp_port()
     autopilot = Mavsdk(Configuration.create_with_component_type(ComponentType.AUTOPILOT))
     autopilot.add_any_connection(f"udpin://127.0.0.1:{port}")
     ground = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))

@@ -9,24 +9,20 @@ station talks to it over UDP on 127.0.0.1. Waits are on messages, never on sleep
 
 from __future__ import annotations
 
-import os
-import re
+import contextlib
 import subprocess
 import sys
 import time
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
-from pathlib import Path
+from collections.abc import Callable
 
 import pytest
 
 from sitl_mock.raw_gcs import RawGcs
+from tests.processes import ENV, REPO_ROOT, mock_and_gcs
 from uavmon.mavlink.wire import mavlink
 from uavmon.mission.items import MissionItem
 
 pytestmark = pytest.mark.timeout(120)
-REPO_ROOT = Path(__file__).resolve().parents[1]
-ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO_ROOT), os.environ.get("PYTHONPATH", "")])}
 HOME = (0.29, 36.90, 1800.0)  # the recordings' --home
 ARM, SET_MODE, TAKEOFF, MISSION_START = 400, 176, 22, 300
 STABILIZE, AUTO, GUIDED = 0, 3, 4
@@ -36,26 +32,10 @@ PREARM_BIT = mavlink.MAV_SYS_STATUS_PREARM_CHECK
 EKF_POS_HORIZ_ABS = 0x10
 
 
-@contextmanager
-def mock(*args: str) -> Iterator[RawGcs]:
+def mock(*args: str) -> contextlib.AbstractContextManager[RawGcs]:
     """`python -m sitl_mock --autopilot ardupilot ...` and a ground station that has not yet
     waited for anything (the vehicle may still be booting)."""
-    process = subprocess.Popen([sys.executable, "-m", "sitl_mock", "--autopilot", "ardupilot",
-                                "--home", ",".join(map(str, HOME)), "--link", "udpin:127.0.0.1:0", *args],
-                               cwd=REPO_ROOT, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
-                               text=True)
-    gcs = None
-    try:
-        line = process.stdout.readline()
-        found = re.search(r" on udpin:127\.0\.0\.1:(\d+) ", line)
-        assert found, line
-        gcs = RawGcs(int(found.group(1)), wait_booted=False)
-        yield gcs
-    finally:
-        if gcs is not None:
-            gcs.close()
-        process.terminate()
-        process.wait(10)
+    return mock_and_gcs("--autopilot", "ardupilot", "--home", ",".join(map(str, HOME)), *args)
 
 
 def request_all_streams(gcs: RawGcs, hz: int = 4) -> None:

@@ -12,28 +12,22 @@ answers must be the recorded ones. Times compared are vehicle times (`time_boot_
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
-import os
-import re
-import subprocess
-import sys
 import time
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
-from pathlib import Path
+from collections.abc import Callable
 
 import pytest
 
 from sitl_mock.raw_gcs import RawGcs
+from tests.processes import REPO_ROOT, mock_and_gcs
 from uavmon.mission.items import MissionItem
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(180)]
-REPO_ROOT = Path(__file__).resolve().parents[1]
 FIXTURE = json.loads((REPO_ROOT / "tests/fixtures/sitl/sessions/restart_on_change.json").read_text())
 SESSIONS = FIXTURE["sessions"]
 HOME = tuple(FIXTURE["home"])
-ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO_ROOT), os.environ.get("PYTHONPATH", "")])}
 ARM, SET_MODE, TAKEOFF = 400, 176, 22
 AUTO, GUIDED = 3, 4
 ACCEPTED = 0
@@ -43,26 +37,10 @@ KEPT_TEXTS = ("Mission:", "Auto mission", "Flight plan", "Reached")  # what the 
 M_PER_DEG = 111_320.0
 
 
-@contextmanager
-def mock() -> Iterator[RawGcs]:
+def mock() -> contextlib.AbstractContextManager[RawGcs]:
     """`python -m sitl_mock --autopilot ardupilot` at the recording's home, 5x."""
-    process = subprocess.Popen([sys.executable, "-m", "sitl_mock", "--autopilot", "ardupilot",
-                                "--home", ",".join(map(str, HOME)), "--link", "udpin:127.0.0.1:0",
-                                "--speedup", "5", "--ready-s", "2"],
-                               cwd=REPO_ROOT, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
-                               text=True)
-    gcs = None
-    try:
-        line = process.stdout.readline()
-        found = re.search(r" on udpin:127\.0\.0\.1:(\d+) ", line)
-        assert found, line
-        gcs = RawGcs(int(found.group(1)), wait_booted=False)
-        yield gcs
-    finally:
-        if gcs is not None:
-            gcs.close()
-        process.terminate()
-        process.wait(10)
+    return mock_and_gcs("--autopilot", "ardupilot", "--home", ",".join(map(str, HOME)), "--speedup", "5",
+                        "--ready-s", "2")
 
 
 def item_of(row: dict) -> MissionItem:
