@@ -1,11 +1,14 @@
-"""Shared fixtures: a freshly booted ArduPilot SITL per test (skipped without the binaries)."""
+"""Shared fixtures: the mock vehicle as its own process, and a freshly booted ArduPilot SITL per
+test (skipped without the binaries). Helpers the tests import live in `tests/processes.py`
+(child processes and their output) and `tests/sitl_kit.py` (SITL)."""
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 
 import pytest
 
+from tests.processes import MockProcess
 from tests.sitl_kit import Sitl, SitlFailed, SitlUnavailable, binary_for, speedup_from_env
 
 
@@ -34,3 +37,18 @@ def sitl_copter() -> Iterator[str]:
 def sitl_plane() -> Iterator[str]:
     """`tcp:127.0.0.1:PORT` of an ArduPlane SITL (--model plane, -w) that has just started."""
     yield from _sitl("plane")
+
+
+@pytest.fixture
+def mock_process() -> Iterator[Callable[..., MockProcess]]:
+    """Start `python -m sitl_mock ARGS` as a user does, as many as the test needs (a vehicle
+    restarted is a second one); every one still running is stopped after the test."""
+    started: list[MockProcess] = []
+
+    def start(*args: str) -> MockProcess:
+        started.append(MockProcess(*args))
+        return started[-1]
+
+    yield start
+    for mock in started:
+        mock.kill()

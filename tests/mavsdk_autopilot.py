@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import math
 import threading
-import time
 
 from mavsdk import ComponentType, Configuration, Mavsdk
 from mavsdk.plugins.mission_raw_server import MissionRawServer
@@ -21,7 +20,7 @@ class MavsdkAutopilot:
 
     def __init__(self, gcs_port: int) -> None:
         self.gcs_port = gcs_port
-        self._lock = threading.Lock()
+        self._lock = threading.Condition()  # notified by the server's callbacks
         self._incoming: list[tuple[object, list]] = []
         self.clears = 0
         self.mavsdk = Mavsdk(Configuration.create_with_component_type(ComponentType.AUTOPILOT))
@@ -33,28 +32,24 @@ class MavsdkAutopilot:
     def _on_mission(self, result, plan, _user_data) -> None:
         with self._lock:
             self._incoming.append((result, list(plan.mission_items)))
+            self._lock.notify_all()
 
     def _on_clear(self, _data, _user_data) -> None:
         with self._lock:
             self.clears += 1
+            self._lock.notify_all()
 
     def incoming(self, count: int = 1, timeout_s: float = 5.0) -> list[tuple[object, list]]:
         """The first `count` missions the server reported (waits for them)."""
-        end = time.monotonic() + timeout_s
-        while time.monotonic() < end:
-            with self._lock:
-                if len(self._incoming) >= count:
-                    return list(self._incoming)
-            time.sleep(0.01)
         with self._lock:
+            self._lock.wait_for(lambda: len(self._incoming) >= count, timeout_s)
             return list(self._incoming)
 
     def wait_clears(self, count: int, timeout_s: float = 5.0) -> int:
         """How many MISSION_CLEAR_ALL the server reported, once `count` came (or timeout)."""
-        end = time.monotonic() + timeout_s
-        while self.clears < count and time.monotonic() < end:
-            time.sleep(0.01)
-        return self.clears
+        with self._lock:
+            self._lock.wait_for(lambda: self.clears >= count, timeout_s)
+            return self.clears
 
     def reset(self) -> None:
         with self._lock:

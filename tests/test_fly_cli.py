@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.processes import ENV, REPO_ROOT, MockProcess, Process, python_module
+from tests.processes import ENV, REPO_ROOT, Process, python_module
 
 pytestmark = pytest.mark.timeout(120)
 # A shortened scenario: one simulated hour over a 10 km network (2.5 km cells, legs of 3-4
@@ -68,29 +68,26 @@ def test_the_closed_loop_agrees_with_the_offline_simulator(autopilot, offline, t
 
 
 @pytest.mark.slow
-def test_fly_an_external_mock_over_connect_with_a_tlog_mavlogdump_reads(tmp_path):
+def test_fly_an_external_mock_over_connect_with_a_tlog_mavlogdump_reads(tmp_path, mock_process):
     # 1000x: the 40 s margin is 40 ms of wall time, room for a loaded machine's hiccups.
-    mock = MockProcess("--autopilot", "px4", "--speedup", "1000", "--link", "udpin:127.0.0.1:0",
-                       "--companion-link", "udpin:127.0.0.1:0")
+    mock = mock_process("--autopilot", "px4", "--speedup", "1000", "--link", "udpin:127.0.0.1:0",
+                        "--companion-link", "udpin:127.0.0.1:0")
     gcs, heads = mock.connect_strings()
-    try:
-        out, tlog = tmp_path / "fly.json", tmp_path / "flight.tlog"
-        home = ["--origin", "0.2930,36.8990"]  # the mock's default home is the network centre
-        done = run("uavmon.cli.fly", "--connect", gcs, "--heads-connect", heads, *home, "--dataset",
-                   "zebra:animals=100", "--hours", "0.5", "--area-km", "10", "--grid", "3", "--margin", "40",
-                   "--planner", "greedy", "--tlog", str(tlog), "--json", str(out))
-        assert done.returncode == 0, done.stderr
-        assert "connected to PX4 (system 1, component 1)" in done.stderr
-        [result] = json.loads(out.read_text())
-        flight = result["flight"]
-        assert not flight["mock"] and flight["autopilot"] == "PX4" and flight["connection"] == gcs
-        assert 400 < flight["speedup"] < 2500  # measured from the vehicle's clock
-        # It flew (a machine loaded past its cores makes some arrivals late: fewer visits).
-        assert result["visits"]["mean"] >= 3 and flight["offers"] > 0
-        assert flight["readback"] == [{"items": 3, "identical": True}]
-        assert result["runs"] == 1 and not result["partial"]
-    finally:
-        mock.kill()
+    out, tlog = tmp_path / "fly.json", tmp_path / "flight.tlog"
+    home = ["--origin", "0.2930,36.8990"]  # the mock's default home is the network centre
+    done = run("uavmon.cli.fly", "--connect", gcs, "--heads-connect", heads, *home, "--dataset",
+               "zebra:animals=100", "--hours", "0.5", "--area-km", "10", "--grid", "3", "--margin", "40",
+               "--planner", "greedy", "--tlog", str(tlog), "--json", str(out))
+    assert done.returncode == 0, done.stderr
+    assert "connected to PX4 (system 1, component 1)" in done.stderr
+    [result] = json.loads(out.read_text())
+    flight = result["flight"]
+    assert not flight["mock"] and flight["autopilot"] == "PX4" and flight["connection"] == gcs
+    assert 400 < flight["speedup"] < 2500  # measured from the vehicle's clock
+    # It flew (a machine loaded past its cores makes some arrivals late: fewer visits).
+    assert result["visits"]["mean"] >= 3 and flight["offers"] > 0
+    assert flight["readback"] == [{"items": 3, "identical": True}]
+    assert result["runs"] == 1 and not result["partial"]
     dump = run("pymavlink.tools.mavlogdump", "--types", "MISSION_COUNT,MISSION_ITEM_INT,GLOBAL_POSITION_INT",
                str(tlog), timeout=60)
     assert dump.returncode == 0, dump.stderr
@@ -126,20 +123,17 @@ def test_ctrl_c_writes_a_valid_partial_json_stops_the_mock_and_exits_130(tmp_pat
 
 
 @pytest.mark.slow
-def test_a_lost_vehicle_ends_the_flight_with_partial_results_and_exit_1(tmp_path):
-    mock = MockProcess("--autopilot", "ardupilot", "--speedup", "500", "--link", "udpin:127.0.0.1:0",
-                       "--companion-link", "udpin:127.0.0.1:0")
+def test_a_lost_vehicle_ends_the_flight_with_partial_results_and_exit_1(tmp_path, mock_process):
+    mock = mock_process("--autopilot", "ardupilot", "--speedup", "500", "--link", "udpin:127.0.0.1:0",
+                        "--companion-link", "udpin:127.0.0.1:0")
     gcs, heads = mock.connect_strings()
-    try:
-        process, out = flight_in_background(tmp_path, "--connect", gcs, "--heads-connect", heads,
-                                            *SCENARIO[:2], "--area-km", "10", "--hours", "50",
-                                            "--reconnect-timeout", "3")
-        process.wait_line(r"connected to ArduPilot")
-        time.sleep(2.0)  # mid-flight (a flight reports no visits on a pipe)
-        mock.kill()  # the vehicle vanishes mid-flight
-        code, _stdout, stderr = process.finish(60)
-    finally:
-        mock.kill()
+    process, out = flight_in_background(tmp_path, "--connect", gcs, "--heads-connect", heads,
+                                        *SCENARIO[:2], "--area-km", "10", "--hours", "50",
+                                        "--reconnect-timeout", "3")
+    process.wait_line(r"connected to ArduPilot")
+    time.sleep(2.0)  # mid-flight (a flight reports no visits on a pipe)
+    mock.kill()  # the vehicle vanishes mid-flight
+    code, _stdout, stderr = process.finish(60)
     assert code == 1, stderr
     assert "heartbeat was lost" in stderr and "Traceback" not in stderr
     assert "did not come back within 3 s" in stderr

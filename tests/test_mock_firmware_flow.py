@@ -12,6 +12,7 @@ from __future__ import annotations
 import contextlib
 import subprocess
 import sys
+import threading
 import time
 from collections.abc import Callable
 
@@ -305,14 +306,19 @@ def test_mavsdk_sees_a_12_item_mission_through_its_rtl_as_on_the_firmware() -> N
 
         until_accepted(lambda: mission_raw.upload_mission(items), "the upload")
         progress: list[tuple[int, int]] = []
-        mission_raw.subscribe_mission_progress(lambda p, _ud: progress.append((p.current, p.total)))
+        at_the_end = threading.Event()
+
+        def on_progress(p, _ud) -> None:
+            progress.append((p.current, p.total))
+            if (p.current, p.total) == (12, 12):
+                at_the_end.set()
+
+        mission_raw.subscribe_mission_progress(on_progress)
         action = Action(system)
         until_accepted(action.arm, "arming")
         until_accepted(action.takeoff, "the takeoff")
         mission_raw.start_mission()
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline and (12, 12) not in progress:
-            time.sleep(0.1)
+        at_the_end.wait(60)
         assert (12, 12) in progress, progress
     finally:
         sdk.destroy()
