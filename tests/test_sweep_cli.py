@@ -6,6 +6,7 @@ import json
 import os
 import shutil
 import signal
+import statistics
 import time
 from pathlib import Path
 
@@ -255,3 +256,27 @@ def test_a_killed_worker_fails_only_its_runs(tmp_path):
     assert "Traceback" not in err and "worker process died" in err
     again = uavmon(*args, "--resume")
     assert again.returncode == 0 and f"({m['runs_failed']} now, {m['runs_done']} already" in again.stdout
+
+
+def test_the_sweep_markdown_tool_tabulates_each_cells_voi_and_bolds_the_best(small):
+    from tools.sweep_markdown import markdown, read_voi
+
+    runs = read_table(small / "runs.csv", RUN_COLUMNS)
+    [dataset] = set(runs["dataset"])
+    rows = list(zip(runs["grid"], runs["epsilon"], runs["voi_total"], strict=True))
+
+    def cell(grid: str, epsilon: float) -> tuple[float, str]:
+        voi = [v for g, e, v in rows if (g, e) == (grid, epsilon)]
+        assert len(voi) >= 2
+        return statistics.fmean(voi), f"{statistics.fmean(voi):.0f} ± {statistics.stdev(voi):.0f}"
+
+    def row(cells: list[tuple[float, str]]) -> str:
+        best = max(mean for mean, _ in cells)
+        return " | ".join(f"**{text}**" if mean == best else text for mean, text in cells)
+
+    text = markdown(read_voi(small / "runs.csv"), grid_at="2x2", epsilon_at=0.5)
+    eps_table, grid_table = text.split("\n\n")
+    assert eps_table.splitlines() == ["| ε at 2×2 | 0 | 0.5 |", "|---|---:|---:|",
+                                      f"| {dataset} | {row([cell('2x2', 0.0), cell('2x2', 0.5)])} |"]
+    assert grid_table.splitlines() == ["| grid at ε = 0.5 | 2×2 | 3×3 |", "|---|---:|---:|",
+                                       f"| {dataset} | {row([cell('2x2', 0.5), cell('3x3', 0.5)])} |"]

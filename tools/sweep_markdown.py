@@ -1,6 +1,7 @@
 """Print a `uavmon sweep` runs table as the two Markdown tables of docs/results.md, "Sweeps".
 
     python tools/sweep_markdown.py sweeps/paper/runs.csv
+    python tools/sweep_markdown.py RUNS.csv --grid-at 5x5 --epsilon-at 0.4   # other cuts
 
 From the paper's sweep (ε × grid, see docs/results.md): total VoI, mean ± std over runs, one
 row per dataset, against ε at the 4×4 grid and against the grid at ε = 0.2; the best value
@@ -10,6 +11,7 @@ buffalo). Only the runs of one planner are expected (the sweep's default, mdp).
 
 from __future__ import annotations
 
+import argparse
 import csv
 import statistics
 import sys
@@ -61,22 +63,28 @@ def _epsilon_label(epsilon: float) -> str:
     return f"{epsilon:g}"
 
 
-def markdown(groups: dict[tuple[str, str, float], list[float]]) -> str:
-    epsilons = sorted({e for _, g, e in groups if g == GRID_AT})
-    grids = sorted({g for _, g, e in groups if e == EPSILON_AT}, key=lambda g: tuple(map(int, g.split("x"))))
+def markdown(groups: dict[tuple[str, str, float], list[float]], grid_at: str = GRID_AT,
+             epsilon_at: float = EPSILON_AT) -> str:
+    """The ε table at `grid_at` and the grid table at `epsilon_at`."""
+    epsilons = sorted({e for _, g, e in groups if g == grid_at})
+    grids = sorted({g for _, g, e in groups if e == epsilon_at}, key=lambda g: tuple(map(int, g.split("x"))))
     by_epsilon = {_epsilon_label(e): e for e in epsilons}
-    eps_table = table(groups, f"ε at {GRID_AT.replace('x', '×')}", list(by_epsilon),
-                      lambda d, c: (d, GRID_AT, by_epsilon[c]))
-    grid_table = table(groups, f"grid at ε = {EPSILON_AT:g}", [g.replace("x", "×") for g in grids],
-                       lambda d, c: (d, c.replace("×", "x"), EPSILON_AT))
+    eps_table = table(groups, f"ε at {grid_at.replace('x', '×')}", list(by_epsilon),
+                      lambda d, c: (d, grid_at, by_epsilon[c]))
+    grid_table = table(groups, f"grid at ε = {epsilon_at:g}", [g.replace("x", "×") for g in grids],
+                       lambda d, c: (d, c.replace("×", "x"), epsilon_at))
     return eps_table + "\n\n" + grid_table
 
 
 def main(argv: list[str]) -> int:
-    if len(argv) != 1:
-        print(__doc__.strip(), file=sys.stderr)
-        return 2
-    print(markdown(read_voi(Path(argv[0]))))
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("runs", type=Path, help="a sweep's runs.csv")
+    parser.add_argument("--grid-at", default=GRID_AT, help=f"the grid of the ε table (default {GRID_AT})")
+    parser.add_argument("--epsilon-at", type=float, default=EPSILON_AT,
+                        help=f"the ε of the grid table (default {EPSILON_AT:g})")
+    args = parser.parse_args(argv)
+    print(markdown(read_voi(args.runs), args.grid_at, args.epsilon_at))
     return 0
 
 
