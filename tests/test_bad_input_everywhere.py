@@ -170,7 +170,8 @@ ROWS: list[tuple[str, str, str]] = [
     ("uavmon", f"{DOWN} -o x.plan --signing-key {KEY}zz", "--signing-key:"),
     # uavmon-fly (all before a mock starts or a link opens)
     ("uavmon-fly", "--hours 2", "give either --mock"),
-    ("uavmon-fly", "--mock --autopilot inav", "--autopilot: expected ardupilot, px4 or arduplane, got 'inav'"),
+    ("uavmon-fly", "--mock --autopilot inav",
+     "--autopilot: expected ardupilot, px4 or arduplane, got 'inav'"),
     ("uavmon-fly", "--mock --speedup 0", "--speedup:"),
     ("uavmon-fly", "--mock --mock-faults loss=1.5", "--mock-faults loss: a rate must be within 0..1"),
     ("uavmon-fly", "--mock --mock-faults drop=0.1", "--mock-faults: expected NAME=VALUE"),
@@ -266,6 +267,7 @@ def test_help_still_works():
         assert code == 0 and out.startswith("usage: ") and err == ""
 
 
+@pytest.mark.slow
 def test_the_real_entry_points_behave_the_same(workdir):
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO_ROOT), os.environ.get("PYTHONPATH", "")])}
     for module, prog, args in [

@@ -100,6 +100,7 @@ def _marks(path: Path) -> list:
 
 
 @pytest.mark.parametrize("path", [pytest.param(p, id=p.stem, marks=_marks(p)) for p in TRANSCRIPTS])
+@pytest.mark.slow
 def test_the_mock_answers_as_the_firmware_did(path, tmp_path):
     transcript = read_transcript(path)
     known = _session_entries(transcript["session"])

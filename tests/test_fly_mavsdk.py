@@ -14,7 +14,8 @@ from dataclasses import replace
 import pytest
 from mavsdk.plugins.mission_raw_server import MissionRawServerResult
 
-from sitl_mock.mavsdk_autopilot import MavsdkAutopilot, as_tuple, free_udp_port
+from sitl_mock import free_udp_port
+from sitl_mock.mavsdk_autopilot import MavsdkAutopilot, as_tuple
 from uavmon.fly.items import FlightItems
 from uavmon.fly.path import FlightClock
 from uavmon.fly.rolling import LONG_HOLD_S, RollingMission

@@ -8,9 +8,9 @@ import math
 
 import pytest
 
-from uavmon.cli.scenario import ScenarioOptions, build_scenario
 from uavmon.fly.link_budget import WRITE_FRAMES, decision_budget_wall_s, resends_needed
 from uavmon.fly.schedule import LATENCY_BUDGET_WALL_S, MAX_MARGIN_FRACTION, plan_timing, shortest_leg_s
+from uavmon.sim.scenario_options import ScenarioOptions, build_scenario
 
 
 def more_than(k: int, p: float, n: int = WRITE_FRAMES) -> float:

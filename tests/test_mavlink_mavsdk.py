@@ -11,7 +11,8 @@ import math
 import pytest
 from mavsdk.plugins.mission_raw_server import MissionRawServerResult
 
-from sitl_mock.mavsdk_autopilot import MavsdkAutopilot, as_tuple, free_udp_port
+from sitl_mock import free_udp_port
+from sitl_mock.mavsdk_autopilot import MavsdkAutopilot, as_tuple
 from uavmon.mavlink import MissionTransferFailed, ModeUnavailable, Vehicle
 from uavmon.mavlink.flavour import FlightMode
 from uavmon.mission.items import (

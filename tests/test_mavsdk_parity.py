@@ -21,10 +21,7 @@ from pathlib import Path
 import pytest
 from mavsdk_session import SessionRecord, mission_items, run_session, running_mock
 
-try:  # the shared SITL kit once it is on this branch; the same interface otherwise
-    from sitl_mock.ardupilot_sitl import SitlUnavailable, running_sitl
-except ImportError:
-    from mavsdk_session import SitlUnavailable, running_sitl
+from sitl_mock.ardupilot_sitl import SitlUnavailable, running_sitl
 
 FIXTURE = Path(__file__).parent / "fixtures" / "mavsdk" / "arducopter_12_items.json"
 SITL_SPEEDUP = 10.0
@@ -68,6 +65,7 @@ def mock_record() -> SessionRecord:
 
 
 @pytest.mark.timeout(180)
+@pytest.mark.slow
 def test_mavsdk_flies_the_12_items_on_the_mock_to_the_disarm(mock_record: SessionRecord) -> None:
     assert_flew_to_the_end(mock_record)
     assert summary(mock_record)["steps"] == summary(firmware_record())["steps"]
@@ -76,6 +74,7 @@ def test_mavsdk_flies_the_12_items_on_the_mock_to_the_disarm(mock_record: Sessio
 
 
 @pytest.mark.timeout(180)
+@pytest.mark.slow
 def test_mavsdk_progress_on_the_mock_equals_the_firmware_recording(mock_record: SessionRecord) -> None:
     assert_flew_to_the_end(mock_record)
     firmware = firmware_record()
@@ -93,6 +92,7 @@ def test_a_refused_upload_is_reported_with_mavsdks_error_and_the_session_stops()
     assert record.armed_at_end is False and "Mission item 1 above altitude limit 10 m" in record.texts
 
 
+@pytest.mark.slow
 def test_no_vehicle_is_a_failed_connect_step_not_an_exception() -> None:
     with socket.socket() as probe:
         probe.bind(("127.0.0.1", 0))

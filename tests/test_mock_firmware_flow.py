@@ -9,24 +9,21 @@ station talks to it over UDP on 127.0.0.1. Waits are on messages, never on sleep
 
 from __future__ import annotations
 
-import os
-import re
+import contextlib
 import subprocess
 import sys
+import threading
 import time
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
-from pathlib import Path
+from collections.abc import Callable
 
 import pytest
 
 from sitl_mock.raw_gcs import RawGcs
+from tests.processes import ENV, REPO_ROOT, mock_and_gcs
 from uavmon.mavlink.wire import mavlink
 from uavmon.mission.items import MissionItem
 
 pytestmark = pytest.mark.timeout(120)
-REPO_ROOT = Path(__file__).resolve().parents[1]
-ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO_ROOT), os.environ.get("PYTHONPATH", "")])}
 HOME = (0.29, 36.90, 1800.0)  # the recordings' --home
 ARM, SET_MODE, TAKEOFF, MISSION_START = 400, 176, 22, 300
 STABILIZE, AUTO, GUIDED = 0, 3, 4
@@ -36,26 +33,10 @@ PREARM_BIT = mavlink.MAV_SYS_STATUS_PREARM_CHECK
 EKF_POS_HORIZ_ABS = 0x10
 
 
-@contextmanager
-def mock(*args: str) -> Iterator[RawGcs]:
+def mock(*args: str) -> contextlib.AbstractContextManager[RawGcs]:
     """`python -m sitl_mock --autopilot ardupilot ...` and a ground station that has not yet
     waited for anything (the vehicle may still be booting)."""
-    process = subprocess.Popen([sys.executable, "-m", "sitl_mock", "--autopilot", "ardupilot",
-                                "--home", ",".join(map(str, HOME)), "--link", "udpin:127.0.0.1:0", *args],
-                               cwd=REPO_ROOT, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
-                               text=True)
-    gcs = None
-    try:
-        line = process.stdout.readline()
-        found = re.search(r" on udpin:127\.0\.0\.1:(\d+) ", line)
-        assert found, line
-        gcs = RawGcs(int(found.group(1)), wait_booted=False)
-        yield gcs
-    finally:
-        if gcs is not None:
-            gcs.close()
-        process.terminate()
-        process.wait(10)
+    return mock_and_gcs("--autopilot", "ardupilot", "--home", ",".join(map(str, HOME)), *args)
 
 
 def request_all_streams(gcs: RawGcs, hz: int = 4) -> None:
@@ -83,6 +64,7 @@ def recorded_mission() -> list[MissionItem]:
             MissionItem(5, 2, 20)]
 
 
+@pytest.mark.slow
 def test_an_upload_while_booting_gets_no_space_and_succeeds_once_booted() -> None:
     # upload-first-after-wipe-no-space.tlog: HEARTBEAT still MAV_STATE_BOOT, MISSION_COUNT 53 ->
     # MISSION_ACK NO_SPACE and "Only 0 items are supported"; SITL also refused to arm ("Arm:
@@ -101,6 +83,7 @@ def test_an_upload_while_booting_gets_no_space_and_succeeds_once_booted() -> Non
         assert len(gcs.download() or []) == len(items)
 
 
+@pytest.mark.slow
 def test_position_stays_zero_until_the_gps_fix_then_home_prearm_and_ekf_follow() -> None:
     # SITL (-w, speedups 10 and 20 alike): GPS fix and a position at 10 s, home at 20 s, the
     # pre-arm bit (STABILIZE) at 23.5 s, EKF absolute position at 41.3 s of vehicle time.
@@ -139,6 +122,7 @@ def test_position_stays_zero_until_the_gps_fix_then_home_prearm_and_ekf_follow()
         assert all(p[1:] == (0, 0) for p in positions if p[0] < first_known[0])
 
 
+@pytest.mark.slow
 def test_arming_and_mode_refusals_follow_the_firmware() -> None:
     # SITL: "Arm: <sensor check>" before the pre-arm checks pass; GUIDED accepted while disarmed,
     # its failing checks reported at once ("PreArm: Need Position Estimate"), and arming in it
@@ -172,6 +156,7 @@ def test_arming_and_mode_refusals_follow_the_firmware() -> None:
         assert set_mode(gcs, GUIDED) == ACCEPTED and gcs.command(ARM, 1) == ACCEPTED
 
 
+@pytest.mark.slow
 def test_auto_disarmed_then_guided_takeoff_and_auto_fly_to_the_rtl_touchdown() -> None:
     # arducopter-flow.tlog: AUTO accepted disarmed ("Mission: 1 Takeoff", MISSION_CURRENT 1/5
     # ACTIVE), arming in AUTO refused "Arm: AUTO mode not armable"; GUIDED (1/5 NOT_STARTED),
@@ -233,6 +218,7 @@ def test_mission_start_needs_no_first_item_and_flies_from_the_ground() -> None:
 
 
 
+@pytest.mark.slow
 def test_a_mission_land_disarms_without_reached_and_the_mission_starts_over() -> None:
     # SITL (probe at 10x): NAV_TAKEOFF disarmed FAILED; MISSION_START disarmed with no mission
     # ACCEPTED (AUTO; "PreArm: Mode requires mission"); armed, AUTO without a mission FAILED
@@ -277,6 +263,7 @@ def test_a_mission_land_disarms_without_reached_and_the_mission_starts_over() ->
 
 
 @pytest.mark.timeout(90)
+@pytest.mark.slow
 def test_mavsdk_sees_a_12_item_mission_through_its_rtl_as_on_the_firmware() -> None:
     # Issue 12: MAVSDK flying a 12-item mission on SITL reports progress 12/12 at the final RTL
     # (its MISSION_ITEM_REACHED comes on touchdown); the mock used to stop at 11/12.
@@ -319,14 +306,19 @@ def test_mavsdk_sees_a_12_item_mission_through_its_rtl_as_on_the_firmware() -> N
 
         until_accepted(lambda: mission_raw.upload_mission(items), "the upload")
         progress: list[tuple[int, int]] = []
-        mission_raw.subscribe_mission_progress(lambda p, _ud: progress.append((p.current, p.total)))
+        at_the_end = threading.Event()
+
+        def on_progress(p, _ud) -> None:
+            progress.append((p.current, p.total))
+            if (p.current, p.total) == (12, 12):
+                at_the_end.set()
+
+        mission_raw.subscribe_mission_progress(on_progress)
         action = Action(system)
         until_accepted(action.arm, "arming")
         until_accepted(action.takeoff, "the takeoff")
         mission_raw.start_mission()
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline and (12, 12) not in progress:
-            time.sleep(0.1)
+        at_the_end.wait(60)
         assert (12, 12) in progress, progress
     finally:
         sdk.destroy()

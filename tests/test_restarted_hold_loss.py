@@ -15,17 +15,17 @@ from collections.abc import Callable
 
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink_dialect
+from sitl_mock.cluster_heads import ClusterHeads, HeadsRadio
 
 from sitl_mock import MockVehicle, Timing
-from sitl_mock.cluster_heads import ClusterHeads, HeadsRadio
 from sitl_mock.raw_gcs import waypoints
-from uavmon.cli.scenario import ScenarioOptions, build_scenario
 from uavmon.fly.loop import FlightLoop, FlyOptions
 from uavmon.geo.network import NetworkArea
 from uavmon.mavlink import Vehicle
 from uavmon.planners import make_planner
 from uavmon.sim.batch import run_seed
 from uavmon.sim.engine import fly as fly_offline
+from uavmon.sim.scenario_options import ScenarioOptions, build_scenario
 
 pytestmark = pytest.mark.timeout(60)
 REQUESTS = ("MISSION_REQUEST", "MISSION_REQUEST_INT")

@@ -2,9 +2,11 @@
 
 What the paper claims and this reproduces: MDP collects more VoI than TSP and random, TSP
 more than random; TSP's median delay is about 200 min with tight quartiles. What it does
-not reproduce: on these tracks greedy collects more VoI than MDP (README, Results).
+not reproduce: on these tracks greedy collects more VoI than MDP (docs/results.md).
 """
 
+
+import pytest
 
 from tools.shared_data import DATASETS
 from uavmon.model.params import ModelParams
@@ -14,6 +16,7 @@ from uavmon.sim.summary import summarise
 from uavmon.traces import load_tracks
 
 
+@pytest.mark.slow
 def test_buffalo_mdp_beats_tsp_and_random_and_tsp_delays_match_the_paper():
     params = ModelParams()
     tracks = load_tracks(DATASETS / "buffalo.csv", area_w_m=params.area_w_m, area_h_m=params.area_h_m,

@@ -57,7 +57,7 @@ from uavmon.fly.preflight import Preflight
 from uavmon.fly.records import FlightProgress, FlightRecord
 from uavmon.fly.recovery import LinkRecovery
 from uavmon.fly.rolling import LONG_HOLD_S, RollingMission
-from uavmon.fly.schedule import LATENCY_BUDGET_WALL_S, FlightTiming, plan_timing
+from uavmon.fly.schedule import LATENCY_BUDGET_WALL_S, plan_timing
 from uavmon.geo.frame import LocalFrame
 from uavmon.geo.network import NetworkArea
 from uavmon.mavlink.errors import (
