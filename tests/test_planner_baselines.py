@@ -62,3 +62,19 @@ def test_registry_builds_every_planner_by_name():
         assert planner.name == name
         planner.reset(GRID, 0, np.random.default_rng(0))
         assert 0 <= planner.decide(0, 0.0) < GRID.n_cells
+
+
+def test_greedy_stay_is_the_reading_that_may_stay_and_camps_while_its_cell_pays():
+    from uavmon.planners.greedy import GreedyStayPlanner
+
+    p = make_planner("greedy-stay", ModelParams(rows=3, cols=3))
+    assert isinstance(p, GreedyStayPlanner) and p.name == "greedy-stay"
+    p.reset(GRID, 4, np.random.default_rng(0))
+    p.learn(visit(4, 60.0, 3))  # the centre paid 30, every neighbour 0 so far
+    p.learn(visit(1, 120.0, 1))
+    assert p.decide(4, 120.0) == 4  # the cell itself beats the best neighbour
+    p.learn(visit(4, 180.0, 0))  # the stay found nothing: the neighbour that paid 10 wins
+    assert p.decide(4, 180.0) == 1
+    plain = greedy()
+    plain.learn(visit(4, 60.0, 3))
+    assert plain.decide(4, 60.0) != 4  # the first reading never stays

@@ -89,7 +89,7 @@ def test_the_clairvoyant_cannot_be_picked_as_a_planner():
             parse_planner_list(bad)
     with pytest.raises(BadInput):
         make_planner("clairvoyant", small_params())
-    assert parse_reference_list("all") == ["bound", "clairvoyant"]
+    assert parse_reference_list("all") == ["bound", "clairvoyant", "relaxation", "optimum"]
     with pytest.raises(BadInput):
         parse_reference_list("oracle")
 
@@ -112,8 +112,12 @@ def test_simulate_prints_the_bound_and_adds_references_only_when_asked(tmp_path)
     assert both.returncode == 0, both.stderr
     assert "CHEATS" in both.stdout
     results = json.loads((tmp_path / "refs.json").read_text())
-    assert [r["planner"] for r in results] == ["mdp", "freshness", "bound", "clairvoyant"]
-    bound, clairvoyant = results[2], results[3]
+    assert [r["planner"] for r in results] == ["mdp", "freshness", "bound", "clairvoyant", "relaxation",
+                                                "optimum"]
+    bound, clairvoyant, relaxation, optimum = results[2:]
+    assert clairvoyant["voi_total"]["mean"] <= optimum["voi_total"]["mean"] <= relaxation["voi_total"]["mean"]
+    assert relaxation["voi_total"]["mean"] < bound["voi_total"]["mean"]
+    assert optimum["solved"]["hours"] == 6 and relaxation["solved"]["windows"] > 1
     assert bound["reference"] and clairvoyant["reference"] and "CHEATS" in clairvoyant["note"]
     assert not any(r.get("reference") for r in results[:2])
     assert bound["voi_total"]["mean"] == pytest.approx(10.0 * bound["events_generated"])
@@ -123,3 +127,6 @@ def test_simulate_prints_the_bound_and_adds_references_only_when_asked(tmp_path)
     bad = uavmon(*quick, "--planner", "clairvoyant")
     assert bad.returncode == 2 and "unknown planner 'clairvoyant'" in bad.stderr
     assert uavmon(*quick, "--reference", "oracle").returncode == 2
+    too_big = uavmon(*quick, "--hours", "1000", "--dataset", "zebra:days=42", "--reference", "optimum")
+    assert too_big.returncode == 2 and too_big.stderr.count("\n") == 1
+    assert "--reference optimum: the optimum is solved up to" in too_big.stderr

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -28,11 +29,13 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "report VoI, message delays and animals encountered, mean ± std over runs.")
     add_scenario_arguments(p)
     p.add_argument("--planner", default="all", metavar="LIST",
-                   help="comma-separated planners (mdp, greedy, tsp, random, freshness); all = the paper's "
-                        "four (default: all)")
+                   help="comma-separated planners (mdp, greedy, greedy-stay, tsp, random, freshness); "
+                        "all = the paper's four (default: all)")
     p.add_argument("--reference", metavar="LIST",
                    help="add references as rows of the table and objects of the JSON: bound (A x events, "
-                        "everything collected at once), clairvoyant (CHEATS: knows every buffer), or all")
+                        "everything collected at once), clairvoyant (CHEATS: knows every buffer), relaxation "
+                        "(an upper bound tighter than A x events), optimum (the exact best flight; small "
+                        "instances only), or all")
     p.add_argument("--with-references", action="store_true", help="the same as --reference all")
     p.add_argument("--runs", default="10", metavar="N", help="independent runs per planner (default: 10)")
     p.add_argument("--json", metavar="OUT.json", help="write the results as JSON (atomically)")
@@ -66,7 +69,8 @@ def run(args: argparse.Namespace) -> int:
         metrics = run_planner(scenario, name, runs, options.seed)
         results.append(summarise(name, metrics, parameters))
         delays[name] = pooled_delays(metrics)
-    results += _reference_results(scenario, references, runs, options.seed, parameters, delays)
+    results += _reference_results(scenario, references, runs, options.seed, parameters, delays, results,
+                                  optimum_asked=_named(args.reference, "optimum"))
 
     print_table(results, parameters, _bound(scenario))
     if json_path is not None:
@@ -80,7 +84,9 @@ def run(args: argparse.Namespace) -> int:
         subtitle = (f"{_dataset_label(options.dataset)}, {grid} grid, ε = {options.epsilon:g}, "
                     f"{parameters['hours']:g} h, {runs} runs")
         # The bound is left out of the figures: it has no flight, and its curve dwarfs the rest.
-        write_plots([r for r in results if r["planner"] != "bound"], delays, plots_dir, subtitle)
+        from uavmon.sim.references import FLIGHTLESS
+
+        write_plots([r for r in results if r["planner"] not in FLIGHTLESS], delays, plots_dir, subtitle)
     return 0
 
 
@@ -92,6 +98,11 @@ def _references(args: argparse.Namespace) -> list[str]:
     return [] if args.reference is None else parse_reference_list(args.reference)
 
 
+def _named(listed: str | None, name: str) -> bool:
+    """Whether `name` is in a --reference list by name (not through `all`)."""
+    return listed is not None and name in [r.strip() for r in listed.split(",")]
+
+
 def _bound(scenario: Scenario) -> float:
     from uavmon.sim.references import voi_bound
 
@@ -99,18 +110,42 @@ def _bound(scenario: Scenario) -> float:
 
 
 def _reference_results(scenario: Scenario, references: list[str], runs: int, seed: int,
-                       parameters: dict[str, Any], delays: dict[str, Any]) -> list[dict[str, Any]]:
-    """The result objects of the references asked for (after the planners')."""
-    from uavmon.sim.references import bound_summary, clairvoyant_summary
+                       parameters: dict[str, Any], delays: dict[str, Any],
+                       planner_results: list[dict[str, Any]],
+                       optimum_asked: bool = True) -> list[dict[str, Any]]:
+    """The result objects of the references asked for (after the planners'), in the order asked.
 
-    out = []
+    The optimum only solves small instances: asked for by name on a bigger one it is bad input;
+    as part of `all` it is left out with a note. The relaxation bound is computed last, so its
+    steps can aim at the best VoI the others reached."""
+    from uavmon.errors import BadInput
+    from uavmon.sim.optimum import TooLarge
+    from uavmon.sim.references import (
+        bound_summary,
+        clairvoyant_summary,
+        optimum_summary,
+        relaxation_summary,
+    )
+
+    done: dict[str, dict[str, Any]] = {}
     for name in references:
         if name == "bound":
-            out.append(bound_summary(scenario, parameters))
-        else:
-            result, delays[name] = clairvoyant_summary(scenario, runs, seed, parameters)
-            out.append(result)
-    return out
+            done[name] = bound_summary(scenario, parameters)
+        elif name == "clairvoyant":
+            done[name], delays[name] = clairvoyant_summary(scenario, runs, seed, parameters)
+        elif name == "optimum":
+            try:
+                done[name], delays[name] = optimum_summary(scenario, parameters)
+            except TooLarge as exc:
+                if optimum_asked:
+                    raise BadInput(f"--reference optimum: {exc}; solve a shorter --hours or a smaller --grid "
+                                   "(see docs/planning.md)") from None
+                print(f"note: optimum left out: {exc} (see docs/planning.md)", file=sys.stderr)
+    if "relaxation" in references:
+        flown = [r["voi_total"]["mean"] for r in [*planner_results, *done.values()]
+                 if r["planner"] != "bound"]
+        done["relaxation"] = relaxation_summary(scenario, parameters, lower=max(flown, default=None))
+    return [done[name] for name in references if name in done]
 
 
 def print_table(results: list[dict[str, Any]], parameters: dict[str, Any],
@@ -132,7 +167,8 @@ def print_table(results: list[dict[str, Any]], parameters: dict[str, Any],
     for i, r in enumerate(results):
         d = r["delay_minutes"]
         delay = "-" if d["median"] is None else f"{d['median']:.0f} [{d['q1']:.0f}, {d['q3']:.0f}]"
-        collected = f"{r['events_collected']['mean']:.1f} / {r['events_generated']}"
+        got = r["events_collected"]
+        collected = "-" if got is None else f"{got['mean']:.1f} / {r['events_generated']}"
         label = REFERENCE_LABELS.get(r["planner"], r["planner"]) if r.get("reference") else r["planner"]
         cells = (label, _pm(r["voi_total"], 1), collected, delay,
                  _pm(r["encounters"], 1), _pm(r["encounter_episodes"], 1))
@@ -145,7 +181,8 @@ def print_table(results: list[dict[str, Any]], parameters: dict[str, Any],
     Console(width=160).print(table)
 
 
-REFERENCE_LABELS = {"bound": "bound (A × events)", "clairvoyant": "clairvoyant (CHEATS: knows buffers)"}
+REFERENCE_LABELS = {"bound": "bound (A × events)", "clairvoyant": "clairvoyant (CHEATS: knows buffers)",
+                    "relaxation": "upper bound (relaxation)", "optimum": "optimum (exact, knows events)"}
 
 
 def _dataset_label(dataset: str) -> str:

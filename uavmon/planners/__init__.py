@@ -15,6 +15,7 @@ from uavmon.planners.base import Planner, Visit
 _REGISTRY: dict[str, str] = {
     "mdp": "uavmon.planners.mdp:MdpPlanner",
     "greedy": "uavmon.planners.greedy:GreedyPlanner",
+    "greedy-stay": "uavmon.planners.greedy:GreedyStayPlanner",
     "tsp": "uavmon.planners.tsp:TspPlanner",
     "random": "uavmon.planners.random_planner:RandomPlanner",
     "freshness": "uavmon.planners.freshness:FreshnessPlanner",

@@ -16,7 +16,8 @@ Exact pruning only:
 - a move i → j is left out when a stop at some k on the way takes no longer (legs[i][k] +
   legs[k][j] ≤ legs[i][j]): the stop collects at least as much.
 The state count grows quickly with cells, hours and events, so `solve_optimum` refuses instances
-above `max_states` (`TooLarge`) instead of running for ever; `references` solves a window then.
+of more than MAX_NODES cell-rounds at once, and stops past `max_states` (`TooLarge` both times)
+instead of running for ever; `tools/planning_table.py` solves a window of the mission then.
 """
 
 from __future__ import annotations
@@ -31,7 +32,8 @@ from uavmon.planners.base import Visit
 from uavmon.sim.collectable import event_groups
 from uavmon.sim.scenario import START_CELL, Scenario
 
-DEFAULT_MAX_STATES = 3_000_000
+DEFAULT_MAX_STATES = 400_000  # about 8×8 cells over 24 h: minutes of one core
+MAX_NODES = 100_000  # cells × rounds: checked before solving, so a hopeless instance fails at once
 
 
 class TooLarge(RuntimeError):
@@ -103,8 +105,11 @@ class _CellGroups:
 def solve_optimum(scenario: Scenario, max_states: int = DEFAULT_MAX_STATES) -> OptimalFlight:
     """The optimal flight of `scenario` (see the module docstring); `TooLarge` past `max_states`."""
     t0 = time.perf_counter()
-    legs = np.array(scenario.leg_rounds, dtype=np.int64)
     n_cells, n_rounds = scenario.grid.n_cells, scenario.n_rounds
+    if n_cells * (n_rounds + 1) > MAX_NODES:
+        raise TooLarge(f"the optimum is solved up to {MAX_NODES} cell-rounds, this instance has "
+                       f"{n_cells} cells × {n_rounds + 1} rounds")
+    legs = np.array(scenario.leg_rounds, dtype=np.int64)
     groups = event_groups(scenario)
     cells = [_CellGroups(groups.first_round[groups.cell == c], groups.worth[groups.cell == c], groups.decay)
              for c in range(n_cells)]
@@ -142,7 +147,7 @@ def solve_optimum(scenario: Scenario, max_states: int = DEFAULT_MAX_STATES) -> O
                 have = counts[j]
                 if n_j > have:
                     gain = cells[j].gain(have, n_j, arrive)
-                    new_counts = counts[:j] + (n_j,) + counts[j + 1:]
+                    new_counts = (*counts[:j], n_j, *counts[j + 1:])
                 else:
                     gain, new_counts = 0.0, counts
                 new_key = (j, new_counts)

@@ -1,12 +1,17 @@
-"""The two references printed beside a comparison of planners (`--reference`).
+"""The references printed beside a comparison of planners (`--reference`).
 
 - `bound`: A × events — every event collected the instant it happens, the VoI no planner
   can exceed (Σ IR of the events up to the horizon; with the paper's IR = A = 10 for every
   event, 10 × the number of events).
 - `clairvoyant`: `ClairvoyantPlanner`, which is handed the truth about every buffer
   (`BufferOracle`) by this module. It cheats, and its rows are labelled so.
+- `relaxation`: `sim.relaxation`'s Lagrangian bound (one cell per window of the shortest
+  leg): no flight exceeds it, at any size, and it is below A × events.
+- `optimum`: `sim.optimum`'s exact best flight with full knowledge of the events, replayed
+  through `engine.fly` (so its row is measured like a planner's); only on instances small
+  enough to solve (`optimum.TooLarge` otherwise).
 
-Both come as result objects shaped like a planner's (`summary.summarise`), marked with
+All come as result objects shaped like a planner's (`summary.summarise`), marked with
 `"reference": true` and a `"note"` saying what they are.
 """
 
@@ -28,7 +33,12 @@ from uavmon.sim.summary import delay_summary, mean_std, summarise
 REFERENCES: dict[str, str] = {
     "bound": "A × events: every event collected the instant it happens (no planner can do better)",
     "clairvoyant": "CHEATS: knows what every cluster head holds and will hold; a yardstick, not a planner",
+    "relaxation": "upper bound: at most one cell hands over per window of the shortest leg, priced "
+                  "(Lagrangian relaxation); no flight can do better",
+    "optimum": "exact: the best flight knowing every event (dynamic programme over decision epochs), "
+               "replayed through the simulator; only where small enough to solve",
 }
+FLIGHTLESS = ("bound", "relaxation")  # references with no flight (no curve worth plotting)
 
 
 def voi_bound(scenario: Scenario) -> float:
@@ -80,14 +90,60 @@ def clairvoyant_summary(scenario: Scenario, runs: int, seed: int, parameters: di
     return result, np.concatenate([m.delays_min for m in metrics])
 
 
+def relaxation_summary(scenario: Scenario, parameters: dict[str, Any],
+                       lower: float | None = None) -> dict[str, Any]:
+    """The relaxation bound as a result object (a VoI and nothing a flight would have)."""
+    from uavmon.sim.relaxation import relaxation_bound
+
+    found = relaxation_bound(scenario, lower=lower)
+    return {
+        "planner": "relaxation", "reference": True, "note": REFERENCES["relaxation"], "runs": 1,
+        "voi_total": {"mean": found.voi, "std": 0.0}, "voi_curve": None, "voi_curve_std": None,
+        "events_generated": int(np.count_nonzero(scenario.events.t_s <= scenario.horizon_s)),
+        "events_collected": None, "collected_fraction": None,
+        "delay_minutes": delay_summary(np.zeros(0)),
+        "encounters": None, "encounter_episodes": None, "visits": None, "per_run": [],
+        "solved": {"window_rounds": found.window_rounds, "windows": found.windows,
+                   "iterations": found.iterations, "at_zero_prices": found.first},
+        "parameters": parameters,
+    }
+
+
+def optimum_once(scenario: Scenario, max_states: int | None = None) -> tuple[RunMetrics, dict[str, Any]]:
+    """Solve the optimum, fly it through the simulator, and check both count the same VoI.
+
+    Raises `optimum.TooLarge` when the instance is beyond `max_states`."""
+    from uavmon.sim.optimum import DEFAULT_MAX_STATES, ReplayPlanner, solve_optimum
+
+    found = solve_optimum(scenario, max_states or DEFAULT_MAX_STATES)
+    log = fly(scenario, ReplayPlanner(found.targets()), run_seed(0, 0))
+    metrics = flight_metrics(log.visits, log.path_t_s, log.path_x_m, log.path_y_m, scenario.tracks,
+                             scenario.events, scenario.horizon_s, scenario.params, scenario.encounter_index)
+    if abs(metrics.voi_total - found.voi) > 1e-6 * max(1.0, found.voi):
+        raise RuntimeError(f"the optimum's flight collects {metrics.voi_total} in the simulator, "
+                           f"not the {found.voi} it was solved for")
+    solved = dict(found.size, hours=scenario.horizon_s / 3600.0, solve_s=round(found.solve_s, 3))
+    return metrics, solved
+
+
+def optimum_summary(scenario: Scenario, parameters: dict[str, Any],
+                    max_states: int | None = None) -> tuple[dict[str, Any], np.ndarray]:
+    """The optimum's result object (one run: it draws nothing) and its delays."""
+    metrics, solved = optimum_once(scenario, max_states)
+    result = summarise("optimum", [metrics], parameters)
+    result.update({"reference": True, "note": REFERENCES["optimum"], "solved": solved})
+    return result, metrics.delays_min
+
+
 def parse_reference_list(text: str) -> list[str]:
-    """`bound`, `clairvoyant`, `bound,clairvoyant` or `all`."""
+    """Names from REFERENCES, comma-separated, or `all`."""
     from uavmon.errors import BadInput
 
     names = list(REFERENCES) if text.strip() == "all" else [r.strip() for r in text.split(",") if r.strip()]
+    choices = ", ".join([*REFERENCES, "all"])
     if not names:
-        raise BadInput("--reference: no reference given (choose from bound, clairvoyant, all)")
+        raise BadInput(f"--reference: no reference given (choose from {choices})")
     for name in names:
         if name not in REFERENCES:
-            raise BadInput(f"--reference: unknown reference {name!r} (choose from bound, clairvoyant, all)")
+            raise BadInput(f"--reference: unknown reference {name!r} (choose from {choices})")
     return list(dict.fromkeys(names))

@@ -150,7 +150,8 @@ class _CellWindows:
             carry = np.maximum(np.maximum(none, near_best), far)
             f[:, q] = np.where(feasible, self.hover[:, q] - lam[q] + carry, neg)
             choice[:, q] = np.where(near_best >= np.maximum(none, far), j_best + 1, 0)
-            far_from[:, q] = np.where((far > np.maximum(none, near_best)) & (choice[:, q] == 0), prefix_arg, -1)
+            took_far = (far > np.maximum(none, near_best)) & (choice[:, q] == 0)
+            far_from[:, q] = np.where(took_far, prefix_arg, -1)
         owners = np.zeros(n_windows)
         total = float(lam.sum())
         for c in range(n_cells):
