@@ -1,0 +1,156 @@
+"""The planning tables of docs/planning.md: planners against the clairvoyant, the exact optimum and
+the upper bounds, on every dataset × grid.
+
+Full size (the datasets' missions: 700 h of the real buffalo and coati tracks with aligned
+starts, 70 h zebra, 200 h tortoise): each planner (mean over --runs), the clairvoyant, the
+relaxation bound (`sim.relaxation`) and A × events, with each flight's collected share and
+median delay. Window (the first --window-hours of the same mission, where the exact optimum is
+solvable): the same planners, the clairvoyant and the optimum (`sim.optimum`), with the size of
+the instance solved.
+
+    python tools/planning_table.py --out planning/                  # runs everything
+    python tools/planning_table.py --out planning/ --render         # re-renders the kept JSON
+    python tools/planning_table.py --planners mdp,freshness,NEW      # another planner's column
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+if str(REPO_ROOT) not in sys.path:
+    sys.path.insert(0, str(REPO_ROOT))
+
+from tools.shared_data import DATASETS  # noqa: E402
+from uavmon.atomic import write_text  # noqa: E402
+from uavmon.cli.scenario import ScenarioOptions, scenario_from_tracks  # noqa: E402
+from uavmon.planners import parse_planner_list  # noqa: E402
+from uavmon.sim.batch import run_planner  # noqa: E402
+from uavmon.sim.optimum import TooLarge  # noqa: E402
+from uavmon.sim.references import (  # noqa: E402
+    clairvoyant_summary,
+    optimum_summary,
+    relaxation_summary,
+    voi_bound,
+)
+from uavmon.sim.scenario import Scenario, prepare_scenario  # noqa: E402
+from uavmon.sim.summary import summarise  # noqa: E402
+
+GRIDS = (4, 5, 8)
+REAL = ("buffalo", "coati")
+
+
+def options(name: str, grid: int) -> ScenarioOptions:
+    """The README's setting per dataset (as tools/beyond_paper.py runs it)."""
+    if name in REAL:
+        return ScenarioOptions(dataset=str(DATASETS / f"{name}.csv"), rows=grid, cols=grid, hours=700.0,
+                               align_starts=True)
+    return ScenarioOptions(dataset=name, rows=grid, cols=grid)
+
+
+def flights(scenario: Scenario, planners: list[str], runs: int) -> dict[str, dict]:
+    """Each planner's result object and the clairvoyant's (one run: it draws nothing)."""
+    out = {name: summarise(name, run_planner(scenario, name, runs, 0), {}) for name in planners}
+    out["clairvoyant"] = clairvoyant_summary(scenario, 1, 0, {})[0]
+    return out
+
+
+def brief(result: dict) -> dict:
+    """What the tables show of a result object."""
+    got = result.get("collected_fraction")
+    return {"voi": result["voi_total"]["mean"], "voi_std": result["voi_total"]["std"],
+            "collected": None if got is None else got["mean"],
+            "median_delay": result["delay_minutes"]["median"], "solved": result.get("solved")}
+
+
+def measure(name: str, grid: int, planners: list[str], runs: int, window_h: float) -> dict:
+    opts = options(name, grid)
+    tracks = opts.tracks_source().load()
+    full = scenario_from_tracks(opts, tracks)
+    t0 = time.perf_counter()
+    rows = {k: brief(v) for k, v in flights(full, planners, runs).items()}
+    best = max(r["voi"] for r in rows.values())
+    rows["relaxation"] = brief(relaxation_summary(full, {}, lower=best))
+    rows["bound"] = {"voi": voi_bound(full)}
+    window = prepare_scenario(full.tracks, full.params, window_h, label=full.label)
+    win_rows = {k: brief(v) for k, v in flights(window, planners, runs).items()}
+    try:
+        win_rows["optimum"] = brief(optimum_summary(window, {})[0])
+    except TooLarge as exc:
+        win_rows["optimum"] = {"voi": None, "refused": str(exc)}
+    return {"dataset": name, "grid": grid, "hours": full.horizon_s / 3600.0, "window_hours": window_h,
+            "events": int((full.events.t_s <= full.horizon_s).sum()),
+            "window_events": int((window.events.t_s <= window.horizon_s).sum()),
+            "full": rows, "window": win_rows, "seconds": round(time.perf_counter() - t0, 1)}
+
+
+def _pct(x: float | None) -> str:
+    return "–" if x is None else f"{100 * x:.1f} %"
+
+
+def _min(x: float | None) -> str:
+    return "–" if x is None else f"{x:.0f}"
+
+
+def render(cells: list[dict], planners: list[str]) -> str:
+    flown = [*planners, "clairvoyant"]
+    head = ["dataset", "grid", "events", *flown, "upper bound", "A × events", "clairvoyant / bound",
+            *(f"{p} collected" for p in flown), *(f"{p} median delay" for p in flown)]
+    lines = ["**Full size** (VoI; collected share; median delay in minutes)", "",
+             "| " + " | ".join(head) + " |", "|" + "---|" * 3 + "---:|" * (len(head) - 3)]
+    for c in cells:
+        f = c["full"]
+        row = [c["dataset"], f"{c['grid']}×{c['grid']}", str(c["events"]),
+               *(f"{f[p]['voi']:.0f}" for p in flown), f"{f['relaxation']['voi']:.0f}",
+               f"{f['bound']['voi']:.0f}", f"{f['clairvoyant']['voi'] / f['relaxation']['voi']:.2f}",
+               *(_pct(f[p]["collected"]) for p in flown), *(_min(f[p]["median_delay"]) for p in flown)]
+        lines.append("| " + " | ".join(row) + " |")
+    head = ["dataset", "grid", "window", "events", *flown, "optimum (exact)",
+            *(f"{p} / optimum" for p in flown), "states"]
+    lines += ["", "**First hours, where the optimum is exact** (VoI over the window)", "",
+              "| " + " | ".join(head) + " |", "|" + "---|" * 3 + "---:|" * (len(head) - 3)]
+    for c in cells:
+        w = c["window"]
+        opt = w["optimum"]["voi"]
+        ratios = ["–" if not opt else f"{w[p]['voi'] / opt:.2f}" for p in flown]
+        states = "refused" if opt is None else str(w["optimum"]["solved"]["states"])
+        row = [c["dataset"], f"{c['grid']}×{c['grid']}", f"{c['window_hours']:g} h", str(c["window_events"]),
+               *(f"{w[p]['voi']:.0f}" for p in flown), "–" if opt is None else f"{opt:.0f}", *ratios, states]
+        lines.append("| " + " | ".join(row) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", required=True, help="folder for the JSON of each cell and table.md")
+    ap.add_argument("--datasets", default="buffalo,coati,zebra,tortoise")
+    ap.add_argument("--grids", default=",".join(map(str, GRIDS)))
+    ap.add_argument("--planners", default="mdp,freshness", help="planner names (any registered)")
+    ap.add_argument("--runs", type=int, default=10)
+    ap.add_argument("--window-hours", type=float, default=12.0)
+    ap.add_argument("--render", action="store_true", help="only re-render the kept JSON")
+    args = ap.parse_args(argv)
+    planners = parse_planner_list(args.planners)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    cells = []
+    for name in args.datasets.split(","):
+        for grid in (int(g) for g in args.grids.split(",")):
+            path = out / f"{name}_{grid}x{grid}.json"
+            if not args.render:
+                cell = measure(name, grid, planners, args.runs, args.window_hours)
+                write_text(path, json.dumps(cell, indent=1) + "\n")
+                print(f"{name} {grid}x{grid}: {cell['seconds']} s", file=sys.stderr, flush=True)
+            cells.append(json.loads(path.read_text()))
+    table = render(cells, planners)
+    write_text(out / "table.md", table)
+    print(table)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
