@@ -25,6 +25,8 @@ if str(REPO_ROOT) not in sys.path:
 from tools.shared_data import DATASETS  # noqa: E402
 
 PLANNERS = "all,freshness"
+REFERENCE_ROWS = {"bound": "*bound A × events*", "clairvoyant": "*clairvoyant (cheats)*",
+                  "relaxation": "*upper bound (relaxation)*", "optimum": "*optimum (exact)*"}
 GRIDS = (4, 5, 8)
 
 
@@ -72,15 +74,17 @@ def table(name: str, grid: int, results: list[dict]) -> list[str]:
     for r in results:
         label = r["planner"]
         if r.get("reference"):
-            label = "*bound A × events*" if label == "bound" else "*clairvoyant (cheats)*"
+            label = REFERENCE_ROWS.get(label, f"*{label}*")
         elif label == "freshness":
             label = "**freshness**"
         median, q3 = _delay(r)
         enc = r["encounters"]
         encounters = "–" if enc is None else f"{enc['mean']:.1f} ± {enc['std']:.1f}"
+        share = r["collected_fraction"]
+        collected = "–" if share is None else f"{100 * share['mean']:.1f} %"
         rows.append(f"| {label} | {r['voi_total']['mean']:.0f} ± {r['voi_total']['std']:.0f} | "
                     f"{r['voi_total']['mean'] / mdp['voi_total']['mean']:.2f} | "
-                    f"{100 * r['collected_fraction']['mean']:.1f} % | {median} / {q3} | {encounters} |")
+                    f"{collected} | {median} / {q3} | {encounters} |")
     return [*rows, ""]
 
 
