@@ -127,6 +127,6 @@ def test_simulate_prints_the_bound_and_adds_references_only_when_asked(tmp_path)
     bad = uavmon(*quick, "--planner", "clairvoyant")
     assert bad.returncode == 2 and "unknown planner 'clairvoyant'" in bad.stderr
     assert uavmon(*quick, "--reference", "oracle").returncode == 2
-    too_big = uavmon(*quick, "--hours", "1000", "--dataset", "zebra:days=42", "--reference", "optimum")
+    too_big = uavmon(*quick, "--hours", "110", "--dataset", "zebra:days=5", "--reference", "optimum")
     assert too_big.returncode == 2 and too_big.stderr.count("\n") == 1
     assert "--reference optimum: the optimum is solved up to" in too_big.stderr

@@ -57,6 +57,8 @@ def run(args: argparse.Namespace) -> int:
     plots_dir = None if args.plots is None else check_output_dir(args.plots, "--plots")
 
     scenario = build_scenario(options)
+    if _named(args.reference, "optimum"):
+        _check_optimum_size(scenario)
     parameters = scenario_parameters(options, scenario) | {"runs": runs, "planners": planners}
     if references:
         parameters["references"] = references
@@ -98,6 +100,24 @@ def _references(args: argparse.Namespace) -> list[str]:
     return [] if args.reference is None else parse_reference_list(args.reference)
 
 
+def _check_optimum_size(scenario: Scenario) -> None:
+    """Refuse an optimum asked for by name before any planner flies, when it cannot be solved."""
+    from uavmon.sim.optimum import TooLarge, check_size
+
+    try:
+        check_size(scenario)
+    except TooLarge as exc:
+        raise _optimum_refused(exc) from None
+
+
+def _optimum_refused(exc: Exception) -> Exception:
+    """The one line that says the optimum cannot be solved here, and what to do."""
+    from uavmon.errors import BadInput
+
+    return BadInput(f"--reference optimum: {exc}; solve a shorter --hours or a smaller --grid "
+                    "(see docs/planning.md)")
+
+
 def _named(listed: str | None, name: str) -> bool:
     """Whether `name` is in a --reference list by name (not through `all`)."""
     return listed is not None and name in [r.strip() for r in listed.split(",")]
@@ -118,7 +138,6 @@ def _reference_results(scenario: Scenario, references: list[str], runs: int, see
     The optimum only solves small instances: asked for by name on a bigger one it is bad input;
     as part of `all` it is left out with a note. The relaxation bound is computed last, so its
     steps can aim at the best VoI the others reached."""
-    from uavmon.errors import BadInput
     from uavmon.sim.optimum import TooLarge
     from uavmon.sim.references import (
         bound_summary,
@@ -138,8 +157,7 @@ def _reference_results(scenario: Scenario, references: list[str], runs: int, see
                 done[name], delays[name] = optimum_summary(scenario, parameters)
             except TooLarge as exc:
                 if optimum_asked:
-                    raise BadInput(f"--reference optimum: {exc}; solve a shorter --hours or a smaller --grid "
-                                   "(see docs/planning.md)") from None
+                    raise _optimum_refused(exc) from None
                 print(f"note: optimum left out: {exc} (see docs/planning.md)", file=sys.stderr)
     if "relaxation" in references:
         flown = [r["voi_total"]["mean"] for r in [*planner_results, *done.values()]

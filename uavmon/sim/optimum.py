@@ -102,13 +102,19 @@ class _CellGroups:
         return tail[np.minimum(counts, n)]
 
 
-def solve_optimum(scenario: Scenario, max_states: int = DEFAULT_MAX_STATES) -> OptimalFlight:
-    """The optimal flight of `scenario` (see the module docstring); `TooLarge` past `max_states`."""
-    t0 = time.perf_counter()
+def check_size(scenario: Scenario) -> None:
+    """`TooLarge` at once when the instance has more than MAX_NODES cell-rounds."""
     n_cells, n_rounds = scenario.grid.n_cells, scenario.n_rounds
     if n_cells * (n_rounds + 1) > MAX_NODES:
         raise TooLarge(f"the optimum is solved up to {MAX_NODES} cell-rounds, this instance has "
                        f"{n_cells} cells × {n_rounds + 1} rounds")
+
+
+def solve_optimum(scenario: Scenario, max_states: int = DEFAULT_MAX_STATES) -> OptimalFlight:
+    """The optimal flight of `scenario` (see the module docstring); `TooLarge` past `max_states`."""
+    t0 = time.perf_counter()
+    check_size(scenario)
+    n_cells, n_rounds = scenario.grid.n_cells, scenario.n_rounds
     legs = np.array(scenario.leg_rounds, dtype=np.int64)
     groups = event_groups(scenario)
     cells = [_CellGroups(groups.first_round[groups.cell == c], groups.worth[groups.cell == c], groups.decay)
