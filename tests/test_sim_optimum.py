@@ -141,8 +141,10 @@ def test_the_upper_bound_is_never_below_the_optimum_or_any_planner(seed, n, hour
                                side_m=2000.0 * n, step_m=700.0)
     world = prepare_scenario(walks, params, hours)
     optimum = solve_optimum(world).voi
-    bound = relaxation_bound(world, iterations=20).voi
-    assert optimum <= bound + 1e-9 * max(1.0, bound)
+    windows_only = relaxation_bound(world, iterations=20, per_round_max=0)
+    bound = relaxation_bound(world, iterations=20).voi  # the lower of both relaxations
+    assert optimum <= windows_only.voi + 1e-9 * max(1.0, windows_only.voi)
+    assert optimum <= bound + 1e-9 * max(1.0, bound) and bound <= windows_only.voi
     assert bound <= voi_bound(world) + 1e-9 * max(1.0, bound)
     for name in planner_names():
         assert run_once(world, name, seed, 0).voi_total <= bound + 1e-9 * max(1.0, bound), name

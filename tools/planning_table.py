@@ -67,25 +67,38 @@ def brief(result: dict) -> dict:
             "median_delay": result["delay_minutes"]["median"], "solved": result.get("solved")}
 
 
-def measure(name: str, grid: int, planners: list[str], runs: int, window_h: float) -> dict:
+def scenarios(name: str, grid: int, window_h: float) -> tuple[Scenario, Scenario]:
+    """The full-size mission and its first `window_h` hours."""
     opts = options(name, grid)
-    tracks = opts.tracks_source().load()
-    full = scenario_from_tracks(opts, tracks)
+    full = scenario_from_tracks(opts, opts.tracks_source().load())
+    return full, prepare_scenario(full.tracks, full.params, window_h, label=full.label)
+
+
+def bounds(cell: dict, full: Scenario, window: Scenario) -> None:
+    """The relaxation bound of both instances, aimed at the best VoI flown (or solved) there."""
+    for part, world in (("full", full), ("window", window)):
+        rows = cell[part]
+        best = max(r["voi"] for k, r in rows.items() if k not in ("relaxation", "bound") and r["voi"])
+        rows["relaxation"] = brief(relaxation_summary(world, {}, lower=best))
+
+
+def measure(name: str, grid: int, planners: list[str], runs: int, window_h: float) -> dict:
+    full, window = scenarios(name, grid, window_h)
     t0 = time.perf_counter()
     rows = {k: brief(v) for k, v in flights(full, planners, runs).items()}
-    best = max(r["voi"] for r in rows.values())
-    rows["relaxation"] = brief(relaxation_summary(full, {}, lower=best))
     rows["bound"] = {"voi": voi_bound(full)}
-    window = prepare_scenario(full.tracks, full.params, window_h, label=full.label)
     win_rows = {k: brief(v) for k, v in flights(window, planners, runs).items()}
     try:
         win_rows["optimum"] = brief(optimum_summary(window, {})[0])
     except TooLarge as exc:
         win_rows["optimum"] = {"voi": None, "refused": str(exc)}
-    return {"dataset": name, "grid": grid, "hours": full.horizon_s / 3600.0, "window_hours": window_h,
+    cell = {"dataset": name, "grid": grid, "hours": full.horizon_s / 3600.0, "window_hours": window_h,
             "events": int((full.events.t_s <= full.horizon_s).sum()),
             "window_events": int((window.events.t_s <= window.horizon_s).sum()),
-            "full": rows, "window": win_rows, "seconds": round(time.perf_counter() - t0, 1)}
+            "full": rows, "window": win_rows}
+    bounds(cell, full, window)
+    cell["seconds"] = round(time.perf_counter() - t0, 1)
+    return cell
 
 
 def _pct(x: float | None) -> str:
@@ -96,20 +109,27 @@ def _min(x: float | None) -> str:
     return "–" if x is None else f"{x:.0f}"
 
 
+def _bound_cell(row: dict | None) -> str:
+    """A relaxation bound, marked † when it is the per-round one."""
+    if row is None:
+        return "–"
+    return f"{row['voi']:.0f}" + ("†" if (row.get("solved") or {}).get("method") == "rounds" else "")
+
+
 def render(cells: list[dict], planners: list[str]) -> str:
     flown = [*planners, "clairvoyant"]
     head = ["dataset", "grid", "events", *flown, "upper bound", "A × events", "clairvoyant / bound",
             *(f"{p} collected" for p in flown), *(f"{p} median delay" for p in flown)]
-    lines = ["**Full size** (VoI; collected share; median delay in minutes)", "",
+    lines = ["**Full size** (VoI; collected share; median delay in minutes; † the per-round relaxation)", "",
              "| " + " | ".join(head) + " |", "|" + "---|" * 3 + "---:|" * (len(head) - 3)]
     for c in cells:
         f = c["full"]
         row = [c["dataset"], f"{c['grid']}×{c['grid']}", str(c["events"]),
-               *(f"{f[p]['voi']:.0f}" for p in flown), f"{f['relaxation']['voi']:.0f}",
+               *(f"{f[p]['voi']:.0f}" for p in flown), _bound_cell(f["relaxation"]),
                f"{f['bound']['voi']:.0f}", f"{f['clairvoyant']['voi'] / f['relaxation']['voi']:.2f}",
                *(_pct(f[p]["collected"]) for p in flown), *(_min(f[p]["median_delay"]) for p in flown)]
         lines.append("| " + " | ".join(row) + " |")
-    head = ["dataset", "grid", "window", "events", *flown, "optimum (exact)",
+    head = ["dataset", "grid", "window", "events", *flown, "optimum (exact)", "upper bound",
             *(f"{p} / optimum" for p in flown), "states"]
     lines += ["", "**First hours, where the optimum is exact** (VoI over the window)", "",
               "| " + " | ".join(head) + " |", "|" + "---|" * 3 + "---:|" * (len(head) - 3)]
@@ -119,7 +139,8 @@ def render(cells: list[dict], planners: list[str]) -> str:
         ratios = ["–" if not opt else f"{w[p]['voi'] / opt:.2f}" for p in flown]
         states = "refused" if opt is None else str(w["optimum"]["solved"]["states"])
         row = [c["dataset"], f"{c['grid']}×{c['grid']}", f"{c['window_hours']:g} h", str(c["window_events"]),
-               *(f"{w[p]['voi']:.0f}" for p in flown), "–" if opt is None else f"{opt:.0f}", *ratios, states]
+               *(f"{w[p]['voi']:.0f}" for p in flown), "–" if opt is None else f"{opt:.0f}",
+               _bound_cell(w.get("relaxation")), *ratios, states]
         lines.append("| " + " | ".join(row) + " |")
     return "\n".join(lines) + "\n"
 
@@ -133,6 +154,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--runs", type=int, default=10)
     ap.add_argument("--window-hours", type=float, default=12.0)
     ap.add_argument("--render", action="store_true", help="only re-render the kept JSON")
+    ap.add_argument("--bounds", action="store_true",
+                    help="recompute only the relaxation bounds of the kept JSON")
     args = ap.parse_args(argv)
     planners = parse_planner_list(args.planners)
     out = Path(args.out)
@@ -141,7 +164,11 @@ def main(argv: list[str] | None = None) -> int:
     for name in args.datasets.split(","):
         for grid in (int(g) for g in args.grids.split(",")):
             path = out / f"{name}_{grid}x{grid}.json"
-            if not args.render:
+            if args.bounds:
+                cell = json.loads(path.read_text())
+                bounds(cell, *scenarios(name, grid, cell["window_hours"]))
+                write_text(path, json.dumps(cell, indent=1) + "\n")
+            elif not args.render:
                 cell = measure(name, grid, planners, args.runs, args.window_hours)
                 write_text(path, json.dumps(cell, indent=1) + "\n")
                 print(f"{name} {grid}x{grid}: {cell['seconds']} s", file=sys.stderr, flush=True)

@@ -5,8 +5,9 @@
   event, 10 × the number of events).
 - `clairvoyant`: `ClairvoyantPlanner`, which is handed the truth about every buffer
   (`BufferOracle`) by this module. It cheats, and its rows are labelled so.
-- `relaxation`: `sim.relaxation`'s Lagrangian bound (one cell per window of the shortest
-  leg): no flight exceeds it, at any size, and it is below A × events.
+- `relaxation`: `sim.relaxation`'s Lagrangian bounds (one cell per window of the shortest
+  leg; and, where affordable, one cell per round with every arrival's approach): no flight
+  exceeds it, at any size, and it is below A × events.
 - `optimum`: `sim.optimum`'s exact best flight with full knowledge of the events, replayed
   through `engine.fly` (so its row is measured like a planner's); only on instances small
   enough to solve (`optimum.TooLarge` otherwise).
@@ -103,8 +104,8 @@ def relaxation_summary(scenario: Scenario, parameters: dict[str, Any],
         "events_collected": None, "collected_fraction": None,
         "delay_minutes": delay_summary(np.zeros(0)),
         "encounters": None, "encounter_episodes": None, "visits": None, "per_run": [],
-        "solved": {"window_rounds": found.window_rounds, "windows": found.windows,
-                   "iterations": found.iterations, "at_zero_prices": found.first},
+        "solved": {"method": found.method, "prices": found.prices, "iterations": found.iterations,
+                   "at_zero_prices": found.first},
         "parameters": parameters,
     }
 
