@@ -4,6 +4,7 @@ optimal flight through the simulator, and print the sizes, state counts and solv
 
     python tools/optimum_sizes.py                       # the default list below
     python tools/optimum_sizes.py buffalo:4:48 zebra:8:12
+    python tools/optimum_sizes.py --bounds-only          # both relaxations, no optimum
 """
 
 from __future__ import annotations
@@ -28,8 +29,14 @@ DEFAULT = ("buffalo:3:6", "buffalo:3:24", "buffalo:4:6", "buffalo:4:12", "buffal
 
 
 def main(argv: list[str]) -> int:
-    print("| instance | events | event groups | states | solve s | optimum | relaxation | A × events |")
-    print("|---|---:|---:|---:|---:|---:|---:|---:|")
+    bounds_only = "--bounds-only" in argv
+    argv = [a for a in argv if a != "--bounds-only"]
+    if bounds_only:
+        print("| instance | events | window relaxation | per-round relaxation | A × events |")
+        print("|---|---:|---:|---:|---:|")
+    else:
+        print("| instance | events | event groups | states | solve s | optimum | relaxation | A × events |")
+        print("|---|---:|---:|---:|---:|---:|---:|---:|")
     for spec in argv or DEFAULT:
         name, grid, hours = spec.split(":")
         opts = options(name, int(grid))
@@ -37,6 +44,12 @@ def main(argv: list[str]) -> int:
         world = prepare_scenario(full.tracks, full.params, float(hours), label=name)
         label = f"{name} {grid}×{grid} {hours} h"
         events = int((world.events.t_s <= world.horizon_s).sum())
+        if bounds_only:
+            windows = relaxation_bound(world, per_round_max=0).voi
+            rounds = relaxation_bound(world, per_round_max=10**9)
+            per_round = f"{rounds.voi:.1f}" if rounds.method == "rounds" else "–"
+            print(f"| {label} | {events} | {windows:.1f} | {per_round} | {voi_bound(world):.0f} |", flush=True)
+            continue
         t0 = time.perf_counter()
         try:
             metrics, solved = optimum_once(world)
