@@ -46,9 +46,10 @@ def main(argv: list[str]) -> int:
         events = int((world.events.t_s <= world.horizon_s).sum())
         if bounds_only:
             windows = relaxation_bound(world, per_round_max=0).voi
-            rounds = relaxation_bound(world, per_round_max=10**9)
-            per_round = f"{rounds.voi:.1f}" if rounds.method == "rounds" else "–"
-            print(f"| {label} | {events} | {windows:.1f} | {per_round} | {voi_bound(world):.0f} |", flush=True)
+            lower = relaxation_bound(world, per_round_max=10**9)  # the lower of both
+            per_round = f"{lower.voi:.1f}" if lower.method == "rounds" else "not lower"
+            print(f"| {label} | {events} | {windows:.1f} | {per_round} | {voi_bound(world):.0f} |",
+                  flush=True)
             continue
         t0 = time.perf_counter()
         try:
