@@ -8,6 +8,9 @@
 - `batch`: many runs with stable per-run seeds, and their summary for the JSON.
 - `reference`: a plain per-round loop of the same model, the check (and benchmark
   baseline) for `engine` + `metrics`.
+- `references`: the rows printed beside the planners (`--reference`): A × events, the
+  clairvoyant (`clairvoyant`, `oracle`), the relaxation bound (`relaxation`) and the exact
+  optimum (`optimum`), the last two counting VoI as `collectable` groups the events.
 """
 
 from uavmon.sim.batch import run_planner, run_seed
