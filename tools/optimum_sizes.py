@@ -18,11 +18,11 @@ if str(REPO_ROOT) not in sys.path:
     sys.path.insert(0, str(REPO_ROOT))
 
 from tools.planning_table import options  # noqa: E402
-from uavmon.cli.scenario import scenario_from_tracks  # noqa: E402
 from uavmon.sim.optimum import TooLarge  # noqa: E402
 from uavmon.sim.references import optimum_once, voi_bound  # noqa: E402
 from uavmon.sim.relaxation import relaxation_bound  # noqa: E402
 from uavmon.sim.scenario import prepare_scenario  # noqa: E402
+from uavmon.sim.scenario_options import scenario_from_tracks  # noqa: E402
 
 DEFAULT = ("buffalo:3:6", "buffalo:3:24", "buffalo:4:6", "buffalo:4:12", "buffalo:4:24", "buffalo:4:72",
            "buffalo:5:24", "buffalo:8:24", "coati:4:24", "zebra:4:24", "tortoise:4:24", "buffalo:4:168")

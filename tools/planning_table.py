@@ -27,7 +27,6 @@ if str(REPO_ROOT) not in sys.path:
 
 from tools.shared_data import DATASETS  # noqa: E402
 from uavmon.atomic import write_text  # noqa: E402
-from uavmon.cli.scenario import ScenarioOptions, scenario_from_tracks  # noqa: E402
 from uavmon.planners import parse_planner_list  # noqa: E402
 from uavmon.sim.batch import run_planner  # noqa: E402
 from uavmon.sim.optimum import TooLarge  # noqa: E402
@@ -38,6 +37,7 @@ from uavmon.sim.references import (  # noqa: E402
     voi_bound,
 )
 from uavmon.sim.scenario import Scenario, prepare_scenario  # noqa: E402
+from uavmon.sim.scenario_options import ScenarioOptions, scenario_from_tracks  # noqa: E402
 from uavmon.sim.summary import summarise  # noqa: E402
 
 GRIDS = (4, 5, 8)

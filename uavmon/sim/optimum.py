@@ -27,10 +27,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from uavmon.model.grid import Grid
+from uavmon.model.grid import START_CELL, Grid
 from uavmon.planners.base import Visit
 from uavmon.sim.collectable import event_groups
-from uavmon.sim.scenario import START_CELL, Scenario
+from uavmon.sim.scenario import Scenario
 
 DEFAULT_MAX_STATES = 400_000  # about 8×8 cells over 24 h: minutes of one core
 MAX_NODES = 100_000  # cells × rounds: checked before solving, so a hopeless instance fails at once

@@ -36,8 +36,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from uavmon.model.grid import START_CELL
 from uavmon.sim.collectable import EventGroups, event_groups
-from uavmon.sim.scenario import START_CELL, Scenario
+from uavmon.sim.scenario import Scenario
 
 DEFAULT_ITERATIONS = 60
 PER_ROUND_MAX = 200_000  # cell-rounds up to which the per-round relaxation is tried too
