@@ -10,13 +10,15 @@ from __future__ import annotations
 
 import argparse
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from uavmon.errors import BadInput
+from uavmon.model.energy import check_vehicle
 from uavmon.model.grid import parse_grid
 from uavmon.model.params import ModelParams
 from uavmon.model.tracks import Tracks
+from uavmon.model.vehicle import VehicleProfile, vehicle_profile
 from uavmon.sim.scenario import Scenario, prepare_scenario
 
 DEFAULT_DATASET = "zebra"
@@ -44,6 +46,7 @@ class ScenarioOptions:
     keep_aspect: bool = False
     dt_stay_min: float = 60.0
     speed_mps: float = PAPER_SPEED_MPS
+    vehicle: VehicleProfile = field(default_factory=lambda: vehicle_profile(None))  # unlimited
 
     def params(self) -> ModelParams:
         return ModelParams(area_w_m=self.area_w_km * 1000.0, area_h_m=self.area_h_km * 1000.0,
@@ -109,6 +112,9 @@ def add_scenario_arguments(parser: argparse.ArgumentParser, many_datasets: bool 
                    help="the UAV's cruise speed; legs take whole rounds at it (default: the paper's "
                         "1 km per 60-s round). A real copter flies slower (ArduCopter SITL tops out "
                         "near 11 m/s): plan a flight at a speed it keeps")
+    g.add_argument("--vehicle", default=None, metavar="NAME|FILE",
+                   help="the aircraft and its battery: unlimited (the paper's, default), quad, fixed-wing, "
+                        "or a TOML profile (see `uavmon vehicle show quad`); its speed unless --speed")
 
 
 def scenario_options(args: argparse.Namespace) -> ScenarioOptions:
@@ -123,20 +129,23 @@ def scenario_options(args: argparse.Namespace) -> ScenarioOptions:
     dataset = str(args.dataset).strip()
     if not dataset:
         raise BadInput("--dataset: empty; expected zebra, tortoise or the path of a Movebank CSV")
-    return ScenarioOptions(
+    vehicle = vehicle_profile(getattr(args, "vehicle", None))
+    options = ScenarioOptions(
         dataset=dataset, rows=rows, cols=cols,
         epsilon=unit_float("--epsilon", args.epsilon), gamma=unit_float("--gamma", args.gamma),
         hours=hours, area_w_km=width, area_h_km=height, seed=seed_value(args.seed),
         align_starts=bool(args.align_starts), true_scale=bool(args.true_scale),
         keep_aspect=bool(args.keep_aspect), dt_stay_min=positive_float("--dt-stay", args.dt_stay),
-        speed_mps=speed_value(getattr(args, "speed", None)),
+        speed_mps=speed_value(getattr(args, "speed", None), vehicle.cruise_speed_mps), vehicle=vehicle,
     )
+    check_vehicle(vehicle, options.params())
+    return options
 
 
-def speed_value(text: str | None) -> float:
-    """--speed: the paper's speed when not given; one line naming a bad value."""
+def speed_value(text: str | None, default: float | None = None) -> float:
+    """--speed: `default` (else the paper's speed) when not given; one line naming a bad value."""
     if text is None:
-        return PAPER_SPEED_MPS
+        return PAPER_SPEED_MPS if default is None else default
     speed = positive_float("--speed", text)
     if speed > MAX_SPEED_MPS:
         raise BadInput(f"--speed: at most {MAX_SPEED_MPS:g} m/s, got {text!r}")
@@ -188,6 +197,8 @@ def scenario_parameters(options: ScenarioOptions, scenario: Scenario) -> dict[st
         "fixes_in_span": int((tracks.t_s <= scenario.horizon_s).sum()),
         "rows_skipped": dict(tracks.skipped),
     })
+    if options.vehicle != ScenarioOptions().vehicle:
+        data["vehicle"] = options.vehicle.to_dict()
     return data
 
 

@@ -63,7 +63,7 @@ def run(args: argparse.Namespace) -> int:
         parameters["freshness"] = FreshnessSettings().to_dict()
     results, delays = [], {}
     for name in planners:
-        metrics = run_planner(scenario, name, runs, options.seed)
+        metrics = run_planner(scenario, name, runs, options.seed, options.vehicle)
         results.append(summarise(name, metrics, parameters))
         delays[name] = pooled_delays(metrics)
     results += _reference_results(scenario, references, runs, options.seed, parameters, delays)

@@ -12,6 +12,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from uavmon.model.energy import FlightEnergy
 from uavmon.model.grid import Grid
 from uavmon.model.params import ModelParams
 
@@ -69,3 +70,24 @@ def tell_mission_end(planner: Planner, end_s: float) -> None:
 def reward_of(visit: Visit, params: ModelParams) -> float:
     """The paper's reward R (eq. 11): the IR sum of collected events, or R_negative."""
     return visit.ir_sum if visit.n_events else params.r_negative
+
+
+LAND = -1  # what `PlansOwnReturns.decide_on_battery` returns to fly home and land now
+
+
+@runtime_checkable
+class PlansOwnReturns(Protocol):
+    """Optional: a planner that plans around the battery itself (to collect on the way home
+    and to go back where the value is after a swap). Others are flown behind the simulator's
+    safety layer, which sends them home when their next leg would eat into the reserve.
+
+    The flight loop calls `set_vehicle` right after `reset` with the rules of the battery
+    (`model.energy.FlightEnergy`), then `decide_on_battery` instead of `decide`; such a planner
+    also `learn`s the handovers at home when landing and taking off, which nobody decided."""
+
+    def set_vehicle(self, energy: FlightEnergy) -> None:
+        """The battery's rules, home included."""
+
+    def decide_on_battery(self, cell: int, now_s: float, left_wh: float, heading: float | None) -> int:
+        """The next cell, or `LAND`; `left_wh` is what the battery holds, `heading` the
+        aircraft's (None on the ground or hovering from take-off)."""

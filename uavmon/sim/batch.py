@@ -10,7 +10,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from uavmon.planners import make_planner
+from uavmon.model.vehicle import VehicleProfile
+from uavmon.planners import Planner, make_planner
+from uavmon.sim.endurance import fly_vehicle
 from uavmon.sim.engine import fly
 from uavmon.sim.metrics import RunMetrics, flight_metrics
 from uavmon.sim.scenario import Scenario
@@ -21,14 +23,28 @@ def run_seed(seed: int, run_index: int) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence([int(seed), int(run_index)]))
 
 
-def run_once(scenario: Scenario, planner_name: str, seed: int, run_index: int) -> RunMetrics:
-    """One run: a fresh planner, its own Generator, the shared scenario."""
+def run_once(scenario: Scenario, planner_name: str, seed: int, run_index: int,
+             vehicle: VehicleProfile | None = None) -> RunMetrics:
+    """One run: a fresh planner, its own Generator, the shared scenario; on `vehicle`'s
+    battery if it has one (`sim.endurance`), else the paper's UAV."""
     planner = make_planner(planner_name, scenario.params)
-    log = fly(scenario, planner, run_seed(seed, run_index))
-    return flight_metrics(log.visits, log.path_t_s, log.path_x_m, log.path_y_m, scenario.tracks,
-                          scenario.events, scenario.horizon_s, scenario.params, scenario.encounter_index)
+    return vehicle_metrics(scenario, planner, vehicle, run_seed(seed, run_index))
 
 
-def run_planner(scenario: Scenario, planner_name: str, runs: int, seed: int) -> list[RunMetrics]:
+def vehicle_metrics(scenario: Scenario, planner: Planner, vehicle: VehicleProfile | None,
+                    rng: np.random.Generator, own_returns: bool = True) -> RunMetrics:
+    """The metrics of one flight of `planner` (the endurance figures when `vehicle` lands)."""
+    if vehicle is None or not vehicle.limited:
+        log, stats = fly(scenario, planner, rng), None
+    else:
+        log, stats = fly_vehicle(scenario, planner, vehicle, rng, own_returns)
+    metrics = flight_metrics(log.visits, log.path_t_s, log.path_x_m, log.path_y_m, scenario.tracks,
+                             scenario.events, scenario.horizon_s, scenario.params, scenario.encounter_index)
+    metrics.endurance = stats
+    return metrics
+
+
+def run_planner(scenario: Scenario, planner_name: str, runs: int, seed: int,
+                vehicle: VehicleProfile | None = None) -> list[RunMetrics]:
     """Runs 0..runs-1 of one planner, in this process."""
-    return [run_once(scenario, planner_name, seed, k) for k in range(runs)]
+    return [run_once(scenario, planner_name, seed, k, vehicle) for k in range(runs)]

@@ -28,6 +28,16 @@ from uavmon.sim.clock import HOUR_S, hours_spanned, round_samples
 from uavmon.sim.encounters import EncounterIndex, count_encounters
 
 
+@dataclass(frozen=True)
+class EnduranceStats:
+    """What one run on a battery did besides collecting: take-offs, time landed, energy."""
+
+    flights: int
+    ground_s: float
+    energy_wh: float
+    lowest_wh: float  # the least the battery held at any point (inf: never had one)
+
+
 @dataclass
 class RunMetrics:
     """The metrics of one run (one planner, one seed)."""
@@ -40,6 +50,7 @@ class RunMetrics:
     encounters: int  # Σ over rounds of animals within r
     encounter_episodes: int
     visits: int
+    endurance: EnduranceStats | None = None  # None: the paper's UAV, which never lands
 
 
 def flight_metrics(visits: Sequence[Visit], path_t_s: np.ndarray, path_x_m: np.ndarray,

@@ -41,7 +41,7 @@ def summarise(planner: str, runs: Sequence[RunMetrics], parameters: dict[str, An
         raise ValueError("summarise needs at least one run")
     generated = runs[0].events_generated
     curves = np.array([r.voi_curve for r in runs])
-    return {
+    result = {
         "planner": planner,
         "runs": len(runs),
         "voi_total": mean_std([r.voi_total for r in runs]),
@@ -61,3 +61,22 @@ def summarise(planner: str, runs: Sequence[RunMetrics], parameters: dict[str, An
         ],
         "parameters": parameters,
     }
+    return _with_endurance(result, runs)
+
+
+def _with_endurance(result: dict[str, Any], runs: Sequence[RunMetrics]) -> dict[str, Any]:
+    """Add flights, hours on the ground and energy used, for runs on a battery (the paper's
+    UAV's results stay exactly as they were)."""
+    stats = [r.endurance for r in runs]
+    if any(s is None for s in stats):
+        return result
+    per = [{"flights": s.flights, "ground_hours": s.ground_s / 3600.0, "energy_wh": s.energy_wh}
+           for s in stats if s is not None]
+    out: dict[str, Any] = {}
+    for key, value in result.items():
+        if key == "per_run":
+            for name in ("flights", "ground_hours", "energy_wh"):
+                out[name] = mean_std([p[name] for p in per])
+            value = [run | p for run, p in zip(value, per, strict=True)]
+        out[key] = value
+    return out

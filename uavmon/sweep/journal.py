@@ -21,7 +21,7 @@ import numpy as np
 
 from uavmon.atomic import write_bytes
 from uavmon.errors import OperationFailed
-from uavmon.sim.metrics import RunMetrics
+from uavmon.sim.metrics import EnduranceStats, RunMetrics
 
 FORMAT = 1
 
@@ -48,9 +48,18 @@ def encode(record: RunRecord) -> str:
     metrics: dict[str, Any] = {"voi_total": m.voi_total}
     metrics.update({name: getattr(m, name) for name in _COUNTS})
     metrics.update({name: _pack(getattr(m, name)) for name in _ARRAYS})
+    if m.endurance is not None:
+        metrics["endurance"] = endurance_fields(m.endurance)
     data = {"v": FORMAT, "cell": record.cell, "planner": record.planner, "run": record.run,
             "parameters": record.parameters, "metrics": metrics}
     return json.dumps(data, separators=(",", ":"), allow_nan=False) + "\n"
+
+
+def endurance_fields(stats: EnduranceStats) -> dict[str, float]:
+    """The endurance figures of a run as JSON (the lowest charge of an unlimited battery is null)."""
+    lowest = stats.lowest_wh if stats.lowest_wh != float("inf") else None
+    return {"flights": stats.flights, "ground_s": stats.ground_s, "energy_wh": stats.energy_wh,
+            "lowest_wh": lowest}
 
 
 def decode(line: str) -> RunRecord:
@@ -61,6 +70,10 @@ def decode(line: str) -> RunRecord:
     m = data["metrics"]
     metrics = RunMetrics(voi_total=float(m["voi_total"]), **{name: _unpack(m[name]) for name in _ARRAYS},
                          **{name: int(m[name]) for name in _COUNTS})
+    if "endurance" in m:
+        e = m["endurance"]
+        metrics.endurance = EnduranceStats(int(e["flights"]), float(e["ground_s"]), float(e["energy_wh"]),
+                                           float("inf") if e["lowest_wh"] is None else float(e["lowest_wh"]))
     return RunRecord(str(data["cell"]), str(data["planner"]), int(data["run"]), dict(data["parameters"]),
                      metrics)
 

@@ -87,7 +87,11 @@ class SweepSpec:
 
 def cell_id(options: ScenarioOptions) -> str:
     """A stable id of a scenario: the first 12 hex digits of the SHA-1 of its options."""
-    text = json.dumps(asdict(options), sort_keys=True, allow_nan=False)
+    data = asdict(options)
+    del data["vehicle"]  # the paper's unlimited UAV keeps the ids it always had
+    if options.vehicle != ScenarioOptions().vehicle:
+        data["vehicle"] = options.vehicle.to_dict()
+    text = json.dumps(data, sort_keys=True, allow_nan=False)
     return hashlib.sha1(text.encode("utf-8")).hexdigest()[:12]
 
 

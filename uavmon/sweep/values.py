@@ -30,6 +30,7 @@ SWEEPABLE: dict[str, str] = {
     "align-starts": "align_starts",
     "true-scale": "true_scale",
     "keep-aspect": "keep_aspect",
+    "vehicle": "vehicle",
 }
 FLAGS = frozenset({"align-starts", "true-scale", "keep-aspect"})
 # Simulate options that are swept by their own sweep option instead.

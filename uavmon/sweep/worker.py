@@ -97,7 +97,7 @@ def run_task(task: RunTask) -> RunOutcome:
     start = time.perf_counter()
     try:
         scenario, parameters = cached_scenario(task.options)
-        metrics = run_once(scenario, task.planner, task.options.seed, task.run)
+        metrics = run_once(scenario, task.planner, task.options.seed, task.run, task.options.vehicle)
     except Exception as exc:
         return RunOutcome(task, error=describe_error(exc), seconds=time.perf_counter() - start)
     return RunOutcome(task, metrics, parameters, seconds=time.perf_counter() - start)
