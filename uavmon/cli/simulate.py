@@ -18,6 +18,7 @@ from uavmon.cli.scenario import (
     scenario_options,
     scenario_parameters,
 )
+from uavmon.model.vehicle import VehicleProfile
 from uavmon.sim.scenario import Scenario
 
 
@@ -66,7 +67,8 @@ def run(args: argparse.Namespace) -> int:
         metrics = run_planner(scenario, name, runs, options.seed, options.vehicle)
         results.append(summarise(name, metrics, parameters))
         delays[name] = pooled_delays(metrics)
-    results += _reference_results(scenario, references, runs, options.seed, parameters, delays)
+    results += _reference_results(scenario, references, runs, options.seed, parameters, delays,
+                                  options.vehicle)
 
     print_table(results, parameters, _bound(scenario))
     if json_path is not None:
@@ -99,7 +101,8 @@ def _bound(scenario: Scenario) -> float:
 
 
 def _reference_results(scenario: Scenario, references: list[str], runs: int, seed: int,
-                       parameters: dict[str, Any], delays: dict[str, Any]) -> list[dict[str, Any]]:
+                       parameters: dict[str, Any], delays: dict[str, Any],
+                       vehicle: VehicleProfile | None = None) -> list[dict[str, Any]]:
     """The result objects of the references asked for (after the planners')."""
     from uavmon.sim.references import bound_summary, clairvoyant_summary
 
@@ -108,7 +111,7 @@ def _reference_results(scenario: Scenario, references: list[str], runs: int, see
         if name == "bound":
             out.append(bound_summary(scenario, parameters))
         else:
-            result, delays[name] = clairvoyant_summary(scenario, runs, seed, parameters)
+            result, delays[name] = clairvoyant_summary(scenario, runs, seed, parameters, vehicle=vehicle)
             out.append(result)
     return out
 
@@ -125,9 +128,12 @@ def print_table(results: list[dict[str, Any]], parameters: dict[str, Any],
              f"{parameters['grid']} grid over "
              f"{parameters['area_km'][0]:g}×{parameters['area_km'][1]:g} km, ε = {parameters['epsilon']:g}, "
              f"γ = {parameters['gamma']:g}, {parameters['runs']} runs, seed {parameters['seed']}")
+    on_battery = any("flights" in r for r in results)
+    if on_battery:
+        title += f", vehicle {parameters['vehicle']['name']}"
     table = Table(title=escape(title), title_justify="left")
     for column in ("planner", "VoI", "collected / generated", "delay median [q1, q3] min", "encounters",
-                   "episodes"):
+                   "episodes", *(BATTERY_COLUMNS if on_battery else ())):
         table.add_column(escape(column), justify="left" if column == "planner" else "right")
     for i, r in enumerate(results):
         d = r["delay_minutes"]
@@ -136,6 +142,8 @@ def print_table(results: list[dict[str, Any]], parameters: dict[str, Any],
         label = REFERENCE_LABELS.get(r["planner"], r["planner"]) if r.get("reference") else r["planner"]
         cells = (label, _pm(r["voi_total"], 1), collected, delay,
                  _pm(r["encounters"], 1), _pm(r["encounter_episodes"], 1))
+        if on_battery:
+            cells += tuple(_pm(r.get(key), 1) for key in ("flights", "ground_hours", "energy_wh"))
         last_planner = not r.get("reference") and i + 1 < len(results) and results[i + 1].get("reference")
         table.add_row(*(escape(c) for c in cells), end_section=bool(last_planner))
     if bound is not None:
@@ -145,6 +153,7 @@ def print_table(results: list[dict[str, Any]], parameters: dict[str, Any],
     Console(width=160).print(table)
 
 
+BATTERY_COLUMNS = ("flights", "hours on the ground", "energy Wh")
 REFERENCE_LABELS = {"bound": "bound (A × events)", "clairvoyant": "clairvoyant (CHEATS: knows buffers)"}
 
 

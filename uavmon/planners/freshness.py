@@ -14,6 +14,8 @@ that a cell three legs away may be worth the trip. This planner models exactly t
   travel time included, scored on that VoI; it flies the first leg of the best and plans
   again on arrival (a hover is a one-round leg; a clear hover is kept a few rounds without
   planning again);
+- `homing`: on a battery (`PlansOwnReturns`), when the next leg would eat into the reserve
+  it flies home by the heads worth a stop, and after the swap plans afresh from home;
 - `sweep`: when told the mission's end (`set_mission_end`), it leaves in time to empty every
   buffer expected to hold events, quiet cells first and the busiest last, so that almost
   nothing is left uncollected when the mission ends.
@@ -28,10 +30,12 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from uavmon.model.energy import FlightEnergy
 from uavmon.model.grid import Grid
 from uavmon.model.params import ModelParams
 from uavmon.model.travel import leg_rounds
 from uavmon.planners.base import Visit
+from uavmon.planners.homing import HOMING_MIN_WORTH, homeward_step
 from uavmon.planners.lookahead import BufferModel, Lookahead
 from uavmon.planners.rates import CellRates, ExpectedBuffers
 from uavmon.planners.sweep import FinalSweep, sweep_route
@@ -99,6 +103,20 @@ class FreshnessPlanner:
 
     def learn(self, visit: Visit) -> None:
         self.rates.observe(visit)
+
+    # -- on a battery (`PlansOwnReturns`) ----------------------------------------------------
+    def set_vehicle(self, energy: FlightEnergy) -> None:
+        self.energy = energy
+
+    def decide_on_battery(self, cell: int, now_s: float, left_wh: float, heading: float | None) -> int:
+        """The usual plan while the battery affords it; then home by the heads worth a stop."""
+        step = self.decide(cell, now_s)
+        if self.energy.affordable(left_wh, cell, step, heading):
+            return step
+        self._hold, self._last_hover = 0, None
+        worth = HOMING_MIN_WORTH * self.params.initial_reward
+        return homeward_step(self.energy, cell, now_s, left_wh, heading, self.buffer_model(now_s),
+                             self.rates.last_visit_s, worth)
 
     def decide(self, cell: int, now_s: float) -> int:
         if self._hold > 0:

@@ -16,11 +16,11 @@ from typing import Any
 
 import numpy as np
 
+from uavmon.model.vehicle import VehicleProfile
 from uavmon.planners.freshness import FreshnessSettings
-from uavmon.sim.batch import run_seed
+from uavmon.sim.batch import run_seed, vehicle_metrics
 from uavmon.sim.clock import hours_spanned
-from uavmon.sim.engine import fly
-from uavmon.sim.metrics import RunMetrics, flight_metrics
+from uavmon.sim.metrics import RunMetrics
 from uavmon.sim.oracle import BufferOracle
 from uavmon.sim.scenario import Scenario
 from uavmon.sim.summary import delay_summary, mean_std, summarise
@@ -59,22 +59,22 @@ def bound_summary(scenario: Scenario, parameters: dict[str, Any]) -> dict[str, A
 
 
 def clairvoyant_once(scenario: Scenario, seed: int, run_index: int,
-                     settings: FreshnessSettings | None = None) -> RunMetrics:
+                     settings: FreshnessSettings | None = None,
+                     vehicle: VehicleProfile | None = None) -> RunMetrics:
     """One run of the clairvoyant reference (it draws no random numbers; the seed is kept
     for the same run bookkeeping as the planners)."""
     from uavmon.sim.clairvoyant import ClairvoyantPlanner
 
     settings = settings or FreshnessSettings()
     planner = ClairvoyantPlanner(scenario.params, BufferOracle(scenario, settings.late_worth), settings)
-    log = fly(scenario, planner, run_seed(seed, run_index))
-    return flight_metrics(log.visits, log.path_t_s, log.path_x_m, log.path_y_m, scenario.tracks,
-                          scenario.events, scenario.horizon_s, scenario.params, scenario.encounter_index)
+    return vehicle_metrics(scenario, planner, vehicle, run_seed(seed, run_index))
 
 
 def clairvoyant_summary(scenario: Scenario, runs: int, seed: int, parameters: dict[str, Any],
-                        settings: FreshnessSettings | None = None) -> tuple[dict[str, Any], np.ndarray]:
-    """The clairvoyant's result object over `runs` runs, and its pooled delays."""
-    metrics = [clairvoyant_once(scenario, seed, k, settings) for k in range(runs)]
+                        settings: FreshnessSettings | None = None,
+                        vehicle: VehicleProfile | None = None) -> tuple[dict[str, Any], np.ndarray]:
+    """The clairvoyant's result object over `runs` runs (on `vehicle`), and its pooled delays."""
+    metrics = [clairvoyant_once(scenario, seed, k, settings, vehicle) for k in range(runs)]
     result = summarise("clairvoyant", metrics, parameters)
     result.update({"reference": True, "note": REFERENCES["clairvoyant"]})
     return result, np.concatenate([m.delays_min for m in metrics])
