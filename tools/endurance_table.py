@@ -1,0 +1,151 @@
+"""docs/endurance.md's table: what a real battery costs each planner.
+
+Every planner (the paper's four and freshness) on the paper's `unlimited` UAV, the 2-h
+`fixed-wing` and the 30-min `quad`, on buffalo (aligned starts, 700 h) and zebra (70 h), a
+4x4 grid over 100 km and over 10 km. Each block comes from one `uavmon simulate` command
+(printed as it runs and listed under the tables; its JSON is kept in --out); a vehicle that
+cannot reach the farthest cell gets simulate's one-line refusal in its row instead. One more
+row per battery: freshness flown behind the plain safety layer (its own return planning
+switched off, `sim.batch.vehicle_metrics(own_returns=False)`), the same runs.
+
+    python tools/endurance_table.py --out endurance/            # runs everything
+    python tools/endurance_table.py --out endurance/ --render   # only re-renders the kept JSON
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+if str(REPO_ROOT) not in sys.path:
+    sys.path.insert(0, str(REPO_ROOT))
+
+from tools.beyond_paper import dataset_args, shown  # noqa: E402
+
+PLANNERS = "all,freshness"
+VEHICLES = ("unlimited", "fixed-wing", "quad")
+AREAS_KM = (100, 10)
+PLAIN = "freshness, plain safety layer"
+
+
+def stem(name: str, area: int, vehicle: str) -> str:
+    return f"{name}_{area}km_{vehicle}"
+
+
+def command(name: str, area: int, vehicle: str, runs: int, out: Path) -> list[str]:
+    return ["simulate", *dataset_args(name), "--grid", "4", "--area-km", str(area), "--vehicle", vehicle,
+            "--planner", PLANNERS, "--runs", str(runs),
+            "--json", str(out / f"{stem(name, area, vehicle)}.json")]
+
+
+def plain_layer(name: str, area: int, vehicle: str, runs: int) -> dict:
+    """Freshness behind the plain safety layer, summarised like simulate's rows."""
+    from uavmon.cli.main import build_parser
+    from uavmon.cli.scenario import build_scenario, scenario_options, scenario_parameters
+    from uavmon.planners import make_planner
+    from uavmon.sim.batch import run_seed, vehicle_metrics
+    from uavmon.sim.summary import summarise
+
+    args = build_parser().parse_args(command(name, area, vehicle, runs, Path("."))[:-2])
+    options = scenario_options(args)
+    scenario = build_scenario(options)
+    metrics = [vehicle_metrics(scenario, make_planner("freshness", scenario.params), options.vehicle,
+                               run_seed(options.seed, k), own_returns=False) for k in range(runs)]
+    return summarise(PLAIN, metrics, scenario_parameters(options, scenario))
+
+
+def run_all(names: list[str], runs: int, out: Path) -> None:
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(REPO_ROOT), os.environ.get("PYTHONPATH", "")]))
+    out.mkdir(parents=True, exist_ok=True)
+    for name in names:
+        for area in AREAS_KM:
+            for vehicle in VEHICLES:
+                cmd = command(name, area, vehicle, runs, out)
+                t0 = time.perf_counter()
+                done = subprocess.run([sys.executable, "-m", "uavmon", *cmd], cwd=REPO_ROOT, env=env,
+                                      stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+                base = out / stem(name, area, vehicle)
+                if done.returncode == 2:
+                    base.with_suffix(".refused").write_text(done.stderr.strip() + "\n", encoding="utf-8")
+                elif done.returncode != 0:
+                    raise SystemExit(f"{shown(cmd)} failed:\n{done.stderr}")
+                elif vehicle != "unlimited":
+                    plain = plain_layer(name, area, vehicle, runs)
+                    base.with_suffix(".plain.json").write_text(json.dumps(plain) + "\n", encoding="utf-8")
+                print(f"{shown(cmd)}  ({time.perf_counter() - t0:.0f} s)", file=sys.stderr, flush=True)
+
+
+def _row(label: str, vehicle: str, r: dict, unlimited: dict | None) -> str:
+    voi = r["voi_total"]["mean"]
+    share = f"{voi / unlimited['voi_total']['mean']:.2f}" if unlimited else "–"
+    d = r["delay_minutes"]["median"]
+    delay = "–" if d is None else f"{d:.0f}"
+    flights = f"{r['flights']['mean']:.0f}" if "flights" in r else "1"
+    ground = f"{r['ground_hours']['mean']:.0f}" if "ground_hours" in r else "0"
+    return (f"| {label} | {vehicle} | {voi:.0f} ± {r['voi_total']['std']:.0f} | {share} | "
+            f"{100 * r['collected_fraction']['mean']:.1f} % | {delay} | {flights} | {ground} |")
+
+
+def block(name: str, area: int, out: Path) -> list[str]:
+    rows = [f"**{name}, 4×4 over {area} km**", "",
+            "| planner | vehicle | VoI (mean ± std) | × unlimited | collected | median delay min | flights | "
+            "hours on the ground |", "|---|---|---:|---:|---:|---:|---:|---:|"]
+    results = {}
+    for vehicle in VEHICLES:
+        base = out / stem(name, area, vehicle)
+        refused = base.with_suffix(".refused")
+        results[vehicle] = None if refused.exists() else json.loads(base.with_suffix(".json").read_text())
+    unlimited = {r["planner"]: r for r in results["unlimited"] or []}
+    refusals = []
+    for planner in [r["planner"] for r in results["unlimited"] or []]:
+        for vehicle in VEHICLES:
+            if results[vehicle] is None:
+                continue
+            r = next(x for x in results[vehicle] if x["planner"] == planner)
+            label = f"**{planner}**" if planner == "freshness" else planner
+            rows.append(_row(label, vehicle, r, unlimited.get(planner) if vehicle != "unlimited" else None))
+    for vehicle in VEHICLES[1:]:
+        plain = out / f"{stem(name, area, vehicle)}.plain.json"
+        if plain.exists():
+            plain_result = json.loads(plain.read_text())
+            rows.append(_row(f"*{PLAIN}*", vehicle, plain_result, unlimited.get("freshness")))
+        refused = out / f"{stem(name, area, vehicle)}.refused"
+        if refused.exists():
+            refusals.append(f"- {vehicle}: `{refused.read_text().strip()}`")
+    return [*rows, "", *refusals, ""] if refusals else [*rows, ""]
+
+
+def render(names: list[str], runs: int, out: Path) -> str:
+    lines: list[str] = []
+    for name in names:
+        for area in AREAS_KM:
+            lines += block(name, area, out)
+    lines += ["Commands (each writes the JSON its rows come from; the plain-layer rows are made by "
+              "`tools/endurance_table.py` itself):", "", "```"]
+    lines += [shown(command(n, a, v, runs, Path("endurance")))
+              for n in names for a in AREAS_KM for v in VEHICLES]
+    return "\n".join([*lines, "```"])
+
+
+def main(argv: list[str]) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", type=Path, default=Path("endurance"), help="folder for the JSON results")
+    ap.add_argument("--runs", type=int, default=10)
+    ap.add_argument("--datasets", default="buffalo,zebra")
+    ap.add_argument("--render", action="store_true", help="only render the JSON already in --out")
+    args = ap.parse_args(argv)
+    names = args.datasets.split(",")
+    if not args.render:
+        run_all(names, args.runs, args.out)
+    print(render(names, args.runs, args.out))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main(sys.argv[1:]))
