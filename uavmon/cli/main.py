@@ -17,7 +17,7 @@ from uavmon.cli.parser import OneLineParser
 from uavmon.errors import EXIT_FAILED, UavmonError
 
 # Subcommand modules, in the order `uavmon --help` lists them.
-SUBCOMMAND_MODULES: tuple[str, ...] = ("simulate", "sweep", "plot", "tracks", "export", "mission")
+SUBCOMMAND_MODULES: tuple[str, ...] = ("simulate", "sweep", "plot", "tracks", "export", "mission", "vehicle")
 
 
 def build_parser() -> argparse.ArgumentParser:

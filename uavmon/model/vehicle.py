@@ -218,12 +218,12 @@ def profile_toml(profile: VehicleProfile) -> str:
              "# Endurance as energy and power (below), or instead as cruise_min and hold_min.",
              f"name = {_toml_str(profile.name)}", f"# {' or '.join(KINDS)}",
              f"kind = {_toml_str(profile.kind)}"]
-    for key in ("cruise_speed_mps", "energy_wh", "cruise_w", "hold_w", "reserve", "turnaround_min",
-                *_FIXED_WING_ONLY):
+    keys = ("cruise_speed_mps", "energy_wh", "cruise_w", "hold_w", "reserve", "turnaround_min")
+    for key in keys + (_FIXED_WING_ONLY if profile.fixed_wing else ()):
         lines.append(f"# {_NUMBERS[key][3]}")
         value = getattr(profile, key)
         if value is None:
-            lines.append(f"# {key} = (not set)")
+            lines.append(f"# {key} = (not set: the scenario's)")
         else:
             lines.append(f"{key} = {_toml_number(value)}")
     if profile.limited:
