@@ -13,6 +13,8 @@ from __future__ import annotations
 import argparse
 
 from uavmon.cli.mission_options import add_limit_arguments, limits_from, parse_metres
+from uavmon.mission.mission import Mission
+from uavmon.model.vehicle import VehicleProfile
 
 DEFAULT_SPEED = "model"
 
@@ -40,6 +42,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     fl.add_argument("--speed", default=DEFAULT_SPEED, metavar="MPS|none",
                     help="cruise speed for DO_CHANGE_SPEED; 'none' leaves the vehicle's (default: the "
                          "model's 1 km per 60 s round, 16.7 m/s)")
+    fl.add_argument("--vehicle", default=None, metavar="NAME|FILE",
+                    help="the aircraft (unlimited, quad, fixed-wing or a TOML profile): its cruise speed "
+                         "unless --speed, and for a fixed-wing a loiter circle at each cell "
+                         "(default: unlimited)")
     fl.add_argument("--end", default="rtl", choices=("rtl", "loiter"),
                     help="after the last cell: return to launch, or loiter there (default: rtl)")
     fl.add_argument("--firmware", default="ardupilot", choices=("ardupilot", "px4"),
@@ -66,6 +72,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _speed(text: str, model_speed: float) -> float | None:
+    """--speed: the model's (the vehicle's, when it has one) by default, or 'none', or m/s."""
     from uavmon.cli.scenario import positive_float
 
     if text == DEFAULT_SPEED:
@@ -97,7 +104,9 @@ def run(args: argparse.Namespace) -> int:
     from uavmon.mission.files import format_of, write_mission
     from uavmon.mission.rollout import planner_cells
     from uavmon.mission.summary import summarise, summary_lines
+    from uavmon.model.energy import check_vehicle
     from uavmon.model.grid import Grid, parse_grid
+    from uavmon.model.vehicle import vehicle_profile
 
     target = format_of(args.output, args.format)
     check_output_file(args.output, "--output")
@@ -105,20 +114,24 @@ def run(args: argparse.Namespace) -> int:
     rows, cols = parse_grid(args.grid)
     width_km, height_km = parse_area(args.area_km)
     origin = DEFAULT_ORIGIN if args.origin is None else parse_latlon(args.origin)
+    vehicle = vehicle_profile(args.vehicle)
     scenario_options = ScenarioOptions(
         dataset=args.train or "", rows=rows, cols=cols, epsilon=unit_float("--epsilon", args.epsilon),
         gamma=unit_float("--gamma", args.gamma),
         hours=None if args.hours is None else positive_float("--hours", args.hours),
         area_w_km=width_km, area_h_km=height_km, seed=seed_value(args.seed),
-        dt_stay_min=positive_float("--dt-stay", args.dt_stay))
+        dt_stay_min=positive_float("--dt-stay", args.dt_stay), vehicle=vehicle,
+        **({} if vehicle.cruise_speed_mps is None else {"speed_mps": vehicle.cruise_speed_mps}))
     params = scenario_options.params()
+    check_vehicle(vehicle, params)
     options = MissionOptions(
         alt_m=positive_float("--alt", args.alt), hold_s=_non_negative("--hold", args.hold),
         accept_radius_m=_non_negative("--accept-radius", args.accept_radius),
         speed_mps=_speed(args.speed, params.speed_mps), end=args.end, altitude_frame=args.frame,
         stay_s=params.round_s, firmware=args.firmware,
         home_alt_amsl_m=parse_metres("--home-alt", args.home_alt), limits=limits_from(args),
-        home_latlon=None if args.home is None else parse_latlon(args.home, "--home"))
+        home_latlon=None if args.home is None else parse_latlon(args.home, "--home"),
+        loiter_radius_m=vehicle.loiter_radius_m if vehicle.fixed_wing else None)
     grid = Grid(rows, cols, params.area_w_m, params.area_h_m)
     scenario = build_scenario(scenario_options) if args.train else None
     rollout = planner_cells(planner, params, grid, steps=_count("--steps", args.steps),
@@ -130,9 +143,25 @@ def run(args: argparse.Namespace) -> int:
     print(f"wrote {args.output} ({target.name}): {rollout.description}")
     for line in summary_lines(mission, summarise(mission)):
         print(line)
-    for note in conversion_notes(mission, target, "the export"):
+    for note in [*conversion_notes(mission, target, "the export"), *battery_notes(mission, vehicle)]:
         print(f"note: {note}")
     return 0
+
+
+def battery_notes(mission: Mission, vehicle: VehicleProfile) -> list[str]:
+    """A note when the mission needs more than one battery (the file has no swaps in it)."""
+    from uavmon.mission.summary import summarise
+    from uavmon.model.energy import cruise_wh, hold_wh
+
+    summary = summarise(mission)
+    if not vehicle.limited or summary.flight_s is None:
+        return []
+    need = cruise_wh(vehicle, summary.flight_s - summary.hold_s) + hold_wh(vehicle, summary.hold_s)
+    spare = vehicle.energy_wh - vehicle.reserve_wh
+    if need <= spare:
+        return []
+    return [f"the mission takes about {need:.0f} Wh, more than the {spare:.0f} Wh the {vehicle.name}'s "
+            "battery has above its reserve: fly it in parts, with a swap between them"]
 
 
 def _non_negative(option: str, text: str) -> float:

@@ -198,6 +198,10 @@ def run(args: argparse.Namespace) -> int:
                        f"({min(scenario.grid.cell_w, scenario.grid.cell_h) / 2:g} m); heads would overlap")
     if plan.mock:
         plan = replace(plan, speedup=_mock_speedup(plan, scenario))
+    vehicle = plan.scenario.vehicle
+    if vehicle.limited:
+        print(f"{PROG}: note: --vehicle {vehicle.name}: its speed and reach are checked, but this flight "
+              "does not land for battery swaps yet (`uavmon simulate --vehicle` does)", file=sys.stderr)
     stop = StopRequest()
     previous = signal.signal(signal.SIGINT, stop)
     try:

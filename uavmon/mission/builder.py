@@ -5,6 +5,9 @@ speed, one NAV_WAYPOINT per visit at the cell centre (param1 = hold time for col
 cluster head's data, param2 = acceptance radius), then the end: RTL, or an unlimited loiter
 at the last cell. A planner's "stay" (the same cell twice in a row) hovers one more round, so
 it becomes extra hold time on the waypoint rather than a second waypoint at the same spot.
+A fixed-wing cannot hover: with `loiter_radius_m` each visit is a NAV_LOITER_TIME circle of
+that radius at the cell centre (param1 its time, at least one full circle; param3 the radius)
+and the speed is set as airspeed.
 The result passes `check_mission` or is refused.
 """
 
@@ -18,6 +21,7 @@ from uavmon.errors import BadInput
 from uavmon.geo.network import START_CELL, NetworkArea
 from uavmon.mission.items import (
     CMD_DO_CHANGE_SPEED,
+    CMD_NAV_LOITER_TIME,
     CMD_NAV_LOITER_UNLIM,
     CMD_NAV_RETURN_TO_LAUNCH,
     CMD_NAV_TAKEOFF,
@@ -41,6 +45,7 @@ ALTITUDE_FRAMES: dict[str, int] = {
 END_ACTIONS: tuple[str, ...] = ("rtl", "loiter")
 FIRMWARES: tuple[str, ...] = ("ardupilot", "px4")
 SPEED_TYPE_GROUND = 1.0  # DO_CHANGE_SPEED param1: ground speed (multicopters)
+SPEED_TYPE_AIR = 0.0  # DO_CHANGE_SPEED param1: airspeed (fixed-wing)
 
 
 @dataclass(frozen=True)
@@ -59,6 +64,7 @@ class MissionOptions:
     home_alt_amsl_m: float | None = None
     home_latlon: tuple[float, float] | None = None  # None: the start cell's centre
     limits: Limits = field(default_factory=Limits)
+    loiter_radius_m: float | None = None  # a fixed-wing's: visits become loiter circles
 
     def __post_init__(self) -> None:
         checks = [
@@ -73,6 +79,8 @@ class MissionOptions:
              " or ".join(ALTITUDE_FRAMES)),
             ("--firmware", self.firmware, self.firmware in FIRMWARES, " or ".join(FIRMWARES)),
             ("stay time", self.stay_s, math.isfinite(self.stay_s) and self.stay_s >= 0, "seconds >= 0"),
+            ("loiter radius", self.loiter_radius_m, self.loiter_radius_m is None
+             or (math.isfinite(self.loiter_radius_m) and self.loiter_radius_m > 0), "metres > 0"),
         ]
         for option, value, ok, expected in checks:
             if not ok:
@@ -105,10 +113,11 @@ def positioned_item(command: int, frame: int, lat: float, lon: float, alt: float
                        z=wire_float(alt))
 
 
-def change_speed_item(speed_mps: float) -> MissionItem:
-    """DO_CHANGE_SPEED to a ground speed, throttle unchanged."""
+def change_speed_item(speed_mps: float, airspeed: bool = False) -> MissionItem:
+    """DO_CHANGE_SPEED to a ground speed (a fixed-wing's: an airspeed), throttle unchanged."""
     return MissionItem(seq=0, frame=FRAME_MISSION, command=CMD_DO_CHANGE_SPEED,
-                       param1=SPEED_TYPE_GROUND, param2=wire_float(speed_mps), param3=-1.0)
+                       param1=SPEED_TYPE_AIR if airspeed else SPEED_TYPE_GROUND, param2=wire_float(speed_mps),
+                       param3=-1.0)
 
 
 def build_mission(cells: Sequence[int], area: NetworkArea, options: MissionOptions = MissionOptions(),
@@ -123,13 +132,18 @@ def build_mission(cells: Sequence[int], area: NetworkArea, options: MissionOptio
     if not area.contains_latlon(home_lat, home_lon):
         raise BadInput(f"--home: {home_lat:.7f}, {home_lon:.7f} is outside the network area")
     items = [positioned_item(CMD_NAV_TAKEOFF, frame, home_lat, home_lon, options.alt_m, p4=options.yaw_deg)]
+    loiter = options.loiter_radius_m
     if options.speed_mps is not None:
-        items.append(change_speed_item(options.speed_mps))
+        items.append(change_speed_item(options.speed_mps, airspeed=loiter is not None))
     visits = _visits(cells, area.grid.n_cells, options.hold_s, options.stay_s)
     for cell, hold in visits:
         lat, lon = area.centre_latlon(cell)
-        items.append(positioned_item(CMD_NAV_WAYPOINT, frame, lat, lon, options.alt_m,
-                                 p1=hold, p2=options.accept_radius_m, p4=options.yaw_deg))
+        if loiter is None:
+            items.append(positioned_item(CMD_NAV_WAYPOINT, frame, lat, lon, options.alt_m,
+                                         p1=hold, p2=options.accept_radius_m, p4=options.yaw_deg))
+        else:
+            items.append(positioned_item(CMD_NAV_LOITER_TIME, frame, lat, lon, options.alt_m,
+                                         p1=max(hold, _one_circle_s(loiter, options.speed_mps)), p3=loiter))
     if options.end == "rtl":
         items.append(MissionItem(seq=0, frame=FRAME_MISSION, command=CMD_NAV_RETURN_TO_LAUNCH))
     else:
@@ -148,6 +162,11 @@ def build_mission(cells: Sequence[int], area: NetworkArea, options: MissionOptio
     )
     check_mission(mission, options.limits, area)
     return mission
+
+
+def _one_circle_s(radius_m: float, speed_mps: float | None) -> float:
+    """Seconds of one loiter circle (at the model's speed when the vehicle keeps its own)."""
+    return math.ceil(2 * math.pi * radius_m / (speed_mps or 1000.0 / 60.0))
 
 
 def grid_outlines(area: NetworkArea) -> tuple[CellOutline, ...]:

@@ -9,10 +9,11 @@ from typing import Any
 
 from uavmon.geo.geodesic import path_length_m
 from uavmon.mission.gis import path_coordinates
-from uavmon.mission.items import CMD_NAV_LOITER_UNLIM, CMD_NAV_WAYPOINT, MissionItem
+from uavmon.mission.items import CMD_NAV_LOITER_TIME, CMD_NAV_LOITER_UNLIM, CMD_NAV_WAYPOINT, MissionItem
 from uavmon.mission.mission import GLOBAL_FRAMES, Mission, command_name, frame_name, has_position
 
 HEADERS = ("seq", "command", "frame", "lat", "lon", "alt", "hold s", "radius m")
+VISITS = (CMD_NAV_WAYPOINT, CMD_NAV_LOITER_TIME)  # a hover at a waypoint, or a fixed-wing's loiter
 
 
 def _number(value: float, digits: int) -> str:
@@ -23,11 +24,13 @@ def item_row(item: MissionItem) -> tuple[str, ...]:
     """The table row of one item; hold/radius only where the command has them."""
     positioned = item.frame in GLOBAL_FRAMES
     waypoint = item.command == CMD_NAV_WAYPOINT
+    loiter = item.command == CMD_NAV_LOITER_TIME
     return (
         str(item.seq), command_name(item.command), frame_name(item.frame),
         f"{item.lat_deg:.7f}" if positioned else "-", f"{item.lon_deg:.7f}" if positioned else "-",
         _number(item.z, 1) if positioned else "-",
-        _number(item.param1, 1) if waypoint else "-",
+        _number(item.param1, 1) if waypoint or loiter else "-",
+        _number(item.param3, 1) if loiter else
         _number(item.param2, 1) if waypoint or item.command == CMD_NAV_LOITER_UNLIM else "-",
     )
 
@@ -53,11 +56,11 @@ def summarise(mission: Mission) -> MissionSummary:
     path = path_coordinates(mission)
     lons = [p[0] for p in path]
     lats = [p[1] for p in path]
-    holds = [i.param1 for i in mission.items if i.command == CMD_NAV_WAYPOINT and math.isfinite(i.param1)]
+    holds = [i.param1 for i in mission.items if i.command in VISITS and math.isfinite(i.param1)]
     bbox = (min(lats), min(lons), max(lats), max(lons)) if path else None
     return MissionSummary(
         items=len(mission.items),
-        waypoints=sum(1 for i in mission.items if i.command == CMD_NAV_WAYPOINT),
+        waypoints=sum(1 for i in mission.items if i.command in VISITS),
         path_m=path_length_m(lats, lons),
         hold_s=float(sum(holds)),
         bbox=bbox,
