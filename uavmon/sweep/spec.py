@@ -81,17 +81,23 @@ class SweepSpec:
             "runs": self.runs,
             "fixed": dict(self.fixed),
             "cells": [{"cell": c.cell, "dataset": c.dataset, "values": dict(c.values),
-                       "options": asdict(c.options)} for c in self.cells],
+                       "options": options_record(c.options)} for c in self.cells],
         }
+
+
+def options_record(options: ScenarioOptions) -> dict[str, Any]:
+    """The options as JSON; the vehicle only when it is not the paper's unlimited UAV, so
+    that the ids and manifests of the paper's sweeps stay what they were."""
+    data = asdict(options)
+    del data["vehicle"]
+    if options.vehicle != ScenarioOptions().vehicle:
+        data["vehicle"] = options.vehicle.to_dict()
+    return data
 
 
 def cell_id(options: ScenarioOptions) -> str:
     """A stable id of a scenario: the first 12 hex digits of the SHA-1 of its options."""
-    data = asdict(options)
-    del data["vehicle"]  # the paper's unlimited UAV keeps the ids it always had
-    if options.vehicle != ScenarioOptions().vehicle:
-        data["vehicle"] = options.vehicle.to_dict()
-    text = json.dumps(data, sort_keys=True, allow_nan=False)
+    text = json.dumps(options_record(options), sort_keys=True, allow_nan=False)
     return hashlib.sha1(text.encode("utf-8")).hexdigest()[:12]
 
 
