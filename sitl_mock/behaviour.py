@@ -571,6 +571,22 @@ class AutopilotBehaviour:
                              lambda t: self.flight.settle(t))
 
     # ================================================================== failsafe
+    def _check_battery(self, now: float) -> None:
+        """The pack drained up to `now`; a low-battery failsafe level reached in flight says
+        so and, if its action is set, returns or lands (sitl_mock.battery)."""
+        self.battery.advance(self.flight.leg, now)
+        if not self.armed:
+            return
+        due = self.battery.failsafe_due()
+        if due is None:
+            return
+        level, action = due
+        self.statustext(self.battery.failsafe_text(level), SEV_WARNING)
+        if action and not self.flight.landed:
+            mode = self.flavour.rtl_mode if action == "rtl" else self.flavour.land_mode
+            if self.mode != mode:
+                self._enter_mode(mode, now)
+
     def _check_failsafe(self, now: float) -> None:
         if self.in_failsafe and self._failsafe_action_timer.expired():
             self._failsafe_action_timer.stop()

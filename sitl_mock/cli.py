@@ -13,6 +13,7 @@ import sys
 import threading
 from collections.abc import Sequence
 
+from sitl_mock.battery import parse_pack
 from sitl_mock.flavour import FLAVOURS
 from sitl_mock.vehicle import DEFAULT_HOME, MockVehicle, Timing
 from uavmon.cli.parser import OneLineParser
@@ -127,6 +128,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="ArduPilot: vehicle seconds until the boot is done ('ArduPilot Ready'); "
                         "before it arming is refused and uploads get NO_SPACE (default: scaled "
                         "from --ready-s, at most the firmware's 2.5)")
+    p.add_argument("--battery", default=None, metavar="WH,CRUISE_W,HOLD_W",
+                   help="simulate a pack of WH watt-hours drained at CRUISE_W flying and HOLD_W hovering "
+                        "(SYS_STATUS, BATTERY_STATUS, the low-battery failsafe; default: it never drains)")
     p.add_argument("--verbose", action="store_true", help="print the vehicle's STATUSTEXT lines")
     return p
 
@@ -147,6 +151,7 @@ def run(args: argparse.Namespace) -> int:
     key = key_from_options(args.signing_key, args.signing_key_file)
     links = args.link or ["udpout:127.0.0.1:14550"]
     fence = parse_fence(args.fence) if args.fence else None
+    pack = parse_pack(args.battery) if args.battery is not None else None
 
     def on_text(text: str) -> None:
         print(f"{PROG}: {text}", file=sys.stderr, flush=True)
@@ -157,7 +162,7 @@ def run(args: argparse.Namespace) -> int:
                           gcs_failsafe=not args.no_gcs_failsafe, prearm_s=args.ready_s,
                           boot_s=args.boot_s, boot_on_connect=args.boot_on_connect,
                           timing=Timing(max_stream_hz=args.max_stream_hz),
-                          on_text=on_text if args.verbose else None)
+                          on_text=on_text if args.verbose else None, battery=pack)
     for companion in args.companion_link:
         vehicle.add_link(companion, max_stream_hz=args.companion_stream_hz)
     stop = threading.Event()

@@ -39,6 +39,7 @@ CMD_GET_MESSAGE_INTERVAL = 510
 CMD_SET_MESSAGE_INTERVAL = 511
 CMD_REQUEST_MESSAGE = 512
 CMD_REQUEST_AUTOPILOT_CAPABILITIES = 520
+CMD_BATTERY_RESET = 42651
 FORCE_MAGIC = 21196  # param2 of ARM_DISARM that skips the checks
 
 Args = tuple[float, float, float, float, float, float, float]
@@ -126,6 +127,11 @@ def _request_message(v: MockVehicle, peer: Peer, p: Args, is_int: bool) -> int:
     return v.request_message(peer, as_int(p[0]))
 
 
+def _battery_reset(v: MockVehicle, peer: Peer, p: Args, is_int: bool) -> int:
+    """MAV_CMD_BATTERY_RESET: param1 the battery mask, param2 the percentage (sitl_mock.battery)."""
+    return MAV_RESULT_ACCEPTED if v.battery.reset(as_int(p[0]), p[1]) else MAV_RESULT_FAILED
+
+
 def _capabilities(v: MockVehicle, peer: Peer, p: Args, is_int: bool) -> int:
     if as_int(p[0]) != 1:
         return MAV_RESULT_ACCEPTED
@@ -148,6 +154,7 @@ HANDLERS: dict[int, Handler] = {
     CMD_GET_MESSAGE_INTERVAL: _get_interval,
     CMD_REQUEST_MESSAGE: _request_message,
     CMD_REQUEST_AUTOPILOT_CAPABILITIES: _capabilities,
+    CMD_BATTERY_RESET: _battery_reset,
 }
 
 

@@ -32,11 +32,23 @@ class Flight:
 
     def __init__(self, perf: Performance) -> None:
         self.perf = perf
-        self.leg = hold(0.0, (0.0, 0.0, 0.0))
+        self.on_leg_end: Callable[[Leg, float], None] | None = None  # the battery's meter
+        self._leg = hold(0.0, (0.0, 0.0, 0.0))
         self.landed = True
         self.activity = "idle"
         self._event_t = float("inf")
         self._event: Event | None = None
+
+    @property
+    def leg(self) -> Leg:
+        return self._leg
+
+    @leg.setter
+    def leg(self, new: Leg) -> None:
+        """A new leg from its t0: the one flown until then is told to `on_leg_end` first."""
+        if self.on_leg_end is not None:
+            self.on_leg_end(self._leg, new.t0)
+        self._leg = new
 
     # -------------------------------------------------------------- queries
     def position(self, t: float) -> Vec3:

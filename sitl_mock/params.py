@@ -74,10 +74,10 @@ def _px4_defaults(f: Flavour, sysid: int) -> list[Param]:
 class ParamTable:
     """Ordered parameters with the flavour's wire encoding."""
 
-    def __init__(self, flavour: Flavour, sysid: int) -> None:
+    def __init__(self, flavour: Flavour, sysid: int, extra: list[Param] | None = None) -> None:
         self.flavour = flavour
         make = _ardupilot_defaults if flavour.name == "ardupilot" else _px4_defaults
-        defaults = make(flavour, sysid)
+        defaults = make(flavour, sysid) + list(extra or ())
         self.params = {p.name: p for p in defaults}
         self.order = [p.name for p in defaults]
 

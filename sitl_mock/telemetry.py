@@ -27,6 +27,7 @@ from sitl_mock.flavour import (
 from uavmon.mavlink.wire import mavlink
 
 ID_EKF_STATUS_REPORT = 193
+ID_BATTERY_STATUS = 147
 
 # REQUEST_DATA_STREAM groups (ArduCopter's STREAM_* lists, the messages this mock has).
 DATA_STREAM_GROUPS: dict[int, tuple[int, ...]] = {
@@ -34,17 +35,17 @@ DATA_STREAM_GROUPS: dict[int, tuple[int, ...]] = {
     6: (ID_GLOBAL_POSITION_INT,),  # POSITION
     10: (ID_ATTITUDE,),  # EXTRA1
     11: (ID_VFR_HUD,),  # EXTRA2
-    12: (ID_SYSTEM_TIME, ID_EKF_STATUS_REPORT),  # EXTRA3
+    12: (ID_SYSTEM_TIME, ID_EKF_STATUS_REPORT, ID_BATTERY_STATUS),  # EXTRA3
     1: (), 3: (), 4: (),  # RAW_SENSORS, RC_CHANNELS, RAW_CONTROLLER: nothing simulated
 }
 DATA_STREAM_ALL = 0
 STREAMABLE = frozenset({ID_SYS_STATUS, ID_SYSTEM_TIME, ID_GPS_RAW_INT, ID_ATTITUDE,
                         ID_GLOBAL_POSITION_INT, ID_MISSION_CURRENT, ID_VFR_HUD, ID_HOME_POSITION,
-                        ID_EXTENDED_SYS_STATE, ID_EKF_STATUS_REPORT})
+                        ID_EXTENDED_SYS_STATE, ID_EKF_STATUS_REPORT, ID_BATTERY_STATUS})
 DEFAULT_INTERVAL_HZ: dict[int, float] = {  # what interval 0 ("default rate") means
     ID_SYS_STATUS: 1.0, ID_SYSTEM_TIME: 1.0, ID_GPS_RAW_INT: 1.0, ID_ATTITUDE: 10.0,
     ID_GLOBAL_POSITION_INT: 5.0, ID_MISSION_CURRENT: 1.0, ID_VFR_HUD: 4.0, ID_HOME_POSITION: 0.5,
-    ID_EXTENDED_SYS_STATE: 1.0, ID_EKF_STATUS_REPORT: 1.0,
+    ID_EXTENDED_SYS_STATE: 1.0, ID_EKF_STATUS_REPORT: 1.0, ID_BATTERY_STATUS: 1.0,
 }
 
 SENSORS = (1 | 2 | 4 | 8 | 32 | 1024 | 2048 | 4096 | 32768 | 2097152)  # gyro..GPS, motors, AHRS...
@@ -158,6 +159,11 @@ class Snapshot:
     home_known: bool = True
     ekf_flags: int | None = None  # EKF_STATUS_REPORT (ArduPilot only)
     mission_mode_off: int = 2  # MISSION_CURRENT.mission_mode outside a mission mode
+    battery_mv: int = 12600  # the battery monitor (sitl_mock.battery)
+    battery_ca: int = 850
+    battery_pct: int = 100
+    battery_mah: int = 0
+    battery_hj: int = 0
 
 
 def build(msg_id: int, s: Snapshot) -> mavlink.MAVLink_message | None:
@@ -171,8 +177,12 @@ def build(msg_id: int, s: Snapshot) -> mavlink.MAVLink_message | None:
         present = SENSORS | PREARM_CHECK
         health = SENSORS if s.healthy else SENSORS & ~(32 | 2097152)
         health |= PREARM_CHECK if s.prearm_ok else 0
-        return mavlink.MAVLink_sys_status_message(present, present, health, 250, 12600, 850, 100,
-                                                  0, 0, 0, 0, 0, 0)
+        return mavlink.MAVLink_sys_status_message(present, present, health, 250, s.battery_mv, s.battery_ca,
+                                                  s.battery_pct, 0, 0, 0, 0, 0, 0)
+    if msg_id == ID_BATTERY_STATUS:
+        cells = [s.battery_mv // 6] * 6 + [65535] * 4
+        return mavlink.MAVLink_battery_status_message(0, 0, 1, 32767, cells, s.battery_ca, s.battery_mah,
+                                                      s.battery_hj, s.battery_pct)
     if msg_id == ID_GPS_RAW_INT:
         if not s.position_known:
             return mavlink.MAVLink_gps_raw_int_message(s.unix_usec, s.gps_fix, 0, 0, 0, 65535, 65535, 0,

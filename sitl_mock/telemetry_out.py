@@ -99,6 +99,12 @@ class TelemetryOut:
         copter = self.flavour.name == "ardupilot"
         fixed = ready.has_gps_fix(now)
         healthy = ready.position_ok(now)
+        battery = self.battery
+        battery.advance(self.flight.leg, now)
+        pack = {} if battery.pack is None else dict(  # none: the old fixed readings
+            battery_mv=round(1000 * battery.voltage_v), battery_ca=round(100 * battery.current_a),
+            battery_pct=battery.remaining_pct, battery_mah=round(battery.consumed_mah),
+            battery_hj=round(36.0 * battery.used_wh))
         return Snapshot(
             time_boot_ms=self.clock.time_boot_ms(now), unix_usec=self.clock.unix_usec(now),
             lat_e7=round(float(lat) * 1e7), lon_e7=round(float(lon) * 1e7),
@@ -115,7 +121,8 @@ class TelemetryOut:
             gps_fix=(6 if fixed else 0) if copter else (3 if healthy else 1),
             gps_sats=(10 if fixed else 0) if copter else (12 if healthy else 3),
             position_known=fixed or not copter, home_known=ready.home_set(now) or not copter,
-            ekf_flags=ready.ekf_flags(now) if copter else None, mission_mode_off=0 if copter else 2)
+            ekf_flags=ready.ekf_flags(now) if copter else None, mission_mode_off=0 if copter else 2,
+            **pack)
 
     def _mission_progress_numbers(self) -> tuple[int, int, int]:
         """MISSION_CURRENT's total, seq and mission_state. ArduPilot counts without home,

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 from sitl_mock import commands, signing
 from sitl_mock import fence as geofence
+from sitl_mock.battery import Battery, Pack, battery_params
 from sitl_mock.behaviour import AutopilotBehaviour
 from sitl_mock.clock import SimClock, Timer
 from sitl_mock.flavour import (
@@ -75,7 +76,7 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
                  truncating_upload: bool = False, gcs_failsafe: bool = True,
                  prearm_s: float | None = None, timing: Timing = Timing(),
                  on_text: Callable[[str], None] | None = None, boot_s: float | None = None,
-                 boot_on_connect: bool = False) -> None:
+                 boot_on_connect: bool = False, battery: Pack | None = None) -> None:
         if autopilot not in FLAVOURS:
             raise BadInput(f"--autopilot: expected one of {', '.join(FLAVOURS)}, got {autopilot!r}")
         if not 1 <= sysid <= 255:
@@ -124,9 +125,11 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
         self._thread: threading.Thread | None = None
         self._loop_error: BaseException | None = None
 
-        self.params = ParamTable(self.flavour, sysid)
+        self.params = ParamTable(self.flavour, sysid, battery_params(self.flavour.name, battery))
         self.flight = Flight(Performance(self.flavour.cruise_speed_ms, self.flavour.climb_speed_ms,
                                          self.flavour.descent_speed_ms))
+        self.battery = Battery(self.flavour.name, battery, self.params)  # None: it never drains
+        self.flight.on_leg_end = self.battery.on_leg
         self.mode = self.flavour.boot_mode
         self.armed = False
         self.auto_armed = False  # ArduCopter: the mission may leave the ground
@@ -345,6 +348,7 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
         self._advance_boot(now)
         self._send_streams(now)  # advances the flight through each telemetry instant in order
         self.flight.advance(now)
+        self._check_battery(now)
         self._check_mission_change(now)
         self._update_auto_state(now)
         self.protocol.update()

@@ -41,6 +41,7 @@ class MockSpec:
     companion_stream_hz: float
     signing_key: bytes | None = None
     gcs_links: tuple[str, ...] = ()  # extra links for watching ground stations, the vehicle's side
+    battery: tuple[float, float, float] | None = None  # the pack: Wh, W cruising, W holding
 
 
 def _die_with_parent() -> None:  # pragma: no cover - runs in the child
@@ -65,6 +66,8 @@ class MockProcess:
                    "--link", "udpin:127.0.0.1:0"]
         for link in spec.gcs_links:  # opened in this order, before the companion link
             command += ["--link", link]
+        if spec.battery is not None:
+            command += ["--battery", ",".join(repr(float(x)) for x in spec.battery)]
         command += ["--companion-link", "udpin:127.0.0.1:0",
                    "--companion-stream-hz", repr(spec.companion_stream_hz)]
         if spec.signing_key is not None:
