@@ -24,7 +24,17 @@ class Performance:
 
     cruise: float
     climb: float
-    descent: float
+    descent: float  # the last metres of a landing (ArduCopter LAND_SPEED)
+    descent_fast: float | None = None  # above `slow_below_m` (WPNAV_SPEED_DN; None: `descent` all the way)
+    slow_below_m: float = 10.0  # LAND_ALT_LOW
+
+    def landing_legs(self, t: float, at: Vec3) -> list[Leg]:
+        """A descent from `at` to the ground below: fast down to `slow_below_m`, then slow."""
+        e, n, up = at
+        if self.descent_fast is None or up <= self.slow_below_m:
+            return [fly(t, at, (e, n, 0.0), self.cruise, self.climb, self.descent)]
+        fast = fly(t, at, (e, n, self.slow_below_m), self.cruise, self.climb, self.descent_fast)
+        return [fast, fly(fast.t1, fast.end, (e, n, 0.0), self.cruise, self.climb, self.descent)]
 
 
 class Flight:
@@ -143,8 +153,7 @@ class Flight:
             self._schedule(leg.t1, lambda t2: self.land(t2, touchdown))
             return
         self.activity = "land"
-        self.leg = fly(t, (e, n, up), (e, n, 0.0), self.perf.cruise, self.perf.climb, self.perf.descent)
-        self._schedule(self.leg.t1, self._touchdown(touchdown))
+        self._descend(self.perf.landing_legs(t, (e, n, up)), touchdown)
 
     def rtl(self, t: float, rtl_alt: float, loiter_s: float, touchdown: Event) -> None:
         """Climb to the return altitude, fly home, loiter `loiter_s`, descend and land."""
@@ -159,11 +168,17 @@ class Flight:
 
         def descend(t2: float) -> None:
             self.activity = "rtl-descend"
-            self.leg = fly(t2, self.position(t2), (0.0, 0.0, 0.0), self.perf.cruise, self.perf.climb,
-                           self.perf.descent)
-            self._schedule(self.leg.t1, self._touchdown(touchdown))
+            self._descend(self.perf.landing_legs(t2, self.position(t2)), touchdown)
 
         self._schedule(climb.t1, go_home)
+
+    def _descend(self, legs: list[Leg], touchdown: Event) -> None:
+        """Fly the landing's legs in turn, then touch down."""
+        self.leg = legs[0]
+        if len(legs) == 1:
+            self._schedule(self.leg.t1, self._touchdown(touchdown))
+            return
+        self._schedule(self.leg.t1, lambda t: self._descend(legs[1:], touchdown))
 
     def _finish(self, done: Event) -> Event:
         def finished(t: float) -> None:

@@ -52,6 +52,8 @@ class ParamServer:
             self.flight.perf.cruise = p[name] / (100.0 if name == "WPNAV_SPEED" else 1.0)
         elif name in ("WPNAV_SPEED_UP", "MPC_TKO_SPEED"):
             self.flight.perf.climb = p[name] / (100.0 if name == "WPNAV_SPEED_UP" else 1.0)
+        elif name == "WPNAV_SPEED_DN":
+            self.flight.perf.descent_fast = p[name] / 100.0
         elif name in ("LAND_SPEED", "MPC_LAND_SPEED"):
             self.flight.perf.descent = p[name] / (100.0 if name == "LAND_SPEED" else 1.0)
         elif name in ("FS_GCS_TIMEOUT", "COM_DL_LOSS_T"):

@@ -52,6 +52,7 @@ COMPID_AUTOPILOT = 1
 LOOP_MAX_SLEEP_S = 0.05
 LOOP_MIN_SLEEP_S = 0.001
 REJECT_TEXT_INTERVAL_S = 1.0
+DESCENT_FAST_MPS = 1.5  # a landing above 10 m: ArduCopter WPNAV_SPEED_DN, PX4 MPC_Z_V_AUTO_DN
 
 @dataclass(frozen=True)
 class Timing:
@@ -127,7 +128,7 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
 
         self.params = ParamTable(self.flavour, sysid, battery_params(self.flavour.name, battery))
         self.flight = Flight(Performance(self.flavour.cruise_speed_ms, self.flavour.climb_speed_ms,
-                                         self.flavour.descent_speed_ms))
+                                         self.flavour.descent_speed_ms, DESCENT_FAST_MPS))
         self.battery = Battery(self.flavour.name, battery, self.params)  # None: it never drains
         self.flight.on_leg_end = self.battery.on_leg
         self.mode = self.flavour.boot_mode

@@ -198,10 +198,6 @@ def run(args: argparse.Namespace) -> int:
                        f"({min(scenario.grid.cell_w, scenario.grid.cell_h) / 2:g} m); heads would overlap")
     if plan.mock:
         plan = replace(plan, speedup=_mock_speedup(plan, scenario))
-    vehicle = plan.scenario.vehicle
-    if vehicle.limited:
-        print(f"{PROG}: note: --vehicle {vehicle.name}: its speed and reach are checked, but this flight "
-              "does not land for battery swaps yet (`uavmon simulate --vehicle` does)", file=sys.stderr)
     stop = StopRequest()
     previous = signal.signal(signal.SIGINT, stop)
     try:
@@ -240,7 +236,7 @@ def _fly_all(plan: FlyPlan, scenario, area, stop: StopRequest) -> int:
             mock = MockProcess(MockSpec(plan.autopilot, plan.speedup, (lat, lon, MOCK_HOME_ALT_M),
                                         companion_stream_hz=heads_hz * plan.speedup * 1.25 + 10.0,
                                         signing_key=_key_bytes(plan.link.signing_key),
-                                        gcs_links=plan.gcs_links))
+                                        gcs_links=plan.gcs_links, battery=_mock_pack(plan)))
             try:
                 radio = MockRadio(mock, plan.mock_faults, plan.scenario.seed)
             except BaseException:
@@ -310,6 +306,12 @@ def _measured_speedup(vehicle, wait_wall_s: float = 2.0) -> float:
     return vehicle.link.clock.rate() or 1.0
 
 
+def _mock_pack(plan: FlyPlan) -> tuple[float, float, float] | None:
+    """The mock's battery: the profile's pack and draw (none for the paper's UAV)."""
+    vehicle = plan.scenario.vehicle
+    return (vehicle.energy_wh, vehicle.cruise_w, vehicle.hold_w) if vehicle.limited else None
+
+
 def _key_bytes(key) -> bytes | None:
     return None if key is None else bytes(key.secret)
 
@@ -324,7 +326,7 @@ def _fly_runs(plan: FlyPlan, scenario, area, stop: StopRequest, view, vehicle, h
     from uavmon.sim.batch import run_seed
 
     options = FlyOptions(alt_m=plan.alt_m, margin_s=plan.margin_s, speedup_hint=plan.speedup,
-                         reconnect_timeout_s=plan.reconnect_timeout_s)
+                         reconnect_timeout_s=plan.reconnect_timeout_s, vehicle=plan.scenario.vehicle)
     parameters = scenario_parameters(plan.scenario, scenario) | {
         "runs": plan.runs, "planners": plan.planners, "origin": list(plan.origin), "alt_m": plan.alt_m,
         "alt_limit_m": plan.alt_limit_m, "range_m": plan.range_m}
@@ -378,7 +380,11 @@ def _written(plan: FlyPlan) -> str:
 def _run_summary(record) -> str:
     idle = sum(record.idle_s)
     state = "done" if record.complete else record.ended_by or "stopped"
-    return (f"{state}: {len(record.visits)} visits, {record.decisions} decisions, idle {idle:.0f} s, "
+    swaps = ""
+    if record.endurance is not None:
+        swaps = (f", {record.endurance.flights} flights ({len(record.swaps)} landings for a fresh battery, "
+                 f"{record.endurance.ground_s / 60:.0f} min on the ground)")
+    return (f"{state}: {len(record.visits)} visits, {record.decisions} decisions{swaps}, idle {idle:.0f} s, "
             f"{record.wall_s:.1f} s wall")
 
 

@@ -56,6 +56,8 @@ class FlyProgress:
             return
         status = (f"{p.visits} cells visited, {p.events} events, VoI {p.voi:.1f}, "
                   f"idle {p.idle_s:.0f} s")
+        if p.flights > 1:
+            status += f", flight {p.flights}, {p.ground_s / 60:.0f} min on the ground"
         self._progress.update(self._task, completed=p.flight_s / 3600.0, status=status)
 
     def end_run(self, summary: str) -> None:

@@ -21,7 +21,13 @@ from dataclasses import dataclass
 from uavmon.geo.network import NetworkArea
 from uavmon.mavlink.storage import StorageKind, stored_form
 from uavmon.mission.builder import change_speed_item, positioned_item
-from uavmon.mission.items import CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT, FRAME_GLOBAL_RELATIVE_ALT_INT, MissionItem
+from uavmon.mission.items import (
+    CMD_NAV_LAND,
+    CMD_NAV_TAKEOFF,
+    CMD_NAV_WAYPOINT,
+    FRAME_GLOBAL_RELATIVE_ALT_INT,
+    MissionItem,
+)
 
 
 @dataclass(frozen=True)
@@ -42,6 +48,11 @@ class FlightItems:
     def waypoint(self, cell: int, hold_s: float) -> MissionItem:
         lat, lon = self.area.centre_latlon(cell)
         return self._at(CMD_NAV_WAYPOINT, lat, lon, hold_s, self.accept_radius_m)
+
+    def land(self, cell: int) -> MissionItem:
+        """Fly to `cell`'s centre at the flight altitude, descend there and land (a swap)."""
+        lat, lon = self.area.centre_latlon(cell)
+        return self._at(CMD_NAV_LAND, lat, lon, 0.0, 0.0)
 
     def speed(self, mps: float) -> MissionItem:
         return stored_form(change_speed_item(mps), self.storage)

@@ -47,6 +47,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from uavmon.errors import OperationFailed
+from uavmon.fly.battery import BatteryReport, FlightBattery, path_energy_wh
 from uavmon.fly.handover import EventId, Handover, HandoverSource
 from uavmon.fly.items import FlightItems
 from uavmon.fly.path import FlightClock, PathRecorder
@@ -64,8 +65,11 @@ from uavmon.mavlink.errors import (
 )
 from uavmon.mavlink.flavour import FlightMode
 from uavmon.mission.items import MissionItem
+from uavmon.model.vehicle import UNLIMITED, VehicleProfile, builtin
 from uavmon.model.voi import voi
-from uavmon.planners.base import Planner, Visit, tell_mission_end
+from uavmon.planners.base import LAND, Planner, PlansOwnReturns, Visit, tell_mission_end
+from uavmon.sim.endurance import HOME_CELL
+from uavmon.sim.metrics import EnduranceStats
 from uavmon.sim.scenario import START_CELL, Scenario
 
 START_INDEX = 2  # [takeoff, speed, start cell]
@@ -82,6 +86,7 @@ RATE_WAIT_WALL_S = 2.0  # how long to let the vehicle's clock show its speedup
 STALL_CHECK_WALL_S = 0.5  # while waiting for an arrival, the longest between checks that it still flies
 WRITE_ROUND_TRIPS = 3  # a partial write: opener -> request, item -> request, item -> ACK
 STALL_CHECK_ROUND_TRIPS = 4  # ...and at least once per this many of the link's round-trip timeouts
+CLIMB_MPS_ASSUMED = 1.0  # before the first take-off is measured, a climb at this rate
 
 
 class FlightStopped(Exception):
@@ -99,6 +104,7 @@ class FlyOptions:
     max_items: int = 649
     return_home: bool = True
     reconnect_timeout_s: float = 60.0  # wall seconds to wait for a lost vehicle to come back
+    vehicle: VehicleProfile = field(default_factory=lambda: builtin(UNLIMITED))  # its battery, if any
 
 
 @dataclass
@@ -127,6 +133,7 @@ class Decision:
     hold_s: float
     hold_end_ms: float  # when the current waypoint's hold ends (idle is measured from it)
     leave_ms: float
+    swap: bool = False  # the leg to `target` waits for a fresh battery: home first
 
 
 @dataclass
@@ -138,6 +145,8 @@ class FlightProgress:
     voi: float
     idle_s: float
     decisions: int
+    flights: int = 1
+    ground_s: float = 0.0
 
 
 @dataclass
@@ -165,6 +174,10 @@ class FlightRecord:
     repeated: int = 0  # events offered again after they were counted (not counted again)
     recoveries: list[dict] = field(default_factory=list)  # link trouble survived (`recovery`)
     reseats: int = 0  # times the vehicle was put back on track after it
+    endurance: EnduranceStats | None = None  # on a battery: flights, time on the ground, energy
+    swaps: list[dict] = field(default_factory=list)  # each landing for a fresh battery, as flown
+    returns_on_report: dict = field(default_factory=dict)  # returns its battery report called early
+    lowest_battery_pct: int | None = None  # the lowest the vehicle reported
     path_t_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
     path_x_m: np.ndarray = field(default_factory=lambda: np.zeros(0))
     path_y_m: np.ndarray = field(default_factory=lambda: np.zeros(0))
@@ -203,6 +216,11 @@ class FlightLoop:
         self._open_hold = False  # the waypoint on board holds until the loop sends the vehicle on
         self.recovery = LinkRecovery(vehicle, options.reconnect_timeout_s, self.should_stop, FlightStopped)
         self.preflight = Preflight(vehicle, say, self._idle_wait)
+        self.battery = FlightBattery(options.vehicle, scenario) if options.vehicle.limited else None
+        self.steers = self.battery is not None and isinstance(planner, PlansOwnReturns)
+        self._battery_reset_at_s = -math.inf  # reports from before a swap's reset are the old pack's
+        self._climb_s = options.alt_m / CLIMB_MPS_ASSUMED  # a take-off's climb, as the first one took
+        self._swap_takeoff_s = 0.0  # the longest a swap's take-off took, upload to holding, and a margin
 
     # ---- the flight -------------------------------------------------------------------
 
@@ -216,6 +234,7 @@ class FlightLoop:
             self.record.complete = True
         finally:
             self.record.wall_s = time.monotonic() - started
+            self._battery_record()
             self.record.handed_over = self.source.handed_over()
             self.source.stop()
             self.path.close()
@@ -243,17 +262,26 @@ class FlightLoop:
         to_start_s = math.hypot(float(east) - start_x, float(north) - start_y) / timing.cruise_mps
         self.planner.reset(scenario.grid, START_CELL, self.rng)
         tell_mission_end(self.planner, scenario.horizon_s)  # as offline: a planner may plan for it
+        if self.steers:
+            self.planner.set_vehicle(self.battery.energy)  # type: ignore[attr-defined]
         self.preflight.upload_when_storage_ready(
             lambda: self.rolling.begin([takeoff, speed, start_wp], START_INDEX))
         self._open_hold = self.rolling.appends
         self._leave_return_modes()
+        if self.battery is not None and not self.vehicle.telemetry.armed:
+            self._fresh_battery()  # each flight starts on a full pack, as the plan's does
         self.vehicle.start_mission(arm_timeout_s=ARM_TIMEOUT_S, on_wait=self.preflight.say)
+        armed_s = self.vehicle.link.clock.now_s()
         takeoff_s = TAKEOFF_TIMEOUT_S + 2 * to_start_s
         self._wait_vehicle(lambda: self._holding_at(START_CELL, START_INDEX), takeoff_s,
                            "the vehicle to take off and hold over the start cell")
+        self._climb_s = self.vehicle.link.clock.now_s() - armed_s - to_start_s
         clock.set_epoch(round(clock.boot_ms_now() + EPOCH_LEAD_MARGINS * timing.margin_s * 1000.0))
         self.state = LoopState(departed_ms=float(clock.epoch_boot_ms))
         self.source.start(clock.epoch_boot_ms, self._on_offer)
+        if self.battery is not None:
+            self._wait_vehicle(lambda: clock.now_s() >= 0.0, TAKEOFF_TIMEOUT_S, "the flight's start")
+            self.battery.start_flight(self._battery_report(), clock.to_boot_ms(0.0))
 
     def _visit(self) -> bool:
         """One visit: collect, learn, decide, the next waypoint on board. True after the last
@@ -267,6 +295,8 @@ class FlightLoop:
                     # Back on track towards `cell`: the visit happens when it gets there.
                     self.state = replace(self.state, reached_by_leg=True,
                                          departed_ms=self.clock.boot_ms_now(), item_start_ms=None)
+        while decision is not None and decision.swap:
+            decision = self._swap(decision)
         if decision is None:
             return True
         while True:
@@ -287,7 +317,7 @@ class FlightLoop:
     def _visit_and_decide(self) -> Decision | None:
         """Arrive (if it flew a leg), collect, learn, decide. None if it got there after the
         horizon (so late, after trouble, that as offline the visit collects nothing)."""
-        timing, clock, state = self.record.timing, self.clock, self.state
+        timing, state = self.record.timing, self.state
         cell = state.cell
         if state.reached_by_leg:
             state.item_start_ms = self._observe_arrival(cell, state.departed_ms,
@@ -296,19 +326,45 @@ class FlightLoop:
             if state.rounds > timing.n_rounds:
                 return None
         visit_s = timing.round_end_s(state.rounds)
-        hold_end_ms = clock.to_boot_ms(visit_s + timing.margin_s)
         visit = self._collect(cell, visit_s)
         self.planner.learn(visit)
         self._count(visit)
-        target = self._checked(self.planner.decide(cell, visit_s))
+        return self._decision(self._decide(cell, visit_s))
+
+    def _decide(self, cell: int, visit_s: float) -> int:
+        """The planner's next cell (or `LAND`, from a planner that plans its own returns)."""
         self.record.decisions += 1
+        if self.steers:
+            left = self.battery.left_for_decision(self._battery_view()[0])
+            target = self.planner.decide_on_battery(cell, visit_s, left,  # type: ignore[attr-defined]
+                                                    self.battery.heading)
+            if target == LAND:
+                return LAND
+        else:
+            target = self.planner.decide(cell, visit_s)
+        return self._checked(target)
+
+    def _decision(self, target: int) -> Decision:
+        """The schedule of the leg from the state's cell to `target`; or, when the battery
+        cannot fly it and still get home with the reserve, a swap first."""
+        timing, clock, state = self.record.timing, self.clock, self.state
+        cell = state.cell
+        visit_s = timing.round_end_s(state.rounds)
+        hold_end_ms = clock.to_boot_ms(visit_s + timing.margin_s)
+        timed_hold = self.rolling.appends and state.item_start_ms is not None and not self._open_hold
+        if self.battery is not None:
+            excess, charge = self._battery_view()
+            if target == LAND or self.battery.must_return(cell, target, excess, charge):
+                self._check_reach_on_report(cell, target)
+                held_ms = state.item_start_ms + state.hold_kept_s * 1000.0 if timed_hold else hold_end_ms
+                return Decision(target, state.rounds, False, 0.0, held_ms, clock.boot_ms_now(), swap=True)
+            self.battery.fly_leg(cell, target)
         next_rounds = state.rounds + timing.legs[cell][target]
         final = next_rounds > timing.n_rounds
         # The vehicle leaves `cell` when its hold ends (ArduPilot, after the start), or as soon
         # as the next waypoint is on board (PX4; ArduPilot at the start and after a recovery,
         # whose holds are open-ended): about now.
         leave_ms = clock.boot_ms_now()
-        timed_hold = self.rolling.appends and state.item_start_ms is not None and not self._open_hold
         if timed_hold:
             leave_ms = max(leave_ms, state.item_start_ms + state.hold_kept_s * 1000.0)
         arrive_ms = leave_ms + 1000.0 * timing.leg_s(float(self.scenario.grid.distances[cell][target]))
@@ -375,16 +431,122 @@ class FlightLoop:
     def _reseat(self, cell: int) -> None:
         """[takeoff, cruise speed, `cell` with an open hold] from where the vehicle is (on the
         ground after a reboot or a failsafe landing, or in the air after a failsafe RTL)."""
+        self._start_from_here(cell)
+        self.record.reseats += 1
+
+    def _start_from_here(self, cell: int) -> None:
+        """Upload [takeoff where it is, cruise speed, `cell` with an open hold] and fly it
+        (arming first, with `preflight`'s waits, when it is on the ground)."""
         state = self.vehicle.snapshot()
         spot = state.position or state.home
         lat, lon = (spot.lat_deg, spot.lon_deg) if spot is not None else self.area.centre_latlon(cell)
-        self.rolling.begin([self.items.takeoff(lat, lon), self.rolling.speed_item,
-                            self.items.waypoint(cell, LONG_HOLD_S)], START_INDEX)
+        self.preflight.upload_when_storage_ready(lambda: self.rolling.begin(
+            [self.items.takeoff(lat, lon), self.rolling.speed_item, self.items.waypoint(cell, LONG_HOLD_S)],
+            START_INDEX))
         self._leave_return_modes()
         self.vehicle.start_mission(arm_timeout_s=ARM_TIMEOUT_S, on_wait=self.preflight.say)
         self._open_hold = self.rolling.appends
-        self.record.reseats += 1
         self.record.writes = self.rolling.writes
+
+    # ---- battery swaps ------------------------------------------------------------------
+
+    def _swap(self, decision: Decision) -> Decision | None:
+        """Home for a fresh battery, at the times the simulator swaps (`FlightBattery`):
+        a located LAND at home goes on board instead of the next waypoint; the head at home
+        hands over when the plan has the UAV over home and again at take-off; on the ground,
+        once disarmed, MAV_CMD_BATTERY_RESET; the take-off starts early enough to hold over
+        home at altitude by the take-off round. Then the leg the battery stopped is flown
+        (a planner that plans its own returns decides again). None: the mission ends first."""
+        timing, clock, state = self.record.timing, self.clock, self.state
+        planned = self.battery.fly_home(state.cell, state.rounds)
+        takeoff_s = planned.takeoff_s(timing.round_s)
+        swap: dict = {"from_cell": state.cell, "landed_s": planned.landed_s, "takeoff_s": takeoff_s}
+        self.record.swaps.append(swap)
+        written = self.rolling.advance(self.items.land(HOME_CELL), decision.hold_end_ms,
+                                       self._rest_of_hold(decision))
+        self._after_write(written, decision.hold_end_ms, first=self._open_hold)
+        self._open_hold = False
+        if planned.landed_s > self.scenario.horizon_s:
+            return None
+        self._hand_over_at_home(planned.landed_s)
+        self._wait_vehicle(lambda: not self.vehicle.telemetry.armed, LANDING_TIMEOUT_S,
+                           "the vehicle to land and disarm for a fresh battery")
+        swap["touchdown_s"] = clock.now_s()
+        swap["battery_pct"] = self.vehicle.telemetry.battery_pct
+        self._fresh_battery()
+        if takeoff_s is None:
+            return None
+        # Airborne by then, not hovering long on the pack: as long as the slowest take-off yet.
+        lead_s = max(self._swap_takeoff_s, self._climb_s + timing.margin_s)
+        self._wait_vehicle(lambda: clock.now_s() >= takeoff_s - lead_s, takeoff_s + TAKEOFF_TIMEOUT_S,
+                           "the end of the turnaround")
+        started_s = clock.now_s()
+        self._start_from_here(HOME_CELL)
+        self._wait_vehicle(lambda: self._holding_at(HOME_CELL, START_INDEX), TAKEOFF_TIMEOUT_S,
+                           "the vehicle to take off again and hold over home")
+        swap["airborne_s"] = clock.now_s()
+        self._swap_takeoff_s = max(self._swap_takeoff_s, clock.now_s() - started_s + timing.margin_s)
+        self.state = LoopState(cell=HOME_CELL, rounds=planned.takeoff_round, departed_ms=clock.boot_ms_now())
+        self._wait_vehicle(lambda: clock.now_s() >= takeoff_s, TAKEOFF_TIMEOUT_S, "the take-off round")
+        self.battery.start_flight(self._battery_report(), clock.to_boot_ms(takeoff_s))
+        self._hand_over_at_home(takeoff_s)
+        target = self._decide(HOME_CELL, takeoff_s) if self.steers else decision.target
+        return self._decision(target)
+
+    def _check_reach_on_report(self, cell: int, target: int) -> None:
+        """A fresh pack at home that, by the vehicle's own report, cannot fly the leg: the
+        profile promises more than the pack gives; another swap would not help."""
+        battery = self.battery
+        if target == LAND or cell != HOME_CELL or battery.left_wh < battery.energy.full_wh:
+            return
+        pct = self.vehicle.telemetry.battery_pct
+        raise OperationFailed(
+            f"on a fresh battery the vehicle reports {pct} % left, too little to visit cell "
+            f"{target} and get back with the {100 * battery.profile.reserve:g} % reserve: its pack gives "
+            f"less than --vehicle {battery.profile.name} says ({battery.profile.energy_wh:g} Wh)")
+
+    def _fresh_battery(self) -> None:
+        """A full pack on board, the vehicle told so (MAV_CMD_BATTERY_RESET); its reports
+        from before are the old pack's."""
+        self.vehicle.reset_battery()
+        self._battery_reset_at_s = self.vehicle.link.clock.now_s()
+
+    def _hand_over_at_home(self, at_s: float) -> None:
+        """The home head's handover at a landing or a take-off (as offline: nobody decided
+        it, so only a planner that plans its own returns learns from it)."""
+        visit = self._collect(HOME_CELL, at_s)
+        if self.steers:
+            self.planner.learn(visit)
+        self._count(visit)
+
+    def _battery_report(self) -> BatteryReport | None:
+        """The vehicle's last battery report (None: none since the last reset)."""
+        s = self.vehicle.telemetry.snapshot()
+        if s.battery_pct is None or s.battery_at_s is None or s.battery_at_s <= self._battery_reset_at_s:
+            return None
+        return BatteryReport(s.battery_pct, s.battery_used_wh, s.vehicle_time_s - s.battery_at_s)
+
+    def _battery_view(self) -> tuple[float | None, float | None]:
+        """(what the vehicle drew beyond its profile on its path this flight, its absolute
+        charge now), by its last battery report; None where it has not said."""
+        report = self._battery_report()
+        if report is None:
+            return None, None
+        if self.record.lowest_battery_pct is None or report.pct < self.record.lowest_battery_pct:
+            self.record.lowest_battery_pct = report.pct
+        battery = self.battery
+        report_ms = self.clock.boot_ms_now() - 1000.0 * report.age_s
+        t, _, _, ve, vn = self.path.since(battery.flight_start_ms)
+        path_wh = path_energy_wh(battery.profile, t, ve, vn, report_ms)
+        charge = report.charge_wh(battery.energy.full_wh, battery.profile.hold_w)
+        return battery.excess_wh(report, path_wh), charge
+
+    def _battery_record(self) -> None:
+        if self.battery is None:
+            return
+        self.record.endurance = self.battery.stats()
+        self.record.returns_on_report = {"excess draw": self.battery.returns_on_excess,
+                                         "charge": self.battery.returns_on_charge}
 
     # ---- visits -----------------------------------------------------------------------
 
@@ -674,6 +836,9 @@ class FlightLoop:
             return
         self._last_progress_wall = now
         flight_s = self.clock.now_s() if self.clock.epoch_boot_ms is not None else 0.0
+        battery = self.battery
+        flights, ground_s = (1, 0.0) if battery is None else (battery.flights, battery.ground_s)
         self.on_progress(FlightProgress(max(0.0, min(flight_s, self.scenario.horizon_s)),
                                         self.scenario.horizon_s, len(self.record.visits), self._events,
-                                        self._voi, float(sum(self.record.idle_s)), self.record.decisions))
+                                        self._voi, float(sum(self.record.idle_s)), self.record.decisions,
+                                        flights, ground_s))

@@ -33,8 +33,10 @@ def run_metrics(record: FlightRecord, scenario: Scenario) -> RunMetrics | None:
         horizon, index = scenario.horizon_s, scenario.encounter_index
     else:
         horizon, index = max(record.visits[-1].arrival_s, scenario.params.round_s), None
-    return flight_metrics(record.visits, record.path_t_s, record.path_x_m, record.path_y_m,
-                          scenario.tracks, scenario.events, horizon, scenario.params, index)
+    metrics = flight_metrics(record.visits, record.path_t_s, record.path_x_m, record.path_y_m,
+                             scenario.tracks, scenario.events, horizon, scenario.params, index)
+    metrics.endurance = record.endurance  # flights, time on the ground, energy: as simulate has them
+    return metrics
 
 
 def event_accounting(record: FlightRecord) -> dict[str, Any]:
@@ -72,6 +74,9 @@ def flight_fields(records: Sequence[FlightRecord], vehicle_info: dict[str, Any])
         "cruise_mps": None if timing is None else timing.cruise_mps,
         "ended_by": next((r.ended_by for r in records if r.ended_by), ""),
         "readback": [r.readback for r in records if r.readback is not None],
+        "swaps": [r.swaps for r in records],
+        "returns_on_battery_report": [r.returns_on_report for r in records],
+        "lowest_battery_pct": [r.lowest_battery_pct for r in records],
     }
 
 

@@ -20,6 +20,7 @@ MESSAGE_RATES: dict[int, float] = {
     mavlink.MAVLINK_MSG_ID_ATTITUDE: 1.0,
     mavlink.MAVLINK_MSG_ID_GPS_RAW_INT: -1.0,
     mavlink.MAVLINK_MSG_ID_SYS_STATUS: -1.0,
+    mavlink.MAVLINK_MSG_ID_BATTERY_STATUS: -1.0,
     mavlink.MAVLINK_MSG_ID_MISSION_CURRENT: -1.0,
     mavlink.MAVLINK_MSG_ID_SYSTEM_TIME: -1.0,
     mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: -1.0,

@@ -98,6 +98,9 @@ class TelemetryState:
     mission_total: int | None = None
     mission_state: int | None = None  # MISSION_STATE
     reached: tuple[Reached, ...] = ()  # immutable, so snapshots share it
+    battery_pct: int | None = None  # battery 1's remaining charge (BATTERY_STATUS, else SYS_STATUS)
+    battery_used_wh: float | None = None  # its energy drawn (BATTERY_STATUS; None: not reported)
+    battery_at_s: float | None = None  # our vehicle time when the last of these came
     vehicle_time_s: float = 0.0
     time_boot_ms: int | None = None
 
@@ -122,6 +125,7 @@ class Telemetry:
             "SYS_STATUS": self._sys_status, "EKF_STATUS_REPORT": self._ekf,
             "EXTENDED_SYS_STATE": self._extended, "MISSION_CURRENT": self._mission_current,
             "MISSION_ITEM_REACHED": self._reached, "STATUSTEXT": self._statustext,
+            "BATTERY_STATUS": self._battery_status,
         }
         link.add_listener(self._on_message)
 
@@ -227,6 +231,19 @@ class Telemetry:
     def _sys_status(self, msg) -> None:
         if msg.onboard_control_sensors_present & PREARM_BIT:
             self._state.prearm_ok = bool(msg.onboard_control_sensors_health & PREARM_BIT)
+        self._battery(msg.battery_remaining)
+
+    def _battery_status(self, msg) -> None:
+        if msg.id == 0:  # battery 1, the one SYS_STATUS summarises
+            if msg.energy_consumed >= 0:  # hectojoules; -1: not measured
+                self._state.battery_used_wh = msg.energy_consumed / 36.0
+            self._battery(msg.battery_remaining)
+
+    def _battery(self, remaining: int) -> None:
+        """-1 is "not known" (no monitor, or not estimated yet)."""
+        if 0 <= remaining <= 100:
+            self._state.battery_pct = int(remaining)
+            self._state.battery_at_s = self.link.clock.now_s()
 
     def _ekf(self, msg) -> None:
         self._state.ekf_position_ok = bool(msg.flags & EKF_POS_HORIZ_ABS)

@@ -331,6 +331,11 @@ class Vehicle:
 
             self.telemetry.wait_until(arrived, timeout_s, f"arrival at {lat_deg:.7f}, {lon_deg:.7f}")
 
+    def reset_battery(self, percentage: float = 100.0, mask: int = 1) -> None:
+        """A fresh pack: MAV_CMD_BATTERY_RESET (param1 the battery mask, param2 the charge
+        in percent), as ArduPilot's GCS_MAVLINK::handle_command_battery_reset takes it."""
+        self.commands.long(mavlink.MAV_CMD_BATTERY_RESET, [float(mask), float(percentage)])
+
     def return_to_launch(self) -> None:
         self._mode_or_command(FlightMode.RTL, mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH)
 

@@ -42,6 +42,17 @@ def fly_vehicle(scenario: Scenario, planner: Planner, vehicle: VehicleProfile, r
     return _Flight(scenario, planner, energy, own_returns).run(rng)
 
 
+def swap_times(energy: FlightEnergy, cell: int, heading: float | None, k: int) -> tuple[float, float, int]:
+    """A return from `cell` when round `k` ends: (seconds flying home, when it is over home
+    and lands, the round it takes off again in: after the turnaround, at least the next).
+    The flight loop (`uavmon.fly.battery`) swaps by the same times."""
+    round_s = energy.params.round_s
+    seconds = energy.leg(cell, HOME_CELL, heading)[0] if cell != HOME_CELL else 0.0
+    landed = k * round_s + seconds
+    k_off = max(int(np.ceil((landed + energy.profile.turnaround_s) / round_s - 1e-9)), k + 1)
+    return seconds, landed, k_off
+
+
 class _Flight:
     """The state of one run on a battery (one object, so the loop reads plainly)."""
 
@@ -111,15 +122,13 @@ class _Flight:
         """Fly home from round `k`'s end, land, turn around, take off: the round of the
         take-off (at least the next one), or None when the mission ends first."""
         energy, horizon = self.energy, self.scenario.horizon_s
-        seconds = energy.leg(cell, HOME_CELL, heading)[0] if cell != HOME_CELL else 0.0
+        seconds, landed, k_off = swap_times(energy, cell, heading, k)
         self._spend(energy.leg_wh(seconds, 0.0))
-        landed = k * self.round_s + seconds
         self.cells += (HOME_CELL,)
         self.times += (landed,)
         if landed > horizon:
             return None
         self._hand_over(HOME_CELL, landed, learn=self.steers)
-        k_off = max(int(np.ceil((landed + energy.profile.turnaround_s) / self.round_s - 1e-9)), k + 1)
         off = k_off * self.round_s
         self.cells += (HOME_CELL,)
         if k_off > last_round:
