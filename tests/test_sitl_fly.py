@@ -49,3 +49,63 @@ def test_a_fresh_arducopter_flies_an_hour_as_simulated(planner, sitl_copter, tmp
     assert abs(got["events_collected"]["mean"] - want["events_collected"]["mean"]) <= \
         0.1 * want["events_collected"]["mean"]
     assert abs(got["voi_total"]["mean"] - want["voi_total"]["mean"]) <= 0.15 * want["voi_total"]["mean"]
+
+
+# ArduCopter SITL's `+` copter draws about 28 A at 12.6 V (354 W) in flight (measured in
+# /work/shared/sitl/arducopter-flow.tlog); its battery monitor (BATT_MONITOR 4) counts that
+# against BATT_CAPACITY, which an operator sets to the pack flown: 10 Ah, 126 Wh, a 21-minute
+# pack with 30 % kept for the landing, so half an hour needs a swap in mid-mission.
+SITL_PACK_MAH = 10_000
+SITL_QUAD = """
+name = "sitl-quad"
+cruise_speed_mps = 10.0
+energy_wh = 126.0
+cruise_w = 360.0
+hold_w = 360.0
+reserve = 0.3
+turnaround_min = 1.0
+"""
+
+
+def _set_battery_capacity(connection: str, mah: int) -> None:
+    """The operator's setup: BATT_CAPACITY to the pack's, by PARAM_SET, confirmed by PARAM_VALUE."""
+    from pymavlink import mavutil
+
+    link = mavutil.mavlink_connection(connection, source_system=250, dialect="ardupilotmega")
+    try:
+        assert link.wait_heartbeat(timeout=60) is not None
+        for _ in range(10):
+            link.mav.param_set_send(link.target_system, link.target_component, b"BATT_CAPACITY", float(mah),
+                                    mavutil.mavlink.MAV_PARAM_TYPE_INT32)
+            value = link.recv_match(type="PARAM_VALUE", blocking=True, timeout=5)
+            if value is not None and value.param_id == "BATT_CAPACITY" and value.param_value == mah:
+                return
+        raise AssertionError("SITL did not take BATT_CAPACITY")
+    finally:
+        link.close()
+
+
+def test_one_battery_swap_on_arducopter_in_mid_mission_resumes_it_and_loses_no_event(sitl_copter, tmp_path):
+    _set_battery_capacity(sitl_copter, SITL_PACK_MAH)
+    profile, flown = tmp_path / "sitl-quad.toml", tmp_path / "fly.json"
+    profile.write_text(SITL_QUAD)
+    scenario = ["--area-km", "4", "--grid", "4", "--hours", "0.5"]
+    fly = _run("uavmon.cli.fly", "--connect", sitl_copter, "--origin", "0.29,36.90", *scenario,
+               "--vehicle", str(profile), "--planner", "tsp", "--json", str(flown), "--quiet", timeout=1400)
+    assert fly.returncode == 0, fly.stderr[-2000:]
+    (got,) = json.loads(flown.read_text())
+    flight = got["flight"]
+    assert flight["runs_completed"] == 1 and flight["ended_by"] == ""
+    [swaps] = flight["swaps"]
+    swapped = [s for s in swaps if "airborne_s" in s]
+    assert swapped, swaps  # landed, disarmed, battery reset, re-armed, took off again
+    assert all(s["touchdown_s"] < s["airborne_s"] for s in swapped), swaps
+    assert got["flights"]["mean"] >= 2
+    # the mission resumed where the battery stopped it: the leg it had to leave, then more visits
+    first = swapped[0]
+    assert first["takeoff_s"] < 1800 and 0 <= first["resumes_to"] < 16
+    assert got["visits"]["mean"] > first["visits_before"] + 1
+    events = flight["events"][0]
+    assert events["counted_twice"] == events["lost"] == 0
+    assert events["counted"] == got["events_collected"]["mean"]
+    assert all(r["identical"] for r in flight["readback"]), flight["readback"]

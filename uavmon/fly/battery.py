@@ -14,8 +14,10 @@ own battery report is trusted too, whichever says less:
   plan (faster legs and longer holds, a late next waypoint) is priced by the path, so it
   does not move the plan's returns;
 - its absolute charge (the percentage, rounded down as firmware sends it, less holding since
-  the report), which must keep at least half the reserve at home: the other half pays for
-  the climb before the plan's flight began and the descent after it ends.
+  the report), which must still bring it over home with what its landing draws
+  (`landing_wh`: the descent as the last one took, at hold_w; before any, twice the first
+  take-off's climb). The plan leaves the climb before its flight and the descent after it
+  to the reserve; this is where a reserve too small for them shows.
 """
 
 from __future__ import annotations
@@ -96,6 +98,16 @@ class FlightBattery:
         self.returns_on_charge = 0  # ... by its absolute charge
         self._meter_at_start: float | None = None
         self.flight_start_ms = 0.0
+        self.landing_wh = profile.reserve_wh / 2  # what a landing draws (`landed_after`, `took_off_in`)
+
+    def took_off_in(self, climb_s: float) -> None:
+        """The first take-off climbed for `climb_s`: until a landing is measured, one is
+        taken as twice that, hovering (a copter descends slower than it climbs)."""
+        self.landing_wh = 2 * self.profile.hold_w * climb_s * WH_PER_WS
+
+    def landed_after(self, descent_s: float) -> None:
+        """A landing took `descent_s` from over home to touchdown."""
+        self.landing_wh = self.profile.hold_w * descent_s * WH_PER_WS
 
     @property
     def profile(self) -> VehicleProfile:
@@ -120,14 +132,14 @@ class FlightBattery:
 
     def must_return(self, cell: int, target: int, excess_wh: float | None, charge_wh: float | None) -> bool:
         """Would the leg to `target` eat into the reserve: by the ledger, by the ledger less
-        the vehicle's excess draw, or by more than half the reserve on its absolute charge?"""
+        the vehicle's excess draw, or, on its absolute charge, below what its landing draws?"""
         energy, heading = self.energy, self.heading
         if not energy.affordable(self.left_wh, cell, target, heading):
             return True
         by_excess = excess_wh is not None and not energy.affordable(self.left_wh - excess_wh, cell, target,
                                                                     heading)
-        by_charge = charge_wh is not None and not energy.affordable(charge_wh + energy.reserve_wh / 2, cell,
-                                                                    target, heading)
+        floor = energy.reserve_wh - self.landing_wh
+        by_charge = charge_wh is not None and not energy.affordable(charge_wh + floor, cell, target, heading)
         self.returns_on_excess += by_excess
         self.returns_on_charge += by_charge and not by_excess
         return by_excess or by_charge

@@ -276,6 +276,8 @@ class FlightLoop:
         self._wait_vehicle(lambda: self._holding_at(START_CELL, START_INDEX), takeoff_s,
                            "the vehicle to take off and hold over the start cell")
         self._climb_s = self.vehicle.link.clock.now_s() - armed_s - to_start_s
+        if self.battery is not None:
+            self.battery.took_off_in(self._climb_s)
         clock.set_epoch(round(clock.boot_ms_now() + EPOCH_LEAD_MARGINS * timing.margin_s * 1000.0))
         self.state = LoopState(departed_ms=float(clock.epoch_boot_ms))
         self.source.start(clock.epoch_boot_ms, self._on_offer)
@@ -462,6 +464,8 @@ class FlightLoop:
         takeoff_s = planned.takeoff_s(timing.round_s)
         swap: dict = {"from_cell": state.cell, "landed_s": planned.landed_s, "takeoff_s": takeoff_s}
         self.record.swaps.append(swap)
+        # It leaves when its hold ends (ArduPilot) or the item is on board (PX4).
+        leaves_ms = decision.hold_end_ms if self.rolling.appends else self.clock.boot_ms_now()
         written = self.rolling.advance(self.items.land(HOME_CELL), decision.hold_end_ms,
                                        self._rest_of_hold(decision))
         self._after_write(written, decision.hold_end_ms, first=self._open_hold)
@@ -472,6 +476,10 @@ class FlightLoop:
         self._wait_vehicle(lambda: not self.vehicle.telemetry.armed, LANDING_TIMEOUT_S,
                            "the vehicle to land and disarm for a fresh battery")
         swap["touchdown_s"] = clock.now_s()
+        over_home_ms = self.path.arrival_ms(tuple(self.scenario.grid.centres[HOME_CELL]),
+                                            max(self.options.accept_radius_m, 1.0) * 1.5, leaves_ms)
+        if over_home_ms is not None:
+            self.battery.landed_after(swap["touchdown_s"] - clock.to_flight_s(over_home_ms))
         swap["battery_pct"] = self.vehicle.telemetry.battery_pct
         self._fresh_battery()
         if takeoff_s is None:
@@ -491,6 +499,7 @@ class FlightLoop:
         self.battery.start_flight(self._battery_report(), clock.to_boot_ms(takeoff_s))
         self._hand_over_at_home(takeoff_s)
         target = self._decide(HOME_CELL, takeoff_s) if self.steers else decision.target
+        swap["visits_before"], swap["resumes_to"] = len(self.record.visits), target
         return self._decision(target)
 
     def _check_reach_on_report(self, cell: int, target: int) -> None:
