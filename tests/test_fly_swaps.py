@@ -9,7 +9,8 @@ import json
 
 import pytest
 
-from tests.test_fly_cli import run
+from sitl_mock.raw_gcs import RawGcs
+from tests.test_fly_cli import run, start_mock, stop
 
 pytestmark = pytest.mark.timeout(300)
 SCENARIO = ["--dataset", "zebra:animals=100", "--runs", "1"]
@@ -76,3 +77,24 @@ def test_three_hours_on_the_quad_land_for_three_swaps_and_agree_with_the_simulat
                                          "--planner", "mdp")
     check_swaps(online, reference, min_swaps=3)
     assert online["flights"]["mean"] >= 4
+
+
+def test_a_failsafe_set_above_the_reserve_is_refused_before_take_off(tmp_path):
+    mock, (gcs, heads) = start_mock("--autopilot", "ardupilot", "--speedup", "100", "--battery",
+                                    "200,400,444", "--link", "udpin:127.0.0.1:0", "--companion-link",
+                                    "udpin:127.0.0.1:0")
+    try:
+        operator = RawGcs(int(gcs.rsplit(":", 1)[1]))
+        capacity = 7937  # the 200 Wh pack at 25.2 V
+        for name, value in (("BATT_LOW_MAH", 0.2 * capacity), ("BATT_FS_LOW_ACT", 2)):
+            operator.mav.param_set_send(1, 1, name.encode(), round(value), 6)
+            assert operator.wait("PARAM_VALUE", where=lambda m, n=name: m.param_id == n) is not None
+        operator.close()
+        done = run("uavmon.cli.fly", "--connect", gcs, "--heads-connect", heads, "--origin", "0.2930,36.8990",
+                   "--dataset", "zebra:animals=100", "--hours", "1", "--area-km", "10", "--vehicle", "quad",
+                   "--margin", "20", "--quiet", timeout=120)
+    finally:
+        stop(mock)
+    assert done.returncode == 1, done.stderr
+    assert "low-battery failsafe would return it before the plan does: BATT_LOW_MAH = 1587 mAh" in done.stderr
+    assert "not below the 15 % reserve" in done.stderr and "Traceback" not in done.stderr

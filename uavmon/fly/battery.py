@@ -174,3 +174,29 @@ class FlightBattery:
         self.used_wh += wh
         self.lowest_wh = min(self.lowest_wh, self.left_wh)
 
+
+
+# The low-battery failsafe parameters, per flavour (uavmon.mavlink.flavour names).
+FAILSAFE_PARAMS = {
+    "ArduPilot": ("BATT_CAPACITY", "BATT_LOW_MAH", "BATT_FS_LOW_ACT", "BATT_CRT_MAH", "BATT_FS_CRT_ACT"),
+    "PX4": ("COM_LOW_BAT_ACT", "BAT_CRIT_THR", "BAT_EMERGEN_THR"),
+}
+
+
+def failsafe_conflict(flavour: str, params: dict[str, float], reserve: float) -> str | None:
+    """Why the vehicle's low-battery failsafe would act before the planned return: a level
+    with an action at or above the reserve the plan brings home. None if it would not."""
+    if flavour == "ArduPilot":
+        capacity = params.get("BATT_CAPACITY", 0.0)
+        for level, act in (("BATT_LOW_MAH", "BATT_FS_LOW_ACT"), ("BATT_CRT_MAH", "BATT_FS_CRT_ACT")):
+            mah, action = params.get(level, 0.0), params.get(act, 0.0)
+            if action > 0 and mah > 0 and capacity > 0 and mah >= reserve * capacity:
+                return (f"{level} = {mah:g} mAh with {act} = {action:g} acts at {100 * mah / capacity:.0f} % "
+                        f"of BATT_CAPACITY = {capacity:g}, not below the {100 * reserve:g} % reserve")
+        return None
+    action = params.get("COM_LOW_BAT_ACT", 0.0)
+    for level in ("BAT_CRIT_THR", "BAT_EMERGEN_THR"):
+        if action in (2, 3) and params.get(level, 0.0) >= reserve:
+            return (f"COM_LOW_BAT_ACT = {action:g} acts at {level} = {params[level]:g}, not below the "
+                    f"{100 * reserve:g} % reserve")
+    return None

@@ -47,7 +47,13 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from uavmon.errors import OperationFailed
-from uavmon.fly.battery import BatteryReport, FlightBattery, path_energy_wh
+from uavmon.fly.battery import (
+    FAILSAFE_PARAMS,
+    BatteryReport,
+    FlightBattery,
+    failsafe_conflict,
+    path_energy_wh,
+)
 from uavmon.fly.handover import EventId, Handover, HandoverSource
 from uavmon.fly.items import FlightItems
 from uavmon.fly.path import FlightClock, PathRecorder
@@ -64,6 +70,7 @@ from uavmon.mavlink.errors import (
     VehicleLost,
 )
 from uavmon.mavlink.flavour import FlightMode
+from uavmon.mavlink.params import read_params
 from uavmon.mission.items import MissionItem
 from uavmon.model.vehicle import UNLIMITED, VehicleProfile, builtin
 from uavmon.model.voi import voi
@@ -260,6 +267,7 @@ class FlightLoop:
         east, north = self.area.frame.to_en(*home)
         start_x, start_y = scenario.grid.centres[START_CELL]
         to_start_s = math.hypot(float(east) - start_x, float(north) - start_y) / timing.cruise_mps
+        self._check_failsafe()
         self.planner.reset(scenario.grid, START_CELL, self.rng)
         tell_mission_end(self.planner, scenario.horizon_s)  # as offline: a planner may plan for it
         if self.steers:
@@ -513,6 +521,20 @@ class FlightLoop:
             f"on a fresh battery the vehicle reports {pct} % left, too little to visit cell "
             f"{target} and get back with the {100 * battery.profile.reserve:g} % reserve: its pack gives "
             f"less than --vehicle {battery.profile.name} says ({battery.profile.energy_wh:g} Wh)")
+
+    def _check_failsafe(self) -> None:
+        """Before the first take-off on a battery: the vehicle's low-battery failsafe must
+        not act above the reserve the plan brings home, or it, not the plan, decides the
+        returns (read as a ground station does, PARAM_REQUEST_READ)."""
+        flavour = self.vehicle.flavour.name
+        if self.battery is None or flavour not in FAILSAFE_PARAMS:
+            return
+        values = read_params(self.vehicle.link, FAILSAFE_PARAMS[flavour], bytewise=flavour == "PX4")
+        why = failsafe_conflict(flavour, values, self.battery.profile.reserve)
+        if why is not None:
+            raise OperationFailed(f"the vehicle's low-battery failsafe would return it before the plan does: "
+                                  f"{why} of --vehicle {self.battery.profile.name} (lower it, or raise the "
+                                  "profile's reserve)")
 
     def _fresh_battery(self) -> None:
         """A full pack on board, the vehicle told so (MAV_CMD_BATTERY_RESET); its reports
