@@ -15,7 +15,8 @@ that a cell three legs away may be worth the trip. This planner models exactly t
   again on arrival (a hover is a one-round leg; a clear hover is kept a few rounds without
   planning again);
 - `homing`: on a battery (`PlansOwnReturns`), when the next leg would eat into the reserve
-  it flies home by the heads worth a stop, and after the swap plans afresh from home;
+  it flies home by the heads worth a stop, and after the swap flies the refused leg or its
+  fresh plan's first leg, whichever gathers more per second;
 - `sweep`: when told the mission's end (`set_mission_end`), it leaves in time to empty every
   buffer expected to hold events, quiet cells first and the busiest last, so that almost
   nothing is left uncollected when the mission ends.
@@ -35,7 +36,7 @@ from uavmon.model.grid import Grid
 from uavmon.model.params import ModelParams
 from uavmon.model.travel import leg_rounds
 from uavmon.planners.base import Visit
-from uavmon.planners.homing import HOMING_MIN_WORTH, homeward_step
+from uavmon.planners.homing import faster_first_leg, homeward_step
 from uavmon.planners.lookahead import BufferModel, Lookahead
 from uavmon.planners.rates import CellRates, ExpectedBuffers
 from uavmon.planners.sweep import FinalSweep, sweep_route
@@ -107,16 +108,28 @@ class FreshnessPlanner:
     # -- on a battery (`PlansOwnReturns`) ----------------------------------------------------
     def set_vehicle(self, energy: FlightEnergy) -> None:
         self.energy = energy
+        self._refused: int | None = None  # the leg the battery refused, for after the swap
 
     def decide_on_battery(self, cell: int, now_s: float, left_wh: float, heading: float | None) -> int:
-        """The usual plan while the battery affords it; then home by the heads worth a stop."""
+        """The usual plan while the battery affords it; then home by the heads worth a stop;
+        after the swap, the refused leg or a fresh plan, whichever gathers faster."""
+        if self._refused is not None and left_wh >= self.energy.full_wh:
+            refused, self._refused = self._refused, None
+            step = self.decide(cell, now_s)
+            choice = faster_first_leg(self.buffer_model(now_s), self.rates.last_visit_s, self.legs_s, cell,
+                                      now_s, (refused, step))
+            if choice != step:
+                self._hold, self._last_hover = 0, None
+            return choice
         step = self.decide(cell, now_s)
         if self.energy.affordable(left_wh, cell, step, heading):
+            self._refused = None
             return step
         self._hold, self._last_hover = 0, None
-        worth = HOMING_MIN_WORTH * self.params.initial_reward
+        if self._refused is None:
+            self._refused = step
         return homeward_step(self.energy, cell, now_s, left_wh, heading, self.buffer_model(now_s),
-                             self.rates.last_visit_s, worth)
+                             self.rates.last_visit_s, self._refused, self._b_per_s)
 
     def decide(self, cell: int, now_s: float) -> int:
         if self._hold > 0:
