@@ -20,6 +20,7 @@ from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 from sim_kit import random_walk_tracks
 
+import uavmon.cli.fly
 import uavmon.cli.main
 from uavmon.errors import BadInput
 from uavmon.model.energy import FlightEnergy, check_vehicle, heading_change
@@ -240,3 +241,32 @@ def test_a_sweep_over_vehicles_writes_what_simulate_writes(tmp_path):
     assert set(cells) == {None, "quad"}
     assert run_main(["simulate", *common, "--vehicle", "quad", "--json", str(tmp_path / "q.json")])[0] == 0
     assert cells["quad"].read_bytes() == (tmp_path / "q.json").read_bytes()
+
+
+def test_export_flies_the_vehicle_speed_and_a_fixed_wing_loiters_at_each_cell(tmp_path):
+    out = tmp_path / "wing.waypoints"
+    code, text, err = run_main(["export", "--planner", "tsp", "--area-km", "10", "--vehicle", "fixed-wing",
+                                "-o", str(out)])
+    assert code == 0, err
+    rows = [line.split("\t") for line in out.read_text().splitlines()[1:]]
+    loiters = [r for r in rows if r[3] == "19"]
+    assert len(loiters) == 17 and all(float(r[6]) == 50.0 and float(r[4]) >= 18.0 for r in loiters)
+    (speed,) = [r for r in rows if r[3] == "178"]
+    assert float(speed[4]) == 0.0 and float(speed[5]) == pytest.approx(60 / 3.6, abs=1e-5)  # airspeed
+    quad = tmp_path / "quad.waypoints"
+    code, text, _ = run_main(["export", "--planner", "tsp", "--area-km", "10", "--vehicle", "quad",
+                              "-o", str(quad)])
+    rows = [line.split("\t") for line in quad.read_text().splitlines()[1:]]
+    assert code == 0 and not [r for r in rows if r[3] == "19"]
+    assert float(next(r for r in rows if r[3] == "178")[5]) == 15.0
+    assert "fly it in parts, with a swap between them" in text  # a 16-cell tour is more than one pack
+
+
+def test_export_and_fly_refuse_an_unreachable_network_before_anything_starts(tmp_path):
+    code, _, err = run_main(["export", "--planner", "tsp", "--vehicle", "quad",
+                             "-o", str(tmp_path / "x.plan")])
+    assert code == 2 and "is out of reach" in err and not (tmp_path / "x.plan").exists()
+    out, errs = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(errs):
+        code = uavmon.cli.fly.main(["--mock", "--vehicle", "quad", "--hours", "1"])
+    assert code == 2 and errs.getvalue().count("\n") == 1 and "is out of reach" in errs.getvalue()
