@@ -159,6 +159,7 @@ class Snapshot:
     home_known: bool = True
     ekf_flags: int | None = None  # EKF_STATUS_REPORT (ArduPilot only)
     mission_mode_off: int = 2  # MISSION_CURRENT.mission_mode outside a mission mode
+    battery_known: bool = False  # a simulated pack (`--battery`): BATTERY_STATUS is sent
     battery_mv: int = 12600  # the battery monitor (sitl_mock.battery)
     battery_ca: int = 850
     battery_pct: int = 100
@@ -180,6 +181,8 @@ def build(msg_id: int, s: Snapshot) -> mavlink.MAVLink_message | None:
         return mavlink.MAVLink_sys_status_message(present, present, health, 250, s.battery_mv, s.battery_ca,
                                                   s.battery_pct, 0, 0, 0, 0, 0, 0)
     if msg_id == ID_BATTERY_STATUS:
+        if not s.battery_known:
+            return None  # no pack simulated: the old fixed SYS_STATUS readings only
         cells = [s.battery_mv // 6] * 6 + [65535] * 4
         return mavlink.MAVLink_battery_status_message(0, 0, 1, 32767, cells, s.battery_ca, s.battery_mah,
                                                       s.battery_hj, s.battery_pct)

@@ -102,9 +102,9 @@ class TelemetryOut:
         battery = self.battery
         battery.advance(self.flight.leg, now)
         pack = {} if battery.pack is None else dict(  # none: the old fixed readings
-            battery_mv=round(1000 * battery.voltage_v), battery_ca=round(100 * battery.current_a),
-            battery_pct=battery.remaining_pct, battery_mah=round(battery.consumed_mah),
-            battery_hj=round(36.0 * battery.used_wh))
+            battery_known=True, battery_mv=round(1000 * battery.voltage_v),
+            battery_ca=round(100 * battery.current_a), battery_pct=battery.remaining_pct,
+            battery_mah=round(battery.consumed_mah), battery_hj=round(36.0 * battery.used_wh))
         return Snapshot(
             time_boot_ms=self.clock.time_boot_ms(now), unix_usec=self.clock.unix_usec(now),
             lat_e7=round(float(lat) * 1e7), lon_e7=round(float(lon) * 1e7),
