@@ -62,11 +62,12 @@ def check_swaps(online: dict, reference: dict, min_swaps: int) -> None:
     assert accounting["counted"] == events
 
 
-def test_a_short_quad_swaps_its_battery_in_an_hour_as_the_simulator_does(tmp_path):
+@pytest.mark.parametrize("planner", ["tsp", "freshness"])  # freshness plans its own returns
+def test_a_short_quad_swaps_its_battery_in_an_hour_as_the_simulator_does(planner, tmp_path):
     profile = tmp_path / "short-quad.toml"
     profile.write_text(SHORT_QUAD)
     online, reference = fly_and_simulate(tmp_path, "--hours", "1", "--area-km", "4", "--vehicle",
-                                         str(profile), "--planner", "tsp")
+                                         str(profile), "--planner", planner)
     check_swaps(online, reference, min_swaps=2)
 
 
