@@ -62,7 +62,8 @@ def check_swaps(online: dict, reference: dict, min_swaps: int) -> None:
     assert accounting["counted"] == events
 
 
-@pytest.mark.parametrize("planner", ["tsp", "freshness"])  # freshness plans its own returns
+@pytest.mark.parametrize("planner", ["tsp", pytest.param("freshness", marks=pytest.mark.slow)])
+# freshness plans its own returns (LAND, and decides again after the take-off)
 def test_a_short_quad_swaps_its_battery_in_an_hour_as_the_simulator_does(planner, tmp_path):
     profile = tmp_path / "short-quad.toml"
     profile.write_text(SHORT_QUAD)
