@@ -105,6 +105,10 @@ class Firmware:
     cruise_speed_ms: ClassVar[float]
     climb_speed_ms: ClassVar[float]
     descent_speed_ms: ClassVar[float]
+    # a landing above 10 m: ArduCopter WPNAV_SPEED_DN, PX4 MPC_Z_V_AUTO_DN
+    # (None: descent_speed_ms all the way)
+    fast_descent_speed_ms: ClassVar[float | None] = 1.5
+    battery_family: ClassVar[str]  # whose battery parameters and failsafe: "ardupilot" or "px4"
     acceptance_radius_m: ClassVar[float]
     item_acceptance_radius_used: ClassVar[bool]  # ArduCopter stores no per-item radius
     rtl_alt_m: ClassVar[float]
@@ -178,7 +182,8 @@ class Firmware:
         """The airframe at its default speeds (a multicopter: straight legs and hovers)."""
         from sitl_mock.flight import Flight, Performance
 
-        return Flight(Performance(self.cruise_speed_ms, self.climb_speed_ms, self.descent_speed_ms))
+        return Flight(Performance(self.cruise_speed_ms, self.climb_speed_ms, self.descent_speed_ms,
+                                  self.fast_descent_speed_ms))
 
     # ------------------------------------------------------------------ parameters
     def default_params(self, sysid: int) -> list[Param]:

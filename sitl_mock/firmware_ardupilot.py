@@ -59,6 +59,7 @@ class ArduPilotFirmware(Firmware):
     """What every ArduPilot vehicle answers alike: the mission protocol, arming and its texts."""
 
     autopilot = mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA
+    battery_family = "ardupilot"  # BATT_* parameters, AP_BattMonitor failsafes
     mission_protocol = ArduPilotMissionProtocol
     capabilities = CAP_COMMON | CAP_PARAM_ENCODE_C_CAST
     firmware_version = (4 << 24) | (5 << 16) | (7 << 8) | 255

@@ -70,6 +70,7 @@ class PX4Firmware(Firmware):
 
     name = "px4"
     autopilot = mavlink.MAV_AUTOPILOT_PX4
+    battery_family = "px4"  # BAT1_* parameters, COM_LOW_BAT_ACT
     mission_protocol = PX4MissionProtocol
     modes = PX4_MODES
     mode_behaviour: ClassVar[dict[str, str]] = {

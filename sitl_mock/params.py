@@ -30,9 +30,9 @@ class Param:
 class ParamTable:
     """Ordered parameters with the flavour's wire encoding."""
 
-    def __init__(self, flavour: Firmware, sysid: int) -> None:
+    def __init__(self, flavour: Firmware, sysid: int, extra: list[Param] | None = None) -> None:
         self.flavour = flavour
-        defaults = flavour.default_params(sysid)
+        defaults = flavour.default_params(sysid) + list(extra or ())
         self.params = {p.name: p for p in defaults}
         self.order = [p.name for p in defaults]
 

@@ -94,6 +94,12 @@ class TelemetryOut:
             self._last_heading = heading
         total, seq, state = self._mission_progress_numbers()
         ready = self.readiness
+        battery = self.battery
+        battery.advance(self.flight.leg, now)
+        pack = {} if battery.pack is None else dict(  # none: the old fixed readings
+            battery_known=True, battery_mv=round(1000 * battery.voltage_v),
+            battery_ca=round(100 * battery.current_a), battery_pct=battery.remaining_pct,
+            battery_mah=round(battery.consumed_mah), battery_hj=round(36.0 * battery.used_wh))
         return Snapshot(
             time_boot_ms=self.clock.time_boot_ms(now), unix_usec=self.clock.unix_usec(now),
             lat_e7=round(float(lat) * 1e7), lon_e7=round(float(lon) * 1e7),
@@ -106,7 +112,7 @@ class TelemetryOut:
             home_lat_e7=round(self.home[0] * 1e7), home_lon_e7=round(self.home[1] * 1e7),
             home_alt_m=self.home[2], healthy=ready.position_ok(now), mav_type=self.flavour.mav_type,
             autopilot=self.flavour.autopilot, prearm_ok=self.prearm_ok(now),
-            **self.flavour.gps_report(ready, now))
+            **self.flavour.gps_report(ready, now), **pack)
 
     def _mission_progress_numbers(self) -> tuple[int, int, int]:
         """MISSION_CURRENT's total, seq and mission_state. ArduPilot counts without home,

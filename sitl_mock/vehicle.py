@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 from sitl_mock import commands, signing
 from sitl_mock import fence as geofence
+from sitl_mock.battery import Battery, Pack, battery_params
 from sitl_mock.behaviour import AutopilotBehaviour
 from sitl_mock.clock import SimClock, Timer
 from sitl_mock.firmware import Firmware
@@ -49,6 +50,7 @@ COMPID_AUTOPILOT = 1
 LOOP_MAX_SLEEP_S = 0.05
 LOOP_MIN_SLEEP_S = 0.001
 REJECT_TEXT_INTERVAL_S = 1.0
+DESCENT_FAST_MPS = 1.5  # a landing above 10 m: ArduCopter WPNAV_SPEED_DN, PX4 MPC_Z_V_AUTO_DN
 
 @dataclass(frozen=True)
 class Timing:
@@ -74,7 +76,7 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
                  truncating_upload: bool = False, gcs_failsafe: bool = True,
                  prearm_s: float | None = None, timing: Timing = Timing(),
                  on_text: Callable[[str], None] | None = None, boot_s: float | None = None,
-                 boot_on_connect: bool = False) -> None:
+                 boot_on_connect: bool = False, battery: Pack | None = None) -> None:
         if autopilot not in FLAVOURS:
             raise BadInput(f"--autopilot: expected one of {', '.join(FLAVOURS)}, got {autopilot!r}")
         if not 1 <= sysid <= 255:
@@ -123,8 +125,10 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
         self._thread: threading.Thread | None = None
         self._loop_error: BaseException | None = None
 
-        self.params = ParamTable(self.flavour, sysid)
+        self.params = ParamTable(self.flavour, sysid, battery_params(self.flavour.battery_family, battery))
         self.flight: Flight = self.flavour.make_flight()
+        self.battery = Battery(self.flavour.battery_family, battery, self.params)  # None: it never drains
+        self.flight.on_leg_end = self.battery.on_leg
         self.mode = self.flavour.boot_mode
         self.armed = False
         self.auto_armed = False  # ArduCopter: the mission may leave the ground
@@ -343,6 +347,7 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
         self._advance_boot(now)
         self._send_streams(now)  # advances the flight through each telemetry instant in order
         self.flight.advance(now)
+        self._check_battery(now)
         self._check_mission_change(now)
         self._update_auto_state(now)
         self.protocol.update()

@@ -15,11 +15,11 @@ from collections.abc import Callable
 
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink_dialect
-from sitl_mock.cluster_heads import ClusterHeads, HeadsRadio
 
 from sitl_mock import MockVehicle, Timing
 from sitl_mock.raw_gcs import waypoints
 from uavmon.fly.loop import FlightLoop, FlyOptions
+from uavmon.fly.replay_heads import HeadsRadio, ReplayHeads
 from uavmon.geo.network import NetworkArea
 from uavmon.mavlink import Vehicle
 from uavmon.planners import make_planner
@@ -176,7 +176,7 @@ def test_restarted_holds_of_late_writes_end_by_the_beat_and_the_flight_is_the_of
     with MockVehicle(links=["udpin:127.0.0.1:0"], autopilot="ardupilot", speedup=SPEEDUP,
                      home=(lat, lon, 1800.0), timing=Timing(rerequest_floor_s=REREQUEST_WALL_S)) as mock:
         heads_link = mock.add_link("udpin:127.0.0.1:0", max_stream_hz=200.0)
-        heads = ClusterHeads.for_scenario(scenario, area.frame)
+        heads = ReplayHeads.for_scenario(scenario, area.frame)
         radio = HeadsRadio(heads, f"udpout:127.0.0.1:{heads_link.rsplit(':', 1)[1]}", 8 / MARGIN_S)
         relay = DroppingRelay(mock.port())
         late = LateRewrites(relay)

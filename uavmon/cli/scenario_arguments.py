@@ -41,3 +41,6 @@ def add_scenario_arguments(parser: argparse.ArgumentParser, many_datasets: bool 
                    help="the UAV's cruise speed; legs take whole rounds at it (default: the paper's "
                         "1 km per 60-s round). A real copter flies slower (ArduCopter SITL tops out "
                         "near 11 m/s): plan a flight at a speed it keeps")
+    g.add_argument("--vehicle", default=None, metavar="NAME|FILE",
+                   help="the aircraft and its battery: unlimited (the paper's, default), quad, fixed-wing, "
+                        "or a TOML profile (see `uavmon vehicle show quad`); its speed unless --speed")

@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from uavmon.cli.scenario_arguments import add_scenario_arguments
+from uavmon.model.vehicle import VehicleProfile
 from uavmon.option_values import positive_int
 from uavmon.sim.scenario import Scenario
 from uavmon.sim.scenario_options import build_scenario, scenario_options, scenario_parameters
@@ -64,11 +65,11 @@ def run(args: argparse.Namespace) -> int:
         parameters["freshness"] = FreshnessSettings().to_dict()
     results, delays = [], {}
     for name in planners:
-        metrics = run_planner(scenario, name, runs, options.seed)
+        metrics = run_planner(scenario, name, runs, options.seed, options.vehicle)
         results.append(summarise(name, metrics, parameters))
         delays[name] = pooled_delays(metrics)
     results += _reference_results(scenario, references, runs, options.seed, parameters, delays, results,
-                                  optimum_asked=_named(args.reference, "optimum"))
+                                  optimum_asked=_named(args.reference, "optimum"), vehicle=options.vehicle)
 
     print_table(results, parameters, _bound(scenario))
     if json_path is not None:
@@ -128,7 +129,8 @@ def _bound(scenario: Scenario) -> float:
 def _reference_results(scenario: Scenario, references: list[str], runs: int, seed: int,
                        parameters: dict[str, Any], delays: dict[str, Any],
                        planner_results: list[dict[str, Any]],
-                       optimum_asked: bool = True) -> list[dict[str, Any]]:
+                       optimum_asked: bool = True,
+                       vehicle: VehicleProfile | None = None) -> list[dict[str, Any]]:
     """The result objects of the references asked for (after the planners'), in the order asked.
 
     The optimum only solves small instances: asked for by name on a bigger one it is bad input;
@@ -147,7 +149,7 @@ def _reference_results(scenario: Scenario, references: list[str], runs: int, see
         if name == "bound":
             done[name] = bound_summary(scenario, parameters)
         elif name == "clairvoyant":
-            done[name], delays[name] = clairvoyant_summary(scenario, runs, seed, parameters)
+            done[name], delays[name] = clairvoyant_summary(scenario, runs, seed, parameters, vehicle=vehicle)
         elif name == "optimum":
             try:
                 done[name], delays[name] = optimum_summary(scenario, parameters)
@@ -174,9 +176,12 @@ def print_table(results: list[dict[str, Any]], parameters: dict[str, Any],
              f"{parameters['grid']} grid over "
              f"{parameters['area_km'][0]:g}×{parameters['area_km'][1]:g} km, ε = {parameters['epsilon']:g}, "
              f"γ = {parameters['gamma']:g}, {parameters['runs']} runs, seed {parameters['seed']}")
+    on_battery = any("flights" in r for r in results)
+    if on_battery:
+        title += f", vehicle {parameters['vehicle']['name']}"
     table = Table(title=escape(title), title_justify="left")
     for column in ("planner", "VoI", "collected / generated", "delay median [q1, q3] min", "encounters",
-                   "episodes"):
+                   "episodes", *(BATTERY_COLUMNS if on_battery else ())):
         table.add_column(escape(column), justify="left" if column == "planner" else "right")
     for i, r in enumerate(results):
         d = r["delay_minutes"]
@@ -186,6 +191,8 @@ def print_table(results: list[dict[str, Any]], parameters: dict[str, Any],
         label = REFERENCE_LABELS.get(r["planner"], r["planner"]) if r.get("reference") else r["planner"]
         cells = (label, _pm(r["voi_total"], 1), collected, delay,
                  _pm(r["encounters"], 1), _pm(r["encounter_episodes"], 1))
+        if on_battery:
+            cells += tuple(_pm(r.get(key), 1) for key in ("flights", "ground_hours", "energy_wh"))
         last_planner = not r.get("reference") and i + 1 < len(results) and results[i + 1].get("reference")
         table.add_row(*(escape(c) for c in cells), end_section=bool(last_planner))
     if bound is not None:
@@ -195,6 +202,7 @@ def print_table(results: list[dict[str, Any]], parameters: dict[str, Any],
     Console(width=160).print(table)
 
 
+BATTERY_COLUMNS = ("flights", "hours on the ground", "energy Wh")
 REFERENCE_LABELS = {"bound": "bound (A × events)", "clairvoyant": "clairvoyant (CHEATS: knows buffers)",
                     "relaxation": "upper bound (relaxation)", "optimum": "optimum (exact, knows events)"}
 

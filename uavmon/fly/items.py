@@ -24,7 +24,13 @@ from uavmon.geo.network import NetworkArea
 from uavmon.mavlink.storage import StorageKind, stored_form
 from uavmon.mavlink.wire import mavlink
 from uavmon.mission.builder import change_speed_item, positioned_item
-from uavmon.mission.items import CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT, FRAME_GLOBAL_RELATIVE_ALT_INT, MissionItem
+from uavmon.mission.items import (
+    CMD_NAV_LAND,
+    CMD_NAV_TAKEOFF,
+    CMD_NAV_WAYPOINT,
+    FRAME_GLOBAL_RELATIVE_ALT_INT,
+    MissionItem,
+)
 
 
 @dataclass(frozen=True)
@@ -48,6 +54,11 @@ class FlightItems:
         if self.holds_by_circling and hold_s > 0:
             return self._at(mavlink.MAV_CMD_NAV_LOITER_TIME, lat, lon, hold_s, 0.0)
         return self._at(CMD_NAV_WAYPOINT, lat, lon, hold_s, self.accept_radius_m)
+
+    def land(self, cell: int) -> MissionItem:
+        """Fly to `cell`'s centre at the flight altitude, descend there and land (a swap)."""
+        lat, lon = self.area.centre_latlon(cell)
+        return self._at(CMD_NAV_LAND, lat, lon, 0.0, 0.0)
 
     def speed(self, mps: float) -> MissionItem:
         return stored_form(change_speed_item(mps), self.storage)

@@ -13,6 +13,7 @@ import numpy as np
 from uavmon.fly.handover import EventId
 from uavmon.fly.schedule import FlightTiming
 from uavmon.planners.base import Visit
+from uavmon.sim.metrics import EnduranceStats
 
 
 @dataclass
@@ -24,6 +25,8 @@ class FlightProgress:
     voi: float
     idle_s: float
     decisions: int
+    flights: int = 1
+    ground_s: float = 0.0
 
 
 @dataclass
@@ -52,6 +55,10 @@ class FlightRecord:
     repeated: int = 0  # events offered again after they were counted (not counted again)
     recoveries: list[dict] = field(default_factory=list)  # link trouble survived (`recovery`)
     reseats: int = 0  # times the vehicle was put back on track after it
+    endurance: EnduranceStats | None = None  # on a battery: flights, time on the ground, energy
+    swaps: list[dict] = field(default_factory=list)  # each landing for a fresh battery, as flown
+    returns_on_report: dict = field(default_factory=dict)  # returns its battery report called early
+    lowest_battery_pct: int | None = None  # the lowest the vehicle reported
     path_t_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
     path_x_m: np.ndarray = field(default_factory=lambda: np.zeros(0))
     path_y_m: np.ndarray = field(default_factory=lambda: np.zeros(0))
