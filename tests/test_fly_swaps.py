@@ -10,7 +10,7 @@ import json
 import pytest
 
 from sitl_mock.raw_gcs import RawGcs
-from tests.test_fly_cli import run, start_mock, stop
+from tests.test_fly_cli import run
 
 pytestmark = pytest.mark.timeout(300)
 SCENARIO = ["--dataset", "zebra:animals=100", "--runs", "1"]
@@ -81,10 +81,10 @@ def test_three_hours_on_the_quad_land_for_three_swaps_and_agree_with_the_simulat
     assert online["flights"]["mean"] >= 4
 
 
-def test_a_failsafe_set_above_the_reserve_is_refused_before_take_off(tmp_path):
-    mock, (gcs, heads) = start_mock("--autopilot", "ardupilot", "--speedup", "100", "--battery",
-                                    "200,400,444", "--link", "udpin:127.0.0.1:0", "--companion-link",
-                                    "udpin:127.0.0.1:0")
+def test_a_failsafe_set_above_the_reserve_is_refused_before_take_off(tmp_path, mock_process):
+    mock = mock_process("--autopilot", "ardupilot", "--speedup", "100", "--battery", "200,400,444",
+                        "--link", "udpin:127.0.0.1:0", "--companion-link", "udpin:127.0.0.1:0")
+    gcs, heads = mock.connect_strings()
     try:
         operator = RawGcs(int(gcs.rsplit(":", 1)[1]))
         capacity = 7937  # the 200 Wh pack at 25.2 V
@@ -96,7 +96,7 @@ def test_a_failsafe_set_above_the_reserve_is_refused_before_take_off(tmp_path):
                    "--dataset", "zebra:animals=100", "--hours", "1", "--area-km", "10", "--vehicle", "quad",
                    "--margin", "20", "--quiet", timeout=120)
     finally:
-        stop(mock)
+        mock.kill()
     assert done.returncode == 1, done.stderr
     assert "low-battery failsafe would return it before the plan does: BATT_LOW_MAH = 1587 mAh" in done.stderr
     assert "not below the 15 % reserve" in done.stderr and "Traceback" not in done.stderr

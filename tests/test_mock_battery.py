@@ -10,7 +10,7 @@ import pytest
 
 from sitl_mock import MockVehicle
 from sitl_mock.battery import PACK_V, Battery, Pack, battery_params, parse_pack
-from sitl_mock.flavour import ARDUPILOT
+from sitl_mock.flavour import FLAVOURS
 from sitl_mock.kinematics import fly, hold
 from sitl_mock.params import ParamTable
 from sitl_mock.raw_gcs import RawGcs
@@ -23,7 +23,7 @@ QUAD = Pack(200.0, 400.0, 444.0)
 
 
 def battery(pack: Pack = QUAD) -> Battery:
-    return Battery("ardupilot", pack, ParamTable(ARDUPILOT, 1, battery_params("ardupilot", pack)))
+    return Battery("ardupilot", pack, ParamTable(FLAVOURS["ardupilot"], 1, battery_params("ardupilot", pack)))
 
 
 def test_the_pack_drains_at_cruise_along_a_leg_at_hold_hovering_and_not_on_the_ground() -> None:
