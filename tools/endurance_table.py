@@ -10,6 +10,11 @@ switched off, `sim.batch.vehicle_metrics(own_returns=False)`), the same runs.
 
     python tools/endurance_table.py --out endurance/            # runs everything
     python tools/endurance_table.py --out endurance/ --render   # only re-renders the kept JSON
+    python tools/endurance_table.py --spot-checks               # own returns vs the plain layer
+
+`--spot-checks` prints freshness with its own returns against freshness behind the plain layer
+on scenarios beyond the table (other datasets, seeds and areas; one run each: freshness draws
+no random numbers).
 """
 
 from __future__ import annotations
@@ -27,6 +32,7 @@ if str(REPO_ROOT) not in sys.path:
     sys.path.insert(0, str(REPO_ROOT))
 
 from tools.beyond_paper import dataset_args, shown  # noqa: E402
+from tools.shared_data import DATASETS  # noqa: E402
 
 PLANNERS = "all,freshness"
 VEHICLES = ("unlimited", "fixed-wing", "quad")
@@ -44,20 +50,49 @@ def command(name: str, area: int, vehicle: str, runs: int, out: Path) -> list[st
             "--json", str(out / f"{stem(name, area, vehicle)}.json")]
 
 
-def plain_layer(name: str, area: int, vehicle: str, runs: int) -> dict:
-    """Freshness behind the plain safety layer, summarised like simulate's rows."""
+SPOT_CHECKS = (  # simulate's scenario options, beyond the table's
+    ["--dataset", "zebra", "--seed", "1", "--area-km", "10"],
+    ["--dataset", "zebra", "--seed", "2", "--area-km", "6"],
+    ["--dataset", "tortoise", "--hours", "100", "--area-km", "10"],
+    ["--dataset", str(DATASETS / "coati.csv"), "--align-starts", "--hours", "300", "--area-km", "5"],
+    ["--dataset", str(DATASETS / "buffalo.csv"), "--align-starts", "--hours", "200", "--area-km", "6"],
+)
+
+
+def freshness_runs(scenario_args: list[str], runs: int, own_returns: bool) -> tuple[list, dict]:
+    """Freshness's runs on the scenario of simulate's `scenario_args`, and its parameters."""
     from uavmon.cli.main import build_parser
     from uavmon.cli.scenario import build_scenario, scenario_options, scenario_parameters
     from uavmon.planners import make_planner
     from uavmon.sim.batch import run_seed, vehicle_metrics
-    from uavmon.sim.summary import summarise
 
-    args = build_parser().parse_args(command(name, area, vehicle, runs, Path("."))[:-2])
-    options = scenario_options(args)
+    options = scenario_options(build_parser().parse_args(["simulate", *scenario_args]))
     scenario = build_scenario(options)
     metrics = [vehicle_metrics(scenario, make_planner("freshness", scenario.params), options.vehicle,
-                               run_seed(options.seed, k), own_returns=False) for k in range(runs)]
-    return summarise(PLAIN, metrics, scenario_parameters(options, scenario))
+                               run_seed(options.seed, k), own_returns=own_returns) for k in range(runs)]
+    return metrics, scenario_parameters(options, scenario)
+
+
+def plain_layer(name: str, area: int, vehicle: str, runs: int) -> dict:
+    """Freshness behind the plain safety layer, summarised like simulate's rows."""
+    from uavmon.sim.summary import summarise
+
+    metrics, parameters = freshness_runs(command(name, area, vehicle, runs, Path("."))[1:-2], runs, False)
+    return summarise(PLAIN, metrics, parameters)
+
+
+def spot_checks() -> str:
+    """Own returns against the plain layer beyond the table, one line per scenario and vehicle."""
+    rows = ["| scenario | vehicle | VoI, own returns | VoI, plain layer | own / plain |",
+            "|---|---|---:|---:|---:|"]
+    for args in SPOT_CHECKS:
+        for vehicle in VEHICLES[1:]:
+            full = [*args, "--vehicle", vehicle]
+            own, plain = (freshness_runs(full, 1, flag)[0][0].voi_total for flag in (True, False))
+            rows.append(f"| {shown(args)[len('uavmon '):]} | {vehicle} | {own:.0f} | {plain:.0f} | "
+                        f"{own / plain:.3f} |")
+            print(rows[-1], file=sys.stderr, flush=True)
+    return "\n".join(rows)
 
 
 def run_all(names: list[str], runs: int, out: Path) -> None:
@@ -139,7 +174,11 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--runs", type=int, default=10)
     ap.add_argument("--datasets", default="buffalo,zebra")
     ap.add_argument("--render", action="store_true", help="only render the JSON already in --out")
+    ap.add_argument("--spot-checks", action="store_true", help="only the own-returns spot checks")
     args = ap.parse_args(argv)
+    if args.spot_checks:
+        print(spot_checks())
+        return 0
     names = args.datasets.split(",")
     if not args.render:
         run_all(names, args.runs, args.out)
