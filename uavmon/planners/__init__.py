@@ -18,6 +18,7 @@ _REGISTRY: dict[str, str] = {
     "tsp": "uavmon.planners.tsp:TspPlanner",
     "random": "uavmon.planners.random_planner:RandomPlanner",
     "freshness": "uavmon.planners.freshness:FreshnessPlanner",
+    "harvest": "uavmon.planners.harvest:HarvestPlanner",
 }
 
 PAPER_PLANNERS: tuple[str, ...] = ("mdp", "greedy", "tsp", "random")

@@ -1,0 +1,143 @@
+"""Per-cell event rates that cost almost nothing to learn: the estimates of `rates.CellRates`
+(long-run Gamma-Poisson with a prior, and a recency-weighted one that falls back to it),
+plus what earlier missions taught (`knowledge.CellKnowledge`).
+
+Why another class: a planner that hovers is told of a visit every round (42,000 of them in
+700 h), and most hand over nothing. Here `observe` only notes the visit's time, and keeps
+the few visits that carried events for later; the sums are brought up to date in one go,
+with numpy, when the planner next plans (`rates`). Two facts make that exact:
+- a visit hands over everything since the previous one, so a cell's observed history is
+  the whole span from 0 to its last visit: the exposure needs no per-visit sum;
+- the recency weights e^(−(now − t)/τ) factor as e^((t − t0)/τ) · e^(−(now − t0)/τ), so each
+  event's weight is fixed when it is folded in; t0 moves forward now and then so the
+  numbers stay in range.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from uavmon.planners.base import Visit
+from uavmon.planners.knowledge import CellKnowledge
+
+REBASE_TAUS = 30.0  # move t0 once it lies this many time constants behind
+
+
+class CheapRates:
+    """Rates per cell, learned lazily from visits and from remembered missions."""
+
+    def __init__(self, n_cells: int, prior_rate_per_s: float, prior_ir: float, prior_exposure_s: float,
+                 recent_tau_s: float, recent_prior_s: float,
+                 memory: CellKnowledge | None = None) -> None:
+        if min(prior_exposure_s, recent_tau_s, recent_prior_s) <= 0 or prior_rate_per_s < 0:
+            raise ValueError("rate priors and time constants must be positive")
+        self.prior_rate_per_s = prior_rate_per_s
+        self.prior_ir = prior_ir
+        self.prior_exposure_s = prior_exposure_s
+        self.tau = recent_tau_s
+        self.recent_prior_s = recent_prior_s
+        self.memory = memory if memory is not None else CellKnowledge.empty(n_cells)
+        self.last_visit_s = np.zeros(n_cells)  # this mission: observed from 0 up to here
+        self._last = [0.0] * n_cells  # the same, as a list the hot path writes cheaply
+        self._stale = False
+        self.events = np.zeros(n_cells)  # this mission's
+        self.ir_seen = np.zeros(n_cells)
+        self._t0 = 0.0
+        self._w_events = np.zeros(n_cells)  # Σ e^((t − t0)/τ) over this mission's events
+        self._w_ir = np.zeros(n_cells)
+        self._pending: list[Visit] = []
+
+    # -- learning (the hot path) -----------------------------------------------------------
+    def observe(self, visit: Visit) -> None:
+        self._last[visit.cell] = visit.arrival_s
+        self._stale = True
+        if len(visit.event_times_s):
+            self._pending.append(visit)
+
+    def has_news(self) -> bool:
+        """Did a visit bring events since the last fold?"""
+        return bool(self._pending)
+
+    def fold(self) -> None:
+        """Bring the arrays up to date with the visits observed since the last fold."""
+        if not self._stale:
+            return
+        self._stale = False
+        self.last_visit_s[:] = self._last
+        pending, self._pending = self._pending, []
+        if not pending:
+            return
+        times = np.concatenate([v.event_times_s for v in pending])
+        irs = np.concatenate([v.event_irs for v in pending])
+        cells = np.repeat([v.cell for v in pending], [len(v.event_times_s) for v in pending])
+        n = len(self.events)
+        weights = np.exp((times - self._t0) / self.tau)
+        self.events += np.bincount(cells, minlength=n)
+        self.ir_seen += np.bincount(cells, weights=irs, minlength=n)
+        self._w_events += np.bincount(cells, weights=weights, minlength=n)
+        self._w_ir += np.bincount(cells, weights=weights * irs, minlength=n)
+
+    def _rebase(self, now_s: float) -> None:
+        if now_s - self._t0 > REBASE_TAUS * self.tau:
+            shift = math.exp(-(now_s - self._t0) / self.tau)
+            self._w_events *= shift
+            self._w_ir *= shift
+            self._t0 = now_s
+
+    # -- estimates -----------------------------------------------------------------------
+    def long_run_rates(self, prior: tuple[float, float] | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(events per second, IR per second) over all history, remembered missions included."""
+        self.fold()
+        rate, prior_s = (self.prior_rate_per_s, self.prior_exposure_s) if prior is None else prior
+        m = self.memory
+        exposure = prior_s + m.exposure_s + self.last_visit_s
+        prior_events = rate * prior_s
+        return ((prior_events + m.events + self.events) / exposure,
+                (prior_events * self.prior_ir + m.ir + self.ir_seen) / exposure)
+
+    def rates(self, now_s: float, prior: tuple[float, float] | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(events per second, IR per second) expected in each cell at `now_s`."""
+        self.fold()
+        self._rebase(now_s)
+        long_events, long_ir = self.long_run_rates(prior)
+        to_now = math.exp(-(now_s - self._t0) / self.tau)
+        tau = self.tau
+        # ∫ over the observed span [0, last] of e^(−(now − t)/τ) dt
+        exposure = tau * (np.exp(-np.maximum(now_s - self.last_visit_s, 0.0) / tau) - math.exp(-now_s / tau))
+        w = self.recent_prior_s
+        total = w + exposure
+        return ((long_events * w + self._w_events * to_now) / total,
+                (long_ir * w + self._w_ir * to_now) / total)
+
+    def pooled_prior(self) -> tuple[float, float]:
+        """(rate per second, exposure seconds): a Gamma prior fitted by moments to the cells
+        seen so far, memory included (as `CellRates.pooled_prior`)."""
+        self.fold()
+        exposure_all = self.memory.exposure_s + self.last_visit_s
+        seen = exposure_all > 0
+        exposure = exposure_all[seen]
+        if not exposure.size:
+            return self.prior_rate_per_s, self.prior_exposure_s
+        counts = (self.memory.events + self.events)[seen]
+        total = float(exposure.sum())
+        mean = float(counts.sum()) / total
+        if mean <= 0:
+            return 0.0, self.prior_exposure_s
+        spread = float((exposure * (counts / exposure - mean) ** 2).sum()) / total
+        between = spread - mean * exposure.size / total
+        shape = float(np.clip(mean * mean / between, 0.05, 10.0)) if between > 0 else 10.0
+        return mean, shape / mean
+
+    def expected_waiting(self, now_s: float, prior: tuple[float, float] | None = None) -> np.ndarray:
+        """Events each head is expected to hold at `now_s` (since its last visit)."""
+        self.fold()
+        wait = np.maximum(now_s - self.last_visit_s, 0.0)
+        events, _ = self.rates(now_s, prior)
+        return events * wait
+
+    def knowledge(self) -> CellKnowledge:
+        """The remembered missions plus this one."""
+        self.fold()
+        return self.memory.plus(self.events, self.ir_seen, self.last_visit_s.copy())
