@@ -30,7 +30,7 @@ class CheapRates:
 
     def __init__(self, n_cells: int, prior_rate_per_s: float, prior_ir: float, prior_exposure_s: float,
                  recent_tau_s: float, recent_prior_s: float,
-                 memory: CellKnowledge | None = None) -> None:
+                 memory: CellKnowledge | None = None, drift_tau_s: float | None = None) -> None:
         if min(prior_exposure_s, recent_tau_s, recent_prior_s) <= 0 or prior_rate_per_s < 0:
             raise ValueError("rate priors and time constants must be positive")
         self.prior_rate_per_s = prior_rate_per_s
@@ -38,6 +38,7 @@ class CheapRates:
         self.prior_exposure_s = prior_exposure_s
         self.tau = recent_tau_s
         self.recent_prior_s = recent_prior_s
+        self.drift_tau_s = drift_tau_s
         self.memory = memory if memory is not None else CellKnowledge.empty(n_cells)
         self.last_visit_s = np.zeros(n_cells)  # this mission: observed from 0 up to here
         self._last = [0.0] * n_cells  # the same, as a list the hot path writes cheaply
@@ -48,6 +49,8 @@ class CheapRates:
         self._w_events = np.zeros(n_cells)  # Σ e^((t − t0)/τ) over this mission's events
         self._w_ir = np.zeros(n_cells)
         self._pending: list[Visit] = []
+        self._ir_numerator: np.ndarray | None = None  # cached between folds that bring events
+        self._exposure_base = prior_exposure_s + self.memory.exposure_s
 
     # -- learning (the hot path) -----------------------------------------------------------
     def observe(self, visit: Visit) -> None:
@@ -69,6 +72,7 @@ class CheapRates:
         pending, self._pending = self._pending, []
         if not pending:
             return
+        self._ir_numerator = None
         times = np.concatenate([v.event_times_s for v in pending])
         irs = np.concatenate([v.event_irs for v in pending])
         cells = np.repeat([v.cell for v in pending], [len(v.event_times_s) for v in pending])
@@ -97,11 +101,23 @@ class CheapRates:
         return ((prior_events + m.events + self.events) / exposure,
                 (prior_events * self.prior_ir + m.ir + self.ir_seen) / exposure)
 
+    def _drifted(self, own: np.ndarray, now_s: float) -> np.ndarray:
+        """A cell's long-run rate, drawn towards the mean over all cells as its last visit
+        ages (weight e^(−age/drift τ) on its own): animals move, and a cell left alone for
+        days may hold a herd that was elsewhere when it was last seen."""
+        if self.drift_tau_s is None:
+            return own
+        exposure = self._exposure_base + self.last_visit_s
+        pooled = float(own @ exposure) / float(exposure.sum())
+        own_weight = np.exp((self.last_visit_s - now_s) / self.drift_tau_s)
+        return pooled + (own - pooled) * own_weight
+
     def rates(self, now_s: float, prior: tuple[float, float] | None = None) -> tuple[np.ndarray, np.ndarray]:
         """(events per second, IR per second) expected in each cell at `now_s`."""
         self.fold()
         self._rebase(now_s)
         long_events, long_ir = self.long_run_rates(prior)
+        long_events, long_ir = self._drifted(long_events, now_s), self._drifted(long_ir, now_s)
         to_now = math.exp(-(now_s - self._t0) / self.tau)
         tau = self.tau
         # ∫ over the observed span [0, last] of e^(−(now − t)/τ) dt
@@ -110,6 +126,22 @@ class CheapRates:
         total = w + exposure
         return ((long_events * w + self._w_events * to_now) / total,
                 (long_ir * w + self._w_ir * to_now) / total)
+
+    def ir_rates(self, now_s: float) -> np.ndarray:
+        """IR per second expected in each cell at `now_s` (the second half of `rates` with the
+        optimistic prior, in a dozen numpy calls: planners ask for it thousands of times)."""
+        self.fold()
+        self._rebase(now_s)
+        if self._ir_numerator is None:
+            m = self.memory
+            self._ir_numerator = (self.prior_rate_per_s * self.prior_exposure_s * self.prior_ir + m.ir
+                                  + self.ir_seen)
+        tau = self.tau
+        last = self.last_visit_s
+        long_ir = self._drifted(self._ir_numerator / (self._exposure_base + last), now_s)
+        exposure = tau * (np.exp((last - now_s) / tau) - math.exp(-now_s / tau))
+        recent = self._w_ir * math.exp(-(now_s - self._t0) / tau)
+        return (long_ir * self.recent_prior_s + recent) / (self.recent_prior_s + exposure)
 
     def pooled_prior(self) -> tuple[float, float]:
         """(rate per second, exposure seconds): a Gamma prior fitted by moments to the cells

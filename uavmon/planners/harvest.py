@@ -53,11 +53,13 @@ class HarvestSettings:
     recent_prior_h: float = 2.0
     prior_animals: float = 1.0  # the unseen cell's prior: this many animals staying (per Δt)
     prior_exposure_h: float = 4.0
-    hover_hold_max: int = 15  # rounds a clear hover decision is kept without planning again
+    drift_tau_h: float = 0.0  # a cell's own long-run rate gives way to the mean over cells (0: never)
+    hover_hold_max: int = 60  # rounds a hover may be held without planning again
     rate_refresh_min: float = 10.0  # rates are recomputed at least this often (or on new events)
     memory_keep: float = 0.5  # weight of a remembered mission's evidence, per mission
     sweep: bool = True
     sweep_min_events: float = 0.5
+    sweep_stale_h: float = 24.0  # a cell unvisited this long joins the sweep whatever it is expected to hold
     sweep_replan_min: float = 10.0
     sweep_slack_legs: float = 2.0
     sweep_busy_share: float = 0.9
@@ -112,13 +114,15 @@ class HarvestPlanner:
         rate, exposure = self.prior()
         self.rates = CheapRates(n, rate, p.initial_reward, exposure, s.recent_tau_h * HOUR_S,
                                 s.recent_prior_h * HOUR_S,
-                                None if memory is None else memory.discounted(s.memory_keep))
+                                None if memory is None else memory.discounted(s.memory_keep),
+                                None if s.drift_tau_h <= 0 else s.drift_tau_h * HOUR_S)
         self.legs_s = leg_rounds(grid, p).astype(float) * p.round_s
         self.mission_end_s: float | None = None
         self._sweep: FinalSweep | None = None
         self._queue: list[int] = []  # legs of the current plan still to fly
         self._hold = 0
-        self._last_hover: tuple[int, float, float] | None = None
+        steps = np.unique(np.geomspace(1, max(s.hover_hold_max, 1), 10).round().astype(np.int64))
+        self._hold_steps = steps if s.hover_hold_max > 0 else steps[:0]
         self.plans = 0  # how often it planned (for benchmarks)
         self._rho: np.ndarray | None = None
         self._rho_at = 0.0
@@ -148,23 +152,33 @@ class HarvestPlanner:
         if self._hold > 0:
             self._hold -= 1
             return cell
+        sweep = self._sweep
+        if sweep is not None and sweep.end_s - now_s <= self._near_bound_s and self._sweep_is_near(now_s):
+            if self._queue:
+                step, rest = self._queue[0], self._queue[1:]
+            else:
+                self.plans += 1
+                plan = self.plan(cell, now_s)
+                step, rest = plan[0], plan[1:]
+            instead = sweep.override(cell, now_s, step, self.sweep_targets)
+            if instead is not None:
+                self._queue = []
+                return instead
+            self._queue = rest
+            if step == cell:
+                self._hold = self.settings.sweep_check_rounds - 1
+            return step
         if self._queue:
             return self._queue.pop(0)
         self.plans += 1
-        plan, margin = self.plan(cell, now_s)
+        plan = self.plan(cell, now_s)
         step = plan[0]
-        if self._sweep is not None and self._sweep_is_near(now_s):
-            instead = self._sweep.override(cell, now_s, step, self.sweep_targets)
-            self._last_hover = None
-            if instead is not None:
-                return instead
-            if step == cell:
-                self._hold = self.settings.sweep_check_rounds - 1
-            else:
-                self._queue = plan[1:]
-            return step
         self._queue = plan[1:]
-        self._hold = self._hover_hold(cell, step, now_s, margin)
+        if step == cell:
+            self._hold = self._hover_hold(cell, now_s)
+            if sweep is not None:  # wake up in time to watch for the sweep
+                watch_from = sweep.end_s - self._near_bound_s
+                self._hold = max(0, min(self._hold, int((watch_from - now_s) // self.params.round_s)))
         return step
 
     # -- planning ---------------------------------------------------------------------------
@@ -175,7 +189,7 @@ class HarvestPlanner:
         vectors serves every plan's arrival times, so a plan costs a few dozen numpy calls."""
         rates = self.rates
         if self._rho is None or rates.has_news() or now_s - self._rho_at >= self._refresh_s:
-            rho = rates.rates(now_s)[1]
+            rho = rates.ir_rates(now_s)
             self._rho, self._rho_at = rho, now_s
             self._hover_rate = rho * self._keep
             self._f_rho = rho * self._f
@@ -192,8 +206,8 @@ class HarvestPlanner:
         """What heads at IR rate `rho` gather in `wait` (>= 0) seconds from empty."""
         return rho * (self._c_fresh - self._c_fresh * np.exp(-self._b * wait) + self._f * wait)
 
-    def plan(self, cell: int, now_s: float) -> tuple[list[int], float]:
-        """(the legs of the best plan, by how much it beats the best plan that starts otherwise)."""
+    def plan(self, cell: int, now_s: float) -> list[int]:
+        """The legs of the best plan (one leg: the current cell for a hover)."""
         s = self.settings
         end = now_s + self._window_s
         if self.mission_end_s is not None:
@@ -242,25 +256,45 @@ class HarvestPlanner:
                 two[(a2 > end) | self._diagonal[len(top)]] = -np.inf
                 i, j = divmod(int(two.argmax()), len(top))
                 options.append((float(two[i, j]), [int(top[i]), int(top[j])]))
-        best = max(range(len(options)), key=lambda o: options[o][0])
-        score, plan = options[best]
-        others = [o[0] for o in options if o[1][0] != plan[0]]
-        margin = score - max(others) if others else math.inf
-        return plan, margin
+        best = max(range(len(options)), key=lambda o: options[o][0])  # ties: the first (stay)
+        return options[best][1]
 
-    def _hover_hold(self, cell: int, step: int, now_s: float, margin: float) -> int:
-        """Rounds to keep hovering without planning again (as `FreshnessPlanner._hover_hold`)."""
-        last = self._last_hover
-        self._last_hover = (cell, now_s, margin) if step == cell else None
-        hold_max = self.settings.hover_hold_max
-        if step != cell or last is None or last[0] != cell or hold_max == 0:
+    def _hover_hold(self, cell: int, now_s: float) -> int:
+        """Rounds to keep hovering over `cell` without planning again: the plans (A), (B) and
+        (C) are scored at once for hover decisions `HOLD_STEPS` rounds ahead (the rates as
+        now; the cell emptied every round meanwhile), and the hover is held up to the last
+        of those at which it is still the best plan, at most `hover_hold_max` rounds."""
+        steps = self._hold_steps
+        if not len(steps):
             return 0
-        if not math.isfinite(margin):
-            return hold_max
-        shrink_per_round = (last[2] - margin) / max(now_s - last[1], 1e-9) * self.params.round_s
-        if shrink_per_round <= 0:
-            return hold_max
-        return int(min(hold_max, 0.5 * margin / shrink_per_round))
+        s = self.settings
+        a, g, f_rho, rho, hover_rate = self._a, self._g, self._f_rho, self._rho, self._hover_rate
+        assert rho is not None
+        b, t0, rw, c = self._b, self._t0, s.residual_weight, cell
+        legs_c = self.legs_s[c]
+        ts = now_s + steps * self.params.round_s
+        ends = ts + self._window_s
+        if self.mission_end_s is not None:
+            ends = np.maximum(np.minimum(ends, self.mission_end_s), ts + self.params.round_s)
+        untouched = a + f_rho * ends[:, None] - g * np.exp(-b * (ends - t0))[:, None]
+        untouched[:, c] = 0.0  # hovering keeps it empty
+        others = untouched.sum(axis=1)
+        rho_c, hover_c = float(rho[c]), float(hover_rate[c])
+        stay = hover_c * (ends - ts) + rw * others
+        arrive = ts[:, None] + legs_c
+        at_j = a + f_rho * arrive - g * (np.exp(-b * (ts - t0))[:, None] * self._decay_legs[c])
+        after = ends[:, None] - arrive
+        common = at_j - rw * untouched + rw * others[:, None]
+        go = common + hover_rate * after + (rw * self._held_for(rho_c, ends - ts))[:, None]
+        go[after < 0] = -np.inf
+        back_after = after - legs_c
+        round_trip = (common + rho_c * self._refill_round_trip[c] + hover_c * back_after
+                      + rw * self._held_for(rho, np.maximum(after, 0.0)))
+        round_trip[back_after < 0] = -np.inf
+        go[:, c] = round_trip[:, c] = -np.inf
+        beaten = (go.max(axis=1) > stay) | (round_trip.max(axis=1) > stay)
+        first = int(beaten.argmax()) if beaten.any() else len(steps)
+        return int(steps[first - 1]) if first else 0
 
     # -- the final sweep ----------------------------------------------------------------------
     def sweep_targets(self, now_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -270,13 +304,16 @@ class HarvestPlanner:
         prior = self.rates.pooled_prior()
         waiting = self.rates.expected_waiting(end, prior)
         events_per_s, _ = self.rates.rates(now_s, prior)
-        return np.flatnonzero(waiting >= self.settings.sweep_min_events), events_per_s, waiting
+        s = self.settings
+        if s.sweep_stale_h > 0:
+            stale = end - self.rates.last_visit_s >= s.sweep_stale_h * HOUR_S
+            waiting = np.where(stale, np.maximum(waiting, s.sweep_min_events), waiting)
+        return np.flatnonzero(waiting >= s.sweep_min_events), events_per_s, waiting
 
     def _sweep_is_near(self, now_s: float) -> bool:
+        """Is the end within a generous estimate of the sweep's length (as `freshness`)?"""
         assert self._sweep is not None
         left = self._sweep.end_s - now_s
-        if left > self._near_bound_s:
-            return False
         to_sweep = len(self.sweep_targets(now_s)[0])
         near = (1.5 * to_sweep * self._side_leg_s + 2 * float(self.legs_s.max())
                 + self.settings.sweep_replan_min * 60.0)
