@@ -28,15 +28,25 @@ def planner_names() -> list[str]:
     return list(_REGISTRY)
 
 
-def make_planner(name: str, params: ModelParams) -> Planner:
-    """A fresh planner called `name`, configured from `params`."""
+def _planner_class(name: str) -> type:
     try:
         target = _REGISTRY[name]
     except KeyError:
         raise BadInput(f"--planner: unknown planner {name!r} (choose from {', '.join(_REGISTRY)})") from None
     module_name, class_name = target.split(":")
-    cls = getattr(importlib.import_module(module_name), class_name)
-    return cls(params)
+    return getattr(importlib.import_module(module_name), class_name)
+
+
+def make_planner(name: str, params: ModelParams) -> Planner:
+    """A fresh planner called `name`, configured from `params`."""
+    return _planner_class(name)(params)
+
+
+def planner_is_deterministic(name: str) -> bool:
+    """Does the planner draw no random numbers (class attribute `deterministic = True`)? Runs
+    of one scenario differ only by the Generator each planner is given, so such a planner
+    flies the same flight in every run: it is flown once and that run stands for all."""
+    return bool(getattr(_planner_class(name), "deterministic", False))
 
 
 def parse_planner_list(text: str) -> list[str]:
@@ -53,4 +63,5 @@ def parse_planner_list(text: str) -> list[str]:
     return names
 
 
-__all__ = ["PAPER_PLANNERS", "Planner", "Visit", "make_planner", "parse_planner_list", "planner_names"]
+__all__ = ["PAPER_PLANNERS", "Planner", "Visit", "make_planner", "parse_planner_list",
+           "planner_is_deterministic", "planner_names"]

@@ -69,6 +69,7 @@ class FreshnessPlanner:
     """Receding-horizon VoI planning over learned cell rates, with a final sweep."""
 
     name = "freshness"
+    deterministic = True  # draws no random numbers: one run stands for all of a scenario's runs
 
     def __init__(self, params: ModelParams, settings: FreshnessSettings | None = None) -> None:
         self.params = params

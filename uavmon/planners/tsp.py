@@ -15,6 +15,7 @@ class TspPlanner:
     """Repeat one fixed tour; `decide` hands out its cells in order."""
 
     name = "tsp"
+    deterministic = True  # draws no random numbers: one run stands for all of a scenario's runs
 
     def __init__(self, params: ModelParams) -> None:
         self.params = params

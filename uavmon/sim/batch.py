@@ -4,13 +4,17 @@ Run k of a scenario with seed s draws all its randomness from
 `np.random.default_rng(np.random.SeedSequence([s, k]))`, whichever process runs it and
 whichever other planners or runs are in the same invocation. Every planner of run k gets
 its own Generator from that same seed (common random numbers across planners).
+
+The scenario (tracks, events, grid) is the same in every run; only the Generator differs.
+A planner that draws no random numbers (`planner_is_deterministic`) therefore flies the
+same flight in every run: it is flown once, and that run stands for all of them.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from uavmon.planners import make_planner
+from uavmon.planners import make_planner, planner_is_deterministic
 from uavmon.sim.engine import fly
 from uavmon.sim.metrics import RunMetrics, flight_metrics
 from uavmon.sim.scenario import Scenario
@@ -30,5 +34,7 @@ def run_once(scenario: Scenario, planner_name: str, seed: int, run_index: int) -
 
 
 def run_planner(scenario: Scenario, planner_name: str, runs: int, seed: int) -> list[RunMetrics]:
-    """Runs 0..runs-1 of one planner, in this process."""
+    """Runs 0..runs-1 of one planner, in this process (a deterministic one is flown once)."""
+    if planner_is_deterministic(planner_name):
+        return [run_once(scenario, planner_name, seed, 0)] * runs
     return [run_once(scenario, planner_name, seed, k) for k in range(runs)]

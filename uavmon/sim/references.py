@@ -73,8 +73,9 @@ def clairvoyant_once(scenario: Scenario, seed: int, run_index: int,
 
 def clairvoyant_summary(scenario: Scenario, runs: int, seed: int, parameters: dict[str, Any],
                         settings: FreshnessSettings | None = None) -> tuple[dict[str, Any], np.ndarray]:
-    """The clairvoyant's result object over `runs` runs, and its pooled delays."""
-    metrics = [clairvoyant_once(scenario, seed, k, settings) for k in range(runs)]
+    """The clairvoyant's result object over `runs` runs, and its pooled delays. It draws no
+    random numbers and the scenario is the same in every run: it is flown once for all."""
+    metrics = [clairvoyant_once(scenario, seed, 0, settings)] * runs
     result = summarise("clairvoyant", metrics, parameters)
     result.update({"reference": True, "note": REFERENCES["clairvoyant"]})
     return result, np.concatenate([m.delays_min for m in metrics])

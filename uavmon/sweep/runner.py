@@ -43,8 +43,9 @@ def run_sweep(store: SweepStore, executor: Executor, bar: bool = True) -> SweepR
             for outcome in executor.run(todo):
                 with interrupts.deferred():
                     failure = store.record(outcome)
-                ran += 1
-                progress.advance(None if failure is None else failure.line())
+                for k in range(store.recorded):
+                    ran += 1
+                    progress.advance(None if failure is None or k else failure.line())
                 if store.flush_due():
                     store.flush()
         state = FAILED if store.failures else COMPLETE

@@ -32,6 +32,7 @@ import numpy as np
 from uavmon import __version__
 from uavmon.atomic import write_text
 from uavmon.errors import BadInput
+from uavmon.planners import planner_is_deterministic
 from uavmon.sim.metrics import RunMetrics
 from uavmon.sim.summary import summarise
 from uavmon.sweep.journal import Journal, RunRecord, read_journal
@@ -83,11 +84,13 @@ class SweepStore:
     rows: dict[tuple[str, str, int], dict[str, Any]] = field(default_factory=dict)
     failures: list[Failure] = field(default_factory=list)
     resumed: int = 0
+    recorded: int = 0  # runs the last `record` filed (a deterministic planner's one outcome: all)
     _open_cells: dict[str, dict[tuple[str, int], RunRecord]] = field(default_factory=dict)
     _journal: Journal | None = None
     _last_flush: float = 0.0
     _flush_cost: float = 0.0
     _started: str = ""
+    _deterministic: dict[str, bool] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self._cells = {c.cell: c for c in self.spec.cells}
@@ -139,22 +142,44 @@ class SweepStore:
         return self._tasks
 
     def todo(self) -> list[RunTask]:
-        return [t for t in self.tasks() if t.key not in self.rows]
+        """The runs still to do. A deterministic planner's runs are all one flight (only the
+        Generator differs between runs of a cell): its run 0 is flown, and `record` files
+        it under every run still missing."""
+        missing = [t for t in self.tasks() if t.key not in self.rows]
+        once = {(t.cell, t.planner) for t in missing if self._flown_once(t.planner)}
+        out = [t for t in missing if not self._flown_once(t.planner)]
+        out += [t for t in self.tasks() if t.run == 0 and (t.cell, t.planner) in once]
+        order = {t.key: i for i, t in enumerate(self.tasks())}
+        return sorted(out, key=lambda t: order[t.key])
+
+    def _flown_once(self, planner: str) -> bool:
+        cache = self._deterministic
+        if planner not in cache:
+            cache[planner] = planner_is_deterministic(planner)
+        return cache[planner]
 
     # -- recording -----------------------------------------------------------------------
     def record(self, outcome: RunOutcome) -> Failure | None:
-        """Keep a finished run (journal first), or note its failure; returns the failure."""
+        """Keep a finished run (journal first), or note its failure; returns the failure. A
+        deterministic planner's run 0 is kept as every one of its runs not yet recorded
+        (`recorded` tells how many runs the outcome stood for)."""
         task = outcome.task
         cell = self._cells[task.cell]
+        self.recorded = 1
         if not outcome.ok or outcome.metrics is None or outcome.parameters is None:
             failure = Failure(task, cell.describe(), outcome.error or "no result")
             self.failures.append(failure)
             return failure
         parameters = outcome.parameters | {"dataset": cell.dataset}  # as the user gave it, in place
-        record = RunRecord(task.cell, task.planner, task.run, parameters, outcome.metrics)
+        runs = [task.run]
+        if task.run == 0 and self._flown_once(task.planner):
+            runs = [k for k in range(self.spec.runs) if (task.cell, task.planner, k) not in self.rows]
         assert self._journal is not None
-        self._journal.append(record)
-        self._add(record)
+        for k in runs:
+            record = RunRecord(task.cell, task.planner, k, parameters, outcome.metrics)
+            self._journal.append(record)
+            self._add(record)
+        self.recorded = max(len(runs), 1)
         return None
 
     def _add(self, record: RunRecord) -> None:
