@@ -29,6 +29,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
+from uavmon.cli.knowledge_option import add_knowledge_argument, knowledge_path
 from uavmon.cli.link_options import LinkOptions, add_link_arguments, link_options_from
 from uavmon.cli.parser import OneLineParser
 from uavmon.cli.scenario import add_scenario_arguments, positive_float, positive_int, scenario_options
@@ -87,6 +88,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="wall seconds to wait for a lost vehicle to come back before the flight ends "
                         "(default: 60); the flight pauses meanwhile and resumes when it does")
     f.add_argument("--json", default=None, metavar="OUT.json", help="write the results as JSON (atomically)")
+    add_knowledge_argument(f)
     f.add_argument("--quiet", action="store_true", help="no progress on stderr")
     return p
 
@@ -113,6 +115,8 @@ class FlyPlan:
     json_path: Path | None
     quiet: bool
     gcs_links: tuple[str, ...] = ()  # the mock's extra links for watching ground stations
+    knowledge: Path | None = None  # --knowledge: memory across missions
+    memory: object | None = None  # knowledge_option.Memory, once the grid is known
 
 
 def plan_from(args: argparse.Namespace) -> FlyPlan:
@@ -168,7 +172,8 @@ def plan_from(args: argparse.Namespace) -> FlyPlan:
         origin=DEFAULT_ORIGIN if args.origin is None else parse_latlon(args.origin),
         alt_m=alt, alt_limit_m=alt_limit, range_m=range_m, margin_s=margin,
         reconnect_timeout_s=reconnect, json_path=json_path,
-        quiet=bool(args.quiet), gcs_links=watchers)
+        quiet=bool(args.quiet), gcs_links=watchers,
+        knowledge=knowledge_path(args, parse_planner_list(args.planner)))
 
 
 class StopRequest:
@@ -198,6 +203,10 @@ def run(args: argparse.Namespace) -> int:
                        f"({min(scenario.grid.cell_w, scenario.grid.cell_h) / 2:g} m); heads would overlap")
     if plan.mock:
         plan = replace(plan, speedup=_mock_speedup(plan, scenario))
+    if plan.knowledge is not None:
+        from uavmon.cli.knowledge_option import Memory
+
+        plan = replace(plan, memory=Memory.open(plan.knowledge, scenario.grid, plan.origin))
     stop = StopRequest()
     previous = signal.signal(signal.SIGINT, stop)
     try:
@@ -330,7 +339,10 @@ def _fly_runs(plan: FlyPlan, scenario, area, stop: StopRequest, view, vehicle, h
     for name in plan.planners:
         for k in range(plan.runs):
             view.begin_run(f"{name} run {k + 1}/{plan.runs}", scenario.horizon_s / 3600.0)
-            loop = FlightLoop(vehicle, scenario, area, make_planner(name, scenario.params), run_seed(
+            planner = make_planner(name, scenario.params)
+            if plan.memory is not None:
+                plan.memory.give(planner)
+            loop = FlightLoop(vehicle, scenario, area, planner, run_seed(
                 plan.scenario.seed, k), heads, options, on_progress=view.update,
                 should_stop=lambda: stop.requested, say=view.say)
             stop.flying = True
@@ -346,6 +358,8 @@ def _fly_runs(plan: FlyPlan, scenario, area, stop: StopRequest, view, vehicle, h
                 record.ended_by = ended_by
                 loop.collect_path()
             records[name].append(record)
+            if plan.memory is not None:
+                plan.memory.keep(planner)  # what this mission learned, whatever ended it
             view.end_run(_run_summary(record))
             if ended_by:
                 break

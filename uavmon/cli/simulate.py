@@ -11,6 +11,7 @@ import json
 from pathlib import Path
 from typing import Any
 
+from uavmon.cli.knowledge_option import add_knowledge_argument
 from uavmon.cli.scenario import (
     add_scenario_arguments,
     build_scenario,
@@ -37,11 +38,13 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--runs", default="10", metavar="N", help="independent runs per planner (default: 10)")
     p.add_argument("--json", metavar="OUT.json", help="write the results as JSON (atomically)")
     p.add_argument("--plots", metavar="DIR", help="write the paper's figures as PNGs into DIR")
+    add_knowledge_argument(p)
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     from uavmon.atomic import check_output_dir, check_output_file
+    from uavmon.cli.knowledge_option import Memory, knowledge_path
     from uavmon.planners import parse_planner_list
     from uavmon.sim.batch import run_planner
     from uavmon.sim.summary import pooled_delays, summarise
@@ -52,8 +55,10 @@ def run(args: argparse.Namespace) -> int:
     references = _references(args)
     json_path = None if args.json is None else check_output_file(args.json, "--json")
     plots_dir = None if args.plots is None else check_output_dir(args.plots, "--plots")
+    memory_path = knowledge_path(args, planners)
 
     scenario = build_scenario(options)
+    memory = None if memory_path is None else Memory.open(memory_path, scenario.grid)
     parameters = scenario_parameters(options, scenario) | {"runs": runs, "planners": planners}
     if references:
         parameters["references"] = references
@@ -63,7 +68,10 @@ def run(args: argparse.Namespace) -> int:
         parameters["freshness"] = FreshnessSettings().to_dict()
     results, delays = [], {}
     for name in planners:
-        metrics = run_planner(scenario, name, runs, options.seed)
+        if memory is None:
+            metrics = run_planner(scenario, name, runs, options.seed)
+        else:
+            metrics = _run_remembering(scenario, name, runs, options.seed, memory)
         results.append(summarise(name, metrics, parameters))
         delays[name] = pooled_delays(metrics)
     results += _reference_results(scenario, references, runs, options.seed, parameters, delays)
@@ -82,6 +90,15 @@ def run(args: argparse.Namespace) -> int:
         # The bound is left out of the figures: it has no flight, and its curve dwarfs the rest.
         write_plots([r for r in results if r["planner"] != "bound"], delays, plots_dir, subtitle)
     return 0
+
+
+def _run_remembering(scenario: Scenario, name: str, runs: int, seed: int, memory: Any) -> list[Any]:
+    """The runs, each from the file's knowledge; then the file holds what the last run knew."""
+    from uavmon.sim.batch import run_remembering
+
+    metrics, planner = run_remembering(scenario, name, runs, seed, memory.knowledge)
+    memory.keep(planner)
+    return metrics
 
 
 def _references(args: argparse.Namespace) -> list[str]:

@@ -99,6 +99,9 @@ class KeepsKnowledge(Protocol):
     def knowledge(self) -> CellKnowledge:
         """Everything known now: the remembered missions plus this one."""
 
+    def prior(self) -> tuple[float, float]:
+        """(events per second, exposure seconds): the prior the evidence is added to."""
+
 
 def keeps_knowledge(planner: object) -> bool:
     return isinstance(planner, KeepsKnowledge)

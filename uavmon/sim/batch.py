@@ -14,7 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from uavmon.planners import make_planner, planner_is_deterministic
+from uavmon.planners import Planner, make_planner, planner_is_deterministic
+from uavmon.planners.knowledge import CellKnowledge, KeepsKnowledge
 from uavmon.sim.engine import fly
 from uavmon.sim.metrics import RunMetrics, flight_metrics
 from uavmon.sim.scenario import Scenario
@@ -27,10 +28,30 @@ def run_seed(seed: int, run_index: int) -> np.random.Generator:
 
 def run_once(scenario: Scenario, planner_name: str, seed: int, run_index: int) -> RunMetrics:
     """One run: a fresh planner, its own Generator, the shared scenario."""
-    planner = make_planner(planner_name, scenario.params)
+    return fly_planner(scenario, make_planner(planner_name, scenario.params), seed, run_index)
+
+
+def fly_planner(scenario: Scenario, planner: Planner, seed: int, run_index: int) -> RunMetrics:
+    """Run `run_index` of a planner already made (and perhaps given knowledge)."""
     log = fly(scenario, planner, run_seed(seed, run_index))
     return flight_metrics(log.visits, log.path_t_s, log.path_x_m, log.path_y_m, scenario.tracks,
                           scenario.events, scenario.horizon_s, scenario.params, scenario.encounter_index)
+
+
+def run_remembering(scenario: Scenario, planner_name: str, runs: int, seed: int,
+                    memory: CellKnowledge | None) -> tuple[list[RunMetrics], KeepsKnowledge]:
+    """Runs 0..runs-1, each starting from `memory` (None: from nothing), and the last run's
+    planner, which knows what it learned (`knowledge.KeepsKnowledge.knowledge`)."""
+    metrics: list[RunMetrics] = []
+    once = planner_is_deterministic(planner_name)
+    for k in range(1 if once else runs):
+        planner = make_planner(planner_name, scenario.params)
+        if not isinstance(planner, KeepsKnowledge):
+            raise ValueError(f"planner {planner_name!r} keeps no knowledge")
+        if memory is not None:
+            planner.remember(memory)
+        metrics.append(fly_planner(scenario, planner, seed, k))
+    return (metrics * runs if once else metrics), planner
 
 
 def run_planner(scenario: Scenario, planner_name: str, runs: int, seed: int) -> list[RunMetrics]:
