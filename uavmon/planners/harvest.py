@@ -56,7 +56,7 @@ class HarvestSettings:
     drift_tau_h: float = 0.0  # a cell's own long-run rate gives way to the mean over cells (0: never)
     hover_hold_max: int = 60  # rounds a hover may be held without planning again
     rate_refresh_min: float = 10.0  # rates are recomputed at least this often (or on new events)
-    memory_keep: float = 0.5  # weight of a remembered mission's evidence, per mission
+    memory_keep: float = 1.0  # weight of a remembered mission's evidence, per mission (tools/memory_week.py)
     sweep: bool = True
     sweep_min_events: float = 0.5
     sweep_stale_h: float = 24.0  # a cell unvisited this long joins the sweep whatever it is expected to hold

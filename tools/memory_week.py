@@ -1,0 +1,123 @@
+"""Memory across missions, measured: a week of daily 8-h `harvest` missions, with and without it.
+
+Day d's mission flies hours 24·(d − 1) + `--start-h` to that + `--mission-h` of the tracks
+(buffalo with aligned starts; the synthetic zebra drawn over 8 days, seed 0), each on a fresh
+network (the heads hold nothing from before the mission). Without memory every morning
+starts from nothing; with it, day d starts from the knowledge file written at the end of
+day d − 1 (`--knowledge`: the same `save_knowledge` / `load_knowledge` round trip as
+`uavmon simulate --knowledge`). Day 1 is the same either way, so the table shows days 2..7:
+VoI without and with memory, their ratio, and the share of events collected.
+
+    python tools/memory_week.py                  # the table in docs/planning-memory.md
+    python tools/memory_week.py --grids 4 --datasets zebra
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+from pathlib import Path
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+if str(REPO_ROOT) not in sys.path:
+    sys.path.insert(0, str(REPO_ROOT))
+
+DATASETS = {"buffalo": True, "zebra:days=8": False}  # dataset -> align starts
+DAYS = 7
+
+
+def day_tracks(tracks, start_s: float, length_s: float):
+    """The fixes in [start, start + length] (and the first after it), on a clock starting at 0."""
+    import numpy as np
+
+    from uavmon.model.tracks import Tracks
+
+    keep = (tracks.t_s >= start_s) & (tracks.t_s <= start_s + length_s)
+    after = np.zeros_like(keep)
+    same = tracks.animal[1:] == tracks.animal[:-1]
+    after[1:] = keep[:-1] & ~keep[1:] & same & (tracks.t_s[1:] > start_s + length_s)
+    keep |= after
+    return Tracks(tracks.animal[keep], tracks.t_s[keep] - start_s, tracks.x_m[keep], tracks.y_m[keep],
+                  list(tracks.names), tracks.source)
+
+
+def week(dataset: str, align: bool, n: int, start_h: float, mission_h: float, folder: Path, seed: int = 0,
+         settings=None) -> list[dict]:
+    """Per day: VoI and collected share without memory and with it."""
+    from tools.shared_data import DATASETS as DATA_DIR
+    from uavmon.cli.scenario import ScenarioOptions
+    from uavmon.planners.harvest import HarvestPlanner
+    from uavmon.planners.knowledge import NetworkId, load_knowledge, save_knowledge
+    from uavmon.sim.batch import fly_planner
+    from uavmon.sim.scenario import prepare_scenario
+
+    name = str(DATA_DIR / f"{dataset}.csv") if (DATA_DIR / f"{dataset}.csv").is_file() else dataset
+    options = ScenarioOptions(dataset=name, rows=n, cols=n, align_starts=align, seed=seed)
+    tracks = options.tracks_source().load()
+    params = options.params()
+    file = folder / f"{dataset.split(':')[0]}-{n}.json"
+    rows = []
+    for day in range(1, DAYS + 1):
+        tr = day_tracks(tracks, ((day - 1) * 24 + start_h) * 3600.0, mission_h * 3600.0)
+        scenario = prepare_scenario(tr, params, mission_h, label=f"{dataset} day {day}")
+        network = NetworkId.of(scenario.grid)
+        fresh = fly_planner(scenario, HarvestPlanner(params, settings), 0, 0)
+        planner = HarvestPlanner(params, settings)
+        memory = load_knowledge(file, network)
+        if memory is not None:
+            planner.remember(memory)
+        remembered = fly_planner(scenario, planner, 0, 0)
+        save_knowledge(file, planner.knowledge(), network, "harvest", planner.prior())
+        generated = max(fresh.events_generated, 1)
+        rows.append({"day": day, "events": fresh.events_generated, "without": fresh.voi_total,
+                     "with": remembered.voi_total, "collected_without": fresh.events_collected / generated,
+                     "collected_with": remembered.events_collected / generated})
+    return rows
+
+
+def main(argv: list[str]) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--datasets", default=",".join(DATASETS))
+    ap.add_argument("--grids", default="4,8")
+    ap.add_argument("--start-h", type=float, default=6.0, help="hour of the day a mission starts")
+    ap.add_argument("--mission-h", type=float, default=8.0)
+    ap.add_argument("--seed", type=int, default=0, help="of the synthetic tracks (tune on others than 0)")
+    ap.add_argument("--set", default="{}", metavar="JSON", help="harvest settings to change, e.g. "
+                    "'{\"memory_keep\": 0.25}'")
+    ap.add_argument("--totals", action="store_true", help="print only each week's totals")
+    args = ap.parse_args(argv)
+    import dataclasses
+    import json
+
+    from uavmon.planners.harvest import HarvestSettings
+
+    settings = dataclasses.replace(HarvestSettings(), **json.loads(args.set))
+    print(f"Daily {args.mission_h:g}-h harvest missions from hour {args.start_h:g} of each day, "
+          f"days 2..{DAYS}, seed {args.seed} (`python tools/memory_week.py`)\n")
+    print("| dataset | grid | day | events | VoI without memory | VoI with memory | with / without "
+          "| collected without / with |")
+    print("|---|---|---:|---:|---:|---:|---:|---:|")
+    with tempfile.TemporaryDirectory() as tmp:
+        for dataset in args.datasets.split(","):
+            for n in (int(g) for g in args.grids.split(",")):
+                rows = week(dataset, DATASETS.get(dataset, False), n, args.start_h, args.mission_h, Path(tmp),
+                            args.seed, settings)
+                total_without = total_with = 0.0
+                for r in rows[1:]:
+                    total_without += r["without"]
+                    total_with += r["with"]
+                    if args.totals:
+                        continue
+                    ratio = r["with"] / r["without"] if r["without"] else float("nan")
+                    print(f"| {dataset.split(':')[0]} | {n}×{n} | {r['day']} | {r['events']} | "
+                          f"{r['without']:.0f} | {r['with']:.0f} | {ratio:.2f} | "
+                          f"{100 * r['collected_without']:.1f} % / {100 * r['collected_with']:.1f} % |")
+                ratio = total_with / total_without if total_without else float("nan")
+                print(f"| **{dataset.split(':')[0]}** | **{n}×{n}** | **2..{DAYS}** | | "
+                      f"**{total_without:.0f}** | **{total_with:.0f}** | **{ratio:.2f}** | |")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main(sys.argv[1:]))
