@@ -30,7 +30,7 @@ class CheapRates:
 
     def __init__(self, n_cells: int, prior_rate_per_s: float, prior_ir: float, prior_exposure_s: float,
                  recent_tau_s: float, recent_prior_s: float,
-                 memory: CellKnowledge | None = None, drift_tau_s: float | None = None) -> None:
+                 memory: CellKnowledge | None = None) -> None:
         if min(prior_exposure_s, recent_tau_s, recent_prior_s) <= 0 or prior_rate_per_s < 0:
             raise ValueError("rate priors and time constants must be positive")
         self.prior_rate_per_s = prior_rate_per_s
@@ -38,7 +38,6 @@ class CheapRates:
         self.prior_exposure_s = prior_exposure_s
         self.tau = recent_tau_s
         self.recent_prior_s = recent_prior_s
-        self.drift_tau_s = drift_tau_s
         self.memory = memory if memory is not None else CellKnowledge.empty(n_cells)
         self.last_visit_s = np.zeros(n_cells)  # this mission: observed from 0 up to here
         self._last = [0.0] * n_cells  # the same, as a list the hot path writes cheaply
@@ -101,23 +100,11 @@ class CheapRates:
         return ((prior_events + m.events + self.events) / exposure,
                 (prior_events * self.prior_ir + m.ir + self.ir_seen) / exposure)
 
-    def _drifted(self, own: np.ndarray, now_s: float) -> np.ndarray:
-        """A cell's long-run rate, drawn towards the mean over all cells as its last visit
-        ages (weight e^(−age/drift τ) on its own): animals move, and a cell left alone for
-        days may hold a herd that was elsewhere when it was last seen."""
-        if self.drift_tau_s is None:
-            return own
-        exposure = self._exposure_base + self.last_visit_s
-        pooled = float(own @ exposure) / float(exposure.sum())
-        own_weight = np.exp((self.last_visit_s - now_s) / self.drift_tau_s)
-        return pooled + (own - pooled) * own_weight
-
     def rates(self, now_s: float, prior: tuple[float, float] | None = None) -> tuple[np.ndarray, np.ndarray]:
         """(events per second, IR per second) expected in each cell at `now_s`."""
         self.fold()
         self._rebase(now_s)
         long_events, long_ir = self.long_run_rates(prior)
-        long_events, long_ir = self._drifted(long_events, now_s), self._drifted(long_ir, now_s)
         to_now = math.exp(-(now_s - self._t0) / self.tau)
         tau = self.tau
         # ∫ over the observed span [0, last] of e^(−(now − t)/τ) dt
@@ -138,7 +125,7 @@ class CheapRates:
                                   + self.ir_seen)
         tau = self.tau
         last = self.last_visit_s
-        long_ir = self._drifted(self._ir_numerator / (self._exposure_base + last), now_s)
+        long_ir = self._ir_numerator / (self._exposure_base + last)
         exposure = tau * (np.exp((last - now_s) / tau) - math.exp(-now_s / tau))
         recent = self._w_ir * math.exp(-(now_s - self._t0) / tau)
         return (long_ir * self.recent_prior_s + recent) / (self.recent_prior_s + exposure)

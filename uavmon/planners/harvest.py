@@ -47,19 +47,17 @@ class HarvestSettings:
 
     window_min: float = 120.0  # how far ahead a plan looks
     breadth: int = 5  # targets of a first leg that may be followed by a second one (D)
-    residual_weight: float = 0.5  # worth of VoI still buffered when the window ends
+    residual_weight: float = 0.7  # worth of VoI still buffered when the window ends
     late_worth: float = 0.05  # a sighting's worth however late it comes, as a share of its IR
     recent_tau_h: float = 6.0
     recent_prior_h: float = 2.0
     prior_animals: float = 1.0  # the unseen cell's prior: this many animals staying (per Δt)
     prior_exposure_h: float = 4.0
-    drift_tau_h: float = 0.0  # a cell's own long-run rate gives way to the mean over cells (0: never)
-    hover_hold_max: int = 60  # rounds a hover may be held without planning again
+    hover_hold_max: int = 20  # rounds a hover may be held without planning again
     rate_refresh_min: float = 10.0  # rates are recomputed at least this often (or on new events)
     memory_keep: float = 1.0  # weight of a remembered mission's evidence, per mission (tools/memory_week.py)
     sweep: bool = True
     sweep_min_events: float = 0.5
-    sweep_stale_h: float = 24.0  # a cell unvisited this long joins the sweep whatever it is expected to hold
     sweep_replan_min: float = 10.0
     sweep_slack_legs: float = 2.0
     sweep_busy_share: float = 0.9
@@ -114,8 +112,7 @@ class HarvestPlanner:
         rate, exposure = self.prior()
         self.rates = CheapRates(n, rate, p.initial_reward, exposure, s.recent_tau_h * HOUR_S,
                                 s.recent_prior_h * HOUR_S,
-                                None if memory is None else memory.discounted(s.memory_keep),
-                                None if s.drift_tau_h <= 0 else s.drift_tau_h * HOUR_S)
+                                None if memory is None else memory.discounted(s.memory_keep))
         self.legs_s = leg_rounds(grid, p).astype(float) * p.round_s
         self.mission_end_s: float | None = None
         self._sweep: FinalSweep | None = None
@@ -304,11 +301,7 @@ class HarvestPlanner:
         prior = self.rates.pooled_prior()
         waiting = self.rates.expected_waiting(end, prior)
         events_per_s, _ = self.rates.rates(now_s, prior)
-        s = self.settings
-        if s.sweep_stale_h > 0:
-            stale = end - self.rates.last_visit_s >= s.sweep_stale_h * HOUR_S
-            waiting = np.where(stale, np.maximum(waiting, s.sweep_min_events), waiting)
-        return np.flatnonzero(waiting >= s.sweep_min_events), events_per_s, waiting
+        return np.flatnonzero(waiting >= self.settings.sweep_min_events), events_per_s, waiting
 
     def _sweep_is_near(self, now_s: float) -> bool:
         """Is the end within a generous estimate of the sweep's length (as `freshness`)?"""

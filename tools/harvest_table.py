@@ -1,0 +1,85 @@
+"""`harvest` against the clairvoyant, the MDP and `freshness` on every dataset x grid of the
+README's tables (buffalo and coati: aligned starts, 700 h; zebra and tortoise: their default
+spans, seed 0), each exactly as `uavmon simulate … --planner mdp,freshness,harvest
+--with-references --runs 10` computes it (same functions, in one process):
+
+    python tools/harvest_table.py                    # the table in docs/planning-harvest.md
+    python tools/harvest_table.py --datasets buffalo --grids 4 --no-freshness
+
+Columns: VoI of each; harvest / clairvoyant (target ≥ 0.9); share of events harvest
+collects (target ≥ 99 %); its median delay against the MDP's (target lower).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+if str(REPO_ROOT) not in sys.path:
+    sys.path.insert(0, str(REPO_ROOT))
+
+DATASETS = ("buffalo", "coati", "zebra", "tortoise")
+GRIDS = (4, 5, 8)
+RUNS = 10
+
+
+def scenario_of(name: str, n: int):
+    from tools.shared_data import DATASETS as DATA_DIR
+    from uavmon.cli.scenario import ScenarioOptions, build_scenario
+
+    if name in ("buffalo", "coati"):
+        options = ScenarioOptions(dataset=str(DATA_DIR / f"{name}.csv"), rows=n, cols=n, align_starts=True,
+                                  hours=700.0)
+    else:
+        options = ScenarioOptions(dataset=name, rows=n, cols=n)
+    return build_scenario(options)
+
+
+def row(name: str, n: int, freshness: bool) -> str:
+    import numpy as np
+
+    from uavmon.sim.batch import run_planner
+    from uavmon.sim.references import clairvoyant_once
+
+    sc = scenario_of(name, n)
+    mdp = run_planner(sc, "mdp", RUNS, 0)
+    harvest = run_planner(sc, "harvest", RUNS, 0)[0]
+    clair = clairvoyant_once(sc, 0, 0).voi_total
+    mdp_voi = float(np.mean([m.voi_total for m in mdp]))
+    mdp_median = float(np.median(np.concatenate([m.delays_min for m in mdp])))
+    median = float(np.median(harvest.delays_min)) if len(harvest.delays_min) else float("nan")
+    share = harvest.events_collected / max(harvest.events_generated, 1)
+    to_clair = harvest.voi_total / clair
+    cells = [name, f"{n}×{n}", f"{mdp_voi:.0f}", f"{harvest.voi_total:.0f}", f"{clair:.0f}",
+             f"{to_clair:.2f} {'✓' if to_clair >= 0.9 else '✗'}",
+             f"{100 * share:.1f} % {'✓' if share >= 0.99 else '✗'}",
+             f"{median:.0f} vs {mdp_median:.0f} {'✓' if median < mdp_median else '✗'}"]
+    if freshness:
+        fresh = run_planner(sc, "freshness", RUNS, 0)[0]
+        cells += [f"{fresh.voi_total / clair:.2f}",
+                  f"{100 * fresh.events_collected / max(fresh.events_generated, 1):.1f} %"]
+    return "| " + " | ".join(cells) + " |"
+
+
+def main(argv: list[str]) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--datasets", default=",".join(DATASETS))
+    ap.add_argument("--grids", default=",".join(map(str, GRIDS)))
+    ap.add_argument("--no-freshness", action="store_true", help="leave out freshness's columns (faster)")
+    args = ap.parse_args(argv)
+    head = ["dataset", "grid", "MDP VoI", "harvest VoI", "clairvoyant VoI", "harvest / clairvoyant (≥ 0.9)",
+            "harvest collected (≥ 99 %)", "median delay vs MDP min (lower)"]
+    if not args.no_freshness:
+        head += ["freshness / clairvoyant", "freshness collected"]
+    print("| " + " | ".join(head) + " |")
+    print("|---|---|" + "---:|" * (len(head) - 2))
+    for name in args.datasets.split(","):
+        for n in (int(g) for g in args.grids.split(",")):
+            print(row(name, n, not args.no_freshness), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main(sys.argv[1:]))
