@@ -16,8 +16,8 @@ from uavmon.sim.engine import fly
 
 @pytest.fixture(scope="module")
 def coati():
-    """The real coati tracks on a 4x4 grid over 100 km, their whole span (493 events)."""
-    return build_scenario(ScenarioOptions(dataset=str(DATASETS / "coati.csv"), rows=4, cols=4))
+    """The real coati tracks on a 3x3 grid over 100 km, their whole span (486 events)."""
+    return build_scenario(ScenarioOptions(dataset=str(DATASETS / "coati.csv"), rows=3, cols=3))
 
 
 @pytest.fixture(scope="module")
