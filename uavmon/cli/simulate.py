@@ -29,8 +29,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "report VoI, message delays and animals encountered, mean ± std over runs.")
     add_scenario_arguments(p)
     p.add_argument("--planner", default="all", metavar="LIST",
-                   help="comma-separated planners (mdp, greedy, tsp, random, freshness); all = the paper's "
-                        "four (default: all)")
+                   help="comma-separated planners (mdp, greedy, tsp, random, freshness, harvest); all = the "
+                        "paper's four (default: all)")
     p.add_argument("--reference", metavar="LIST",
                    help="add references as rows of the table and objects of the JSON: bound (A x events, "
                         "everything collected at once), clairvoyant (CHEATS: knows every buffer), or all")
@@ -66,6 +66,10 @@ def run(args: argparse.Namespace) -> int:
         from uavmon.planners.freshness import FreshnessSettings
 
         parameters["freshness"] = FreshnessSettings().to_dict()
+    if "harvest" in planners:
+        from uavmon.planners.harvest import HarvestSettings
+
+        parameters["harvest"] = HarvestSettings().to_dict()
     results, delays = [], {}
     for name in planners:
         if memory is None:
