@@ -1,6 +1,12 @@
 """Per-cell event rates that cost almost nothing to learn: the estimates of `rates.CellRates`
 (long-run Gamma-Poisson with a prior, and a recency-weighted one that falls back to it),
-plus what earlier missions taught (`knowledge.CellKnowledge`).
+plus what earlier missions taught (`knowledge.CellKnowledge`), plus *presence*.
+
+Presence: an animal that stays in a cell makes one event per Δt, so the IR of the events in
+the `presence_window_s` before a cell's last visit says who was there then; the IR rate
+follows that, believed less (e^(−age/`presence_tau_s`)) as the visit ages, and falls back
+to the estimate above. A hovering UAV therefore sees a herd leave within about a Δt, where
+the recency-weighted rate takes hours to drop.
 
 Why another class: a planner that hovers is told of a visit every round (42,000 of them in
 700 h), and most hand over nothing. Here `observe` only notes the visit's time, and keeps
@@ -30,7 +36,8 @@ class CheapRates:
 
     def __init__(self, n_cells: int, prior_rate_per_s: float, prior_ir: float, prior_exposure_s: float,
                  recent_tau_s: float, recent_prior_s: float,
-                 memory: CellKnowledge | None = None) -> None:
+                 memory: CellKnowledge | None = None, presence_window_s: float = 0.0,
+                 presence_tau_s: float = 0.0) -> None:
         if min(prior_exposure_s, recent_tau_s, recent_prior_s) <= 0 or prior_rate_per_s < 0:
             raise ValueError("rate priors and time constants must be positive")
         self.prior_rate_per_s = prior_rate_per_s
@@ -50,11 +57,18 @@ class CheapRates:
         self._pending: list[Visit] = []
         self._ir_numerator: np.ndarray | None = None  # cached between folds that bring events
         self._exposure_base = prior_exposure_s + self.memory.exposure_s
+        # Presence: the IR of the events in the window before each cell's last visit.
+        self.presence_window_s = presence_window_s
+        self.presence_tau_s = presence_tau_s
+        self._changed: set[int] = set()
+        self._window: list[list[tuple[float, float]]] = [[] for _ in range(n_cells)]
+        self.window_ir = np.zeros(n_cells)
 
     # -- learning (the hot path) -----------------------------------------------------------
     def observe(self, visit: Visit) -> None:
         self._last[visit.cell] = visit.arrival_s
         self._stale = True
+        self._changed.add(visit.cell)
         if len(visit.event_times_s):
             self._pending.append(visit)
 
@@ -69,6 +83,8 @@ class CheapRates:
         self._stale = False
         self.last_visit_s[:] = self._last
         pending, self._pending = self._pending, []
+        if self.presence_window_s > 0:
+            self._fold_presence(pending)
         if not pending:
             return
         self._ir_numerator = None
@@ -81,6 +97,16 @@ class CheapRates:
         self.ir_seen += np.bincount(cells, weights=irs, minlength=n)
         self._w_events += np.bincount(cells, weights=weights, minlength=n)
         self._w_ir += np.bincount(cells, weights=weights * irs, minlength=n)
+
+    def _fold_presence(self, pending: list[Visit]) -> None:
+        for v in pending:
+            self._window[v.cell].extend(zip(v.event_times_s.tolist(), v.event_irs.tolist(), strict=True))
+        for j in self._changed:
+            since = self._last[j] - self.presence_window_s
+            kept = [e for e in self._window[j] if e[0] > since]
+            self._window[j] = kept
+            self.window_ir[j] = sum(ir for _, ir in kept)
+        self._changed.clear()
 
     def _rebase(self, now_s: float) -> None:
         if now_s - self._t0 > REBASE_TAUS * self.tau:
@@ -128,7 +154,11 @@ class CheapRates:
         long_ir = self._ir_numerator / (self._exposure_base + last)
         exposure = tau * (np.exp((last - now_s) / tau) - math.exp(-now_s / tau))
         recent = self._w_ir * math.exp(-(now_s - self._t0) / tau)
-        return (long_ir * self.recent_prior_s + recent) / (self.recent_prior_s + exposure)
+        rate = (long_ir * self.recent_prior_s + recent) / (self.recent_prior_s + exposure)
+        if self.presence_window_s <= 0:
+            return rate
+        still = np.exp((last - now_s) / self.presence_tau_s)
+        return rate + still * (self.window_ir / self.presence_window_s - rate)
 
     def pooled_prior(self) -> tuple[float, float]:
         """(rate per second, exposure seconds): a Gamma prior fitted by moments to the cells

@@ -5,6 +5,8 @@ What changes against `freshness`, and why:
 - **learning is nearly free** (`cheap_rates.CheapRates`): a hovering UAV is told of a visit
   every round, and most bring nothing; the rate sums are folded in with numpy only when
   the planner plans;
+- **presence**: the events of the last 1.2 Δt before a visit say which animals were there
+  (one event per Δt each), believed for about 3 h, so a hover ends soon after a herd leaves;
 - **plans are closed forms over all cells at once** instead of an enumeration of plan
   patterns: over a window of `window_min`, (A) hover here; (B) fly to j and hover there;
   (C) fly to j and come back to hover here; (D) fly to j then k among the `breadth` best
@@ -53,6 +55,8 @@ class HarvestSettings:
     recent_prior_h: float = 2.0
     prior_animals: float = 1.0  # the unseen cell's prior: this many animals staying (per Δt)
     prior_exposure_h: float = 4.0
+    presence_window: float = 1.2  # in Δt: the events this long before a visit tell who is there (0: off)
+    presence_tau_h: float = 3.0  # how long what a visit saw present is believed to stay
     hover_hold_max: int = 20  # rounds a hover may be held without planning again
     rate_refresh_min: float = 10.0  # rates are recomputed at least this often (or on new events)
     memory_keep: float = 1.0  # weight of a remembered mission's evidence, per mission (tools/memory_week.py)
@@ -112,7 +116,8 @@ class HarvestPlanner:
         rate, exposure = self.prior()
         self.rates = CheapRates(n, rate, p.initial_reward, exposure, s.recent_tau_h * HOUR_S,
                                 s.recent_prior_h * HOUR_S,
-                                None if memory is None else memory.discounted(s.memory_keep))
+                                None if memory is None else memory.discounted(s.memory_keep),
+                                s.presence_window * p.dt_stay_s, s.presence_tau_h * HOUR_S)
         self.legs_s = leg_rounds(grid, p).astype(float) * p.round_s
         self.mission_end_s: float | None = None
         self._sweep: FinalSweep | None = None
