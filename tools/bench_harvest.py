@@ -1,11 +1,12 @@
 """Benchmark: one 700-h run of `harvest` beside one of `freshness`, in the same process.
 
 On buffalo (aligned starts, 700 h, 100 km) with 4x4, 5x5 and 8x8 grids, pinned to one core:
-wall time of one run (flight + metrics, as `uavmon simulate` does it) of each planner, their
-ratio, how often harvest planned, and both VoIs. The machine may be shared, so the figure to
-quote is the ratio (both timed in the same minute, interleaved); the absolute time is also
-given scaled to a `freshness` run of `--freshness-s` seconds (1.8 s on an idle core).
-Best of `--repeats` each.
+CPU time of this process for one run (flight + metrics, as `uavmon simulate` does it) of
+each planner — CPU time, not wall time, so that waiting for a core that other jobs hold is
+not counted —, their ratio, how often harvest planned, and both VoIs. The figure to quote
+is the ratio (both timed in the same minute, interleaved); the absolute time is also given
+scaled to a `freshness` run of `--freshness-s` seconds (1.8 s on an idle core). Best of
+`--repeats` each.
 
     python tools/bench_harvest.py
     python tools/bench_harvest.py --grids 4 --repeats 1
@@ -26,18 +27,18 @@ from tools.bench_sim import pin_to_one_core  # noqa: E402
 
 
 def timed_run(scenario, name: str) -> tuple[float, float, int]:
-    """(seconds, VoI, plans made; -1 if the planner does not count them) of one run."""
+    """(CPU seconds, VoI, plans made; -1 if the planner does not count them) of one run."""
     from uavmon.planners import make_planner
     from uavmon.sim.batch import run_seed
     from uavmon.sim.engine import fly
     from uavmon.sim.metrics import flight_metrics
 
     planner = make_planner(name, scenario.params)
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     log = fly(scenario, planner, run_seed(0, 0))
     m = flight_metrics(log.visits, log.path_t_s, log.path_x_m, log.path_y_m, scenario.tracks,
                        scenario.events, scenario.horizon_s, scenario.params, scenario.encounter_index)
-    return time.perf_counter() - t0, m.voi_total, int(getattr(planner, "plans", -1))
+    return time.process_time() - t0, m.voi_total, int(getattr(planner, "plans", -1))
 
 
 def main(argv: list[str]) -> int:
@@ -69,7 +70,7 @@ def main(argv: list[str]) -> int:
         h = min(harvest, key=lambda r: r[0])
         ratio = h[0] / f[0]
         ratios.append(ratio)
-        print(f"   {n}x{n}: freshness {f[0]:.3f} s/run (VoI {f[1]:.0f}); harvest {h[0]:.3f} s/run "
+        print(f"   {n}x{n}: freshness {f[0]:.3f} CPU s/run (VoI {f[1]:.0f}); harvest {h[0]:.3f} CPU s/run "
               f"(VoI {h[1]:.0f}, {h[2]:,} plans); ratio {ratio:.3f} -> "
               f"{ratio * args.freshness_s:.3f} s at a {args.freshness_s:g}-s freshness run")
     print(f"   worst ratio {max(ratios):.3f}")
