@@ -13,8 +13,9 @@ What changes against `freshness`, and why:
   (B) targets and hover there. Each is scored, as in `lookahead`, by the VoI it collects
   plus `residual_weight` × the VoI still buffered at the window's end (`ExpectedBuffers`);
 - **plans are reused**: a (C) or (D) plan's second leg is flown without planning again,
-  and a hover that is clearly best is held for rounds (longer as its margin shrinks more
-  slowly), so a 700-h run plans a few thousand times rather than forty thousand;
+  and a hover is held as long as it stays the best plan when (A)-(C) are scored, in the
+  same numpy calls, for up to `hover_hold_max` rounds ahead; so a 700-h run plans a
+  thousand or two times rather than forty thousand;
 - **the same final sweep** (`sweep.FinalSweep`) ends the mission, with every cell expected
   to hold `sweep_min_events` or more;
 - **memory** (`knowledge.KeepsKnowledge`): the Gamma-Poisson evidence of earlier missions
@@ -125,6 +126,8 @@ class HarvestPlanner:
         self._hold = 0
         steps = np.unique(np.geomspace(1, max(s.hover_hold_max, 1), 10).round().astype(np.int64))
         self._hold_steps = steps if s.hover_hold_max > 0 else steps[:0]
+        self._ahead_s = np.concatenate([[0.0], self._hold_steps * p.round_s])
+        self.planned_hold = 0
         self.plans = 0  # how often it planned (for benchmarks)
         self._rho: np.ndarray | None = None
         self._rho_at = 0.0
@@ -177,7 +180,7 @@ class HarvestPlanner:
         step = plan[0]
         self._queue = plan[1:]
         if step == cell:
-            self._hold = self._hover_hold(cell, now_s)
+            self._hold = self.planned_hold
             if sweep is not None:  # wake up in time to watch for the sweep
                 watch_from = sweep.end_s - self._near_bound_s
                 self._hold = max(0, min(self._hold, int((watch_from - now_s) // self.params.round_s)))
@@ -209,94 +212,66 @@ class HarvestPlanner:
         return rho * (self._c_fresh - self._c_fresh * np.exp(-self._b * wait) + self._f * wait)
 
     def plan(self, cell: int, now_s: float) -> list[int]:
-        """The legs of the best plan (one leg: the current cell for a hover)."""
+        """The legs of the best plan (one leg: the current cell for a hover); a hover's hold
+        is left in `self.planned_hold`."""
         s = self.settings
-        end = now_s + self._window_s
-        if self.mission_end_s is not None:
-            end = max(min(end, self.mission_end_s), now_s + self.params.round_s)
         self._refresh(now_s)
         a, g, f_rho, rho, hover_rate = self._a, self._g, self._f_rho, self._rho, self._hover_rate
         assert rho is not None
         b, t0, rw, c = self._b, self._t0, s.residual_weight, cell
         legs_c = self.legs_s[c]
-        untouched = a + f_rho * end - g * math.exp(-b * (end - t0))
-        r0 = float(untouched.sum())
-        u_c = float(untouched[c])
-        rho_c, hover_c = float(rho[c]), float(hover_rate[c])
-        refill_c = float(self._held_for(rho_c, end - now_s))
-        rw_untouched = rw * untouched
-        base = rw * (r0 - u_c)
-
-        stay = hover_c * (end - now_s) + base
-        arrive = now_s + legs_c
-        at_j = a + f_rho * arrive - g * (math.exp(-b * (now_s - t0)) * self._decay_legs[c])
-        after = end - arrive
-        go = at_j + hover_rate * after - rw_untouched + (base + rw * refill_c)
-        late = after < 0
-        go[late] = -np.inf
-        go[c] = -np.inf
-        back_after = after - legs_c  # legs are symmetric: the way back takes as long
-        refill_j = self._held_for(rho, np.maximum(after, 0.0))
-        round_trip = (at_j + rho_c * self._refill_round_trip[c] + hover_c * back_after - rw_untouched
-                      + rw * refill_j + base)
-        round_trip[back_after < 0] = -np.inf
-        round_trip[c] = -np.inf
-        best_go, best_back = int(go.argmax()), int(round_trip.argmax())
-        options = [(stay, [c]), (float(go[best_go]), [best_go]),
-                   (float(round_trip[best_back]), [best_back, c])]
-        k = self._breadth
-        if k >= 2:
-            top = np.argpartition(-go, k - 1)[:k] if len(go) > k else np.argsort(-go)
-            top = top[~late[top]]
-            top = top[top != c]
-            if len(top) >= 2:
-                a2 = arrive[top][:, None] + self.legs_s[top][:, top]
-                e2 = np.exp(-b * (a2 - t0))
-                second = a[top] + f_rho[top] * a2 - g[top] * e2 + hover_rate[top] * (end - a2)
-                first = (at_j[top] + rw * (refill_j[top] - untouched[top]) + base + rw * refill_c)[:, None]
-                two = first + second - rw_untouched[top]
-                two[(a2 > end) | self._diagonal[len(top)]] = -np.inf
-                i, j = divmod(int(two.argmax()), len(top))
-                options.append((float(two[i, j]), [int(top[i]), int(top[j])]))
-        best = max(range(len(options)), key=lambda o: options[o][0])  # ties: the first (stay)
-        return options[best][1]
-
-    def _hover_hold(self, cell: int, now_s: float) -> int:
-        """Rounds to keep hovering over `cell` without planning again: the plans (A), (B) and
-        (C) are scored at once for hover decisions `HOLD_STEPS` rounds ahead (the rates as
-        now; the cell emptied every round meanwhile), and the hover is held up to the last
-        of those at which it is still the best plan, at most `hover_hold_max` rounds."""
-        steps = self._hold_steps
-        if not len(steps):
-            return 0
-        s = self.settings
-        a, g, f_rho, rho, hover_rate = self._a, self._g, self._f_rho, self._rho, self._hover_rate
-        assert rho is not None
-        b, t0, rw, c = self._b, self._t0, s.residual_weight, cell
-        legs_c = self.legs_s[c]
-        ts = now_s + steps * self.params.round_s
+        # Row 0 is the decision now; the others the same choice HOLD steps ahead, for a hover
+        # (the rates as now, the cell emptied every round meanwhile).
+        ts = now_s + self._ahead_s
         ends = ts + self._window_s
         if self.mission_end_s is not None:
             ends = np.maximum(np.minimum(ends, self.mission_end_s), ts + self.params.round_s)
         untouched = a + f_rho * ends[:, None] - g * np.exp(-b * (ends - t0))[:, None]
-        untouched[:, c] = 0.0  # hovering keeps it empty
+        untouched[:, c] = 0.0  # hovering keeps it empty; flying away, it refills from ts
         others = untouched.sum(axis=1)
         rho_c, hover_c = float(rho[c]), float(hover_rate[c])
+        refill_c = self._held_for(rho_c, ends - ts)
         stay = hover_c * (ends - ts) + rw * others
         arrive = ts[:, None] + legs_c
         at_j = a + f_rho * arrive - g * (np.exp(-b * (ts - t0))[:, None] * self._decay_legs[c])
         after = ends[:, None] - arrive
-        common = at_j - rw * untouched + rw * others[:, None]
-        go = common + hover_rate * after + (rw * self._held_for(rho_c, ends - ts))[:, None]
-        go[after < 0] = -np.inf
-        back_after = after - legs_c
-        round_trip = (common + rho_c * self._refill_round_trip[c] + hover_c * back_after
-                      + rw * self._held_for(rho, np.maximum(after, 0.0)))
+        common = at_j - rw * untouched + (rw * others)[:, None]
+        go = common + hover_rate * after + (rw * refill_c)[:, None]
+        late = after < 0
+        go[late] = -np.inf
+        back_after = after - legs_c  # legs are symmetric: the way back takes as long
+        refill_j = self._held_for(rho, np.maximum(after, 0.0))
+        round_trip = common + rho_c * self._refill_round_trip[c] + hover_c * back_after + rw * refill_j
         round_trip[back_after < 0] = -np.inf
         go[:, c] = round_trip[:, c] = -np.inf
-        beaten = (go.max(axis=1) > stay) | (round_trip.max(axis=1) > stay)
-        first = int(beaten.argmax()) if beaten.any() else len(steps)
-        return int(steps[first - 1]) if first else 0
+        go_best, back_best = go.max(axis=1), round_trip.max(axis=1)
+
+        go0 = go[0]
+        best_go, best_back = int(go0.argmax()), int(round_trip[0].argmax())
+        options = [(float(stay[0]), [c]), (float(go_best[0]), [best_go]),
+                   (float(back_best[0]), [best_back, c])]
+        k = self._breadth
+        if k >= 2:
+            top = np.argpartition(-go0, k - 1)[:k] if len(go0) > k else np.argsort(-go0)
+            top = top[np.isfinite(go0[top])]
+            if len(top) >= 2:
+                end = float(ends[0])
+                u0 = untouched[0]
+                a2 = arrive[0, top][:, None] + self.legs_s[top][:, top]
+                second = (a[top] + f_rho[top] * a2 - g[top] * np.exp(-b * (a2 - t0))
+                          + hover_rate[top] * (end - a2) - rw * u0[top])
+                first = (at_j[0, top] + rw * (refill_j[0, top] - u0[top]) + rw * (others[0] + refill_c[0]))
+                two = first[:, None] + second
+                two[(a2 > end) | self._diagonal[len(top)]] = -np.inf
+                i, j = divmod(int(two.argmax()), len(top))
+                options.append((float(two[i, j]), [int(top[i]), int(top[j])]))
+        best = max(range(len(options)), key=lambda o: options[o][0])  # ties: the first (stay)
+        self.planned_hold = 0
+        if best == 0 and len(ts) > 1:
+            beaten = (go_best[1:] > stay[1:]) | (back_best[1:] > stay[1:])
+            first_beaten = int(beaten.argmax()) if beaten.any() else len(beaten)
+            self.planned_hold = int(self._hold_steps[first_beaten - 1]) if first_beaten else 0
+        return options[best][1]
 
     # -- the final sweep ----------------------------------------------------------------------
     def sweep_targets(self, now_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
