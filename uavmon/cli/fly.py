@@ -29,7 +29,6 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-from uavmon.cli.knowledge_option import add_knowledge_argument, knowledge_path
 from uavmon.cli.link_options import LinkOptions, add_link_arguments, link_options_from
 from uavmon.cli.parser import OneLineParser
 from uavmon.cli.scenario import add_scenario_arguments, positive_float, positive_int, scenario_options
@@ -88,6 +87,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="wall seconds to wait for a lost vehicle to come back before the flight ends "
                         "(default: 60); the flight pauses meanwhile and resumes when it does")
     f.add_argument("--json", default=None, metavar="OUT.json", help="write the results as JSON (atomically)")
+    from uavmon.cli.knowledge_option import add_knowledge_argument
+
     add_knowledge_argument(f)
     f.add_argument("--quiet", action="store_true", help="no progress on stderr")
     return p
@@ -173,7 +174,14 @@ def plan_from(args: argparse.Namespace) -> FlyPlan:
         alt_m=alt, alt_limit_m=alt_limit, range_m=range_m, margin_s=margin,
         reconnect_timeout_s=reconnect, json_path=json_path,
         quiet=bool(args.quiet), gcs_links=watchers,
-        knowledge=knowledge_path(args, parse_planner_list(args.planner)))
+        knowledge=_knowledge_path(args))
+
+
+def _knowledge_path(args: argparse.Namespace) -> Path | None:
+    from uavmon.cli.knowledge_option import knowledge_path
+    from uavmon.planners import parse_planner_list
+
+    return knowledge_path(args, parse_planner_list(args.planner))
 
 
 class StopRequest:
