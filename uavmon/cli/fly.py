@@ -91,6 +91,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="wall seconds to wait for a lost vehicle to come back before the flight ends "
                         "(default: 60); the flight pauses meanwhile and resumes when it does")
     f.add_argument("--json", default=None, metavar="OUT.json", help="write the results as JSON (atomically)")
+    from uavmon.cli.knowledge_option import add_knowledge_argument
+
+    add_knowledge_argument(f)
     f.add_argument("--quiet", action="store_true", help="no progress on stderr")
     return p
 
@@ -117,6 +120,8 @@ class FlyPlan:
     json_path: Path | None
     quiet: bool
     gcs_links: tuple[str, ...] = ()  # the mock's extra links for watching ground stations
+    knowledge: Path | None = None  # --knowledge: memory across missions
+    memory: object | None = None  # knowledge_option.Memory, once the grid is known
 
 
 def plan_from(args: argparse.Namespace) -> FlyPlan:
@@ -173,7 +178,15 @@ def plan_from(args: argparse.Namespace) -> FlyPlan:
         origin=DEFAULT_ORIGIN if args.origin is None else parse_latlon(args.origin),
         alt_m=alt, alt_limit_m=alt_limit, range_m=range_m, margin_s=margin,
         reconnect_timeout_s=reconnect, json_path=json_path,
-        quiet=bool(args.quiet), gcs_links=watchers)
+        quiet=bool(args.quiet), gcs_links=watchers,
+        knowledge=_knowledge_path(args))
+
+
+def _knowledge_path(args: argparse.Namespace) -> Path | None:
+    from uavmon.cli.knowledge_option import knowledge_path
+    from uavmon.planners import parse_planner_list
+
+    return knowledge_path(args, parse_planner_list(args.planner))
 
 
 class StopRequest:
@@ -203,6 +216,10 @@ def run(args: argparse.Namespace) -> int:
                        f"({min(scenario.grid.cell_w, scenario.grid.cell_h) / 2:g} m); heads would overlap")
     if plan.mock:
         plan = replace(plan, speedup=_mock_speedup(plan, scenario))
+    if plan.knowledge is not None:
+        from uavmon.cli.knowledge_option import Memory
+
+        plan = replace(plan, memory=Memory.open(plan.knowledge, scenario.grid, plan.origin))
     stop = StopRequest()
     previous = signal.signal(signal.SIGINT, stop)
     try:
@@ -341,7 +358,10 @@ def _fly_runs(plan: FlyPlan, scenario, area, stop: StopRequest, view, vehicle, h
     for name in plan.planners:
         for k in range(plan.runs):
             view.begin_run(f"{name} run {k + 1}/{plan.runs}", scenario.horizon_s / 3600.0)
-            loop = FlightLoop(vehicle, scenario, area, make_planner(name, scenario.params), run_seed(
+            planner = make_planner(name, scenario.params)
+            if plan.memory is not None:
+                plan.memory.give(planner)
+            loop = FlightLoop(vehicle, scenario, area, planner, run_seed(
                 plan.scenario.seed, k), heads, options, on_progress=view.update,
                 should_stop=lambda: stop.requested, say=view.say)
             stop.flying = True
@@ -357,6 +377,8 @@ def _fly_runs(plan: FlyPlan, scenario, area, stop: StopRequest, view, vehicle, h
                 record.ended_by = ended_by
                 loop.collect_path()
             records[name].append(record)
+            if plan.memory is not None:
+                plan.memory.keep(planner)  # what this mission learned, whatever ended it
             view.end_run(_run_summary(record))
             if ended_by:
                 break

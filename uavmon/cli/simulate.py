@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from uavmon.cli.knowledge_option import add_knowledge_argument
 from uavmon.cli.scenario_arguments import add_scenario_arguments
 from uavmon.model.vehicle import VehicleProfile
 from uavmon.option_values import positive_int
@@ -26,8 +27,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "report VoI, message delays and animals encountered, mean ± std over runs.")
     add_scenario_arguments(p)
     p.add_argument("--planner", default="all", metavar="LIST",
-                   help="comma-separated planners (mdp, greedy, greedy-stay, tsp, random, freshness); "
-                        "all = the paper's four (default: all)")
+                   help="comma-separated planners (mdp, greedy, greedy-stay, tsp, random, freshness, "
+                        "harvest); all = the paper's four (default: all)")
     p.add_argument("--reference", metavar="LIST",
                    help="add references as rows of the table and objects of the JSON: bound (A x events, "
                         "everything collected at once), clairvoyant (CHEATS: knows every buffer), relaxation "
@@ -37,11 +38,13 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--runs", default="10", metavar="N", help="independent runs per planner (default: 10)")
     p.add_argument("--json", metavar="OUT.json", help="write the results as JSON (atomically)")
     p.add_argument("--plots", metavar="DIR", help="write the paper's figures as PNGs into DIR")
+    add_knowledge_argument(p)
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     from uavmon.atomic import check_output_dir, check_output_file
+    from uavmon.cli.knowledge_option import Memory, knowledge_path
     from uavmon.planners import parse_planner_list
     from uavmon.sim.batch import run_planner
     from uavmon.sim.summary import pooled_delays, summarise
@@ -52,10 +55,12 @@ def run(args: argparse.Namespace) -> int:
     references = _references(args)
     json_path = None if args.json is None else check_output_file(args.json, "--json")
     plots_dir = None if args.plots is None else check_output_dir(args.plots, "--plots")
+    memory_path = knowledge_path(args, planners)
 
     scenario = build_scenario(options)
     if _named(args.reference, "optimum"):
         _check_optimum_size(scenario)
+    memory = None if memory_path is None else Memory.open(memory_path, scenario.grid)
     parameters = scenario_parameters(options, scenario) | {"runs": runs, "planners": planners}
     if references:
         parameters["references"] = references
@@ -63,9 +68,16 @@ def run(args: argparse.Namespace) -> int:
         from uavmon.planners.freshness import FreshnessSettings
 
         parameters["freshness"] = FreshnessSettings().to_dict()
+    if "harvest" in planners:
+        from uavmon.planners.harvest import HarvestSettings
+
+        parameters["harvest"] = HarvestSettings().to_dict()
     results, delays = [], {}
     for name in planners:
-        metrics = run_planner(scenario, name, runs, options.seed, options.vehicle)
+        if memory is None:
+            metrics = run_planner(scenario, name, runs, options.seed, options.vehicle)
+        else:
+            metrics = _run_remembering(scenario, name, runs, options.seed, memory, options.vehicle)
         results.append(summarise(name, metrics, parameters))
         delays[name] = pooled_delays(metrics)
     results += _reference_results(scenario, references, runs, options.seed, parameters, delays, results,
@@ -87,6 +99,16 @@ def run(args: argparse.Namespace) -> int:
 
         write_plots([r for r in results if r["planner"] not in FLIGHTLESS], delays, plots_dir, subtitle)
     return 0
+
+
+def _run_remembering(scenario: Scenario, name: str, runs: int, seed: int, memory: Any,
+                     vehicle: VehicleProfile | None = None) -> list[Any]:
+    """The runs, each from the file's knowledge; then the file holds what the last run knew."""
+    from uavmon.sim.batch import run_remembering
+
+    metrics, planner = run_remembering(scenario, name, runs, seed, memory.knowledge, vehicle)
+    memory.keep(planner)
+    return metrics
 
 
 def _references(args: argparse.Namespace) -> list[str]:
