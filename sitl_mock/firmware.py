@@ -19,7 +19,7 @@ from uavmon.mission.items import MissionItem
 
 if TYPE_CHECKING:
     from sitl_mock.flight import Flight
-    from sitl_mock.mission_protocol import MissionProtocol
+    from sitl_mock.mission_protocol import VehicleMissionProtocol
     from sitl_mock.params import Param, ParamTable
     from sitl_mock.readiness import Readiness
     from sitl_mock.vehicle import MockVehicle
@@ -72,7 +72,7 @@ class Firmware:
     name: ClassVar[str]  # the --autopilot name
     autopilot: ClassVar[int]  # HEARTBEAT.autopilot
     mav_type: ClassVar[int] = mavlink.MAV_TYPE_QUADROTOR  # HEARTBEAT.type: what the vehicle is
-    mission_protocol: ClassVar[type[MissionProtocol]]  # how it answers the mission protocol
+    mission_protocol: ClassVar[type[VehicleMissionProtocol]]  # how it answers the mission protocol
     modes: ClassVar[dict[str, int]]
     mode_behaviour: ClassVar[dict[str, str]]
     boot_mode: ClassVar[str]

@@ -29,7 +29,7 @@ from sitl_mock.firmware import (
     SEV_WARNING,
     Firmware,
 )
-from sitl_mock.mission_protocol_ardupilot import ArduPilotMissionProtocol
+from sitl_mock.mission_protocol_ardupilot import ArduPilotVehicleMissionProtocol
 from sitl_mock.mission_runner import CMD_WAYPOINT, LAND_COMMANDS
 from sitl_mock.params import Param
 from uavmon.mavlink.wire import mavlink
@@ -60,7 +60,7 @@ class ArduPilotFirmware(Firmware):
 
     autopilot = mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA
     battery_family = "ardupilot"  # BATT_* parameters, AP_BattMonitor failsafes
-    mission_protocol = ArduPilotMissionProtocol
+    mission_protocol = ArduPilotVehicleMissionProtocol
     capabilities = CAP_COMMON | CAP_PARAM_ENCODE_C_CAST
     firmware_version = (4 << 24) | (5 << 16) | (7 << 8) | 255
     usb_ids = (0x1209, 0x5741)

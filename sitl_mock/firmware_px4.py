@@ -36,7 +36,7 @@ from sitl_mock.firmware import (
     SEV_WARNING,
     Firmware,
 )
-from sitl_mock.mission_protocol_px4 import PX4MissionProtocol
+from sitl_mock.mission_protocol_px4 import PX4VehicleMissionProtocol
 from sitl_mock.mission_runner import MISSION_STATE_COMPLETE, MISSION_STATE_NOT_STARTED
 from sitl_mock.params import Param
 from uavmon.mavlink.wire import mavlink
@@ -71,7 +71,7 @@ class PX4Firmware(Firmware):
     name = "px4"
     autopilot = mavlink.MAV_AUTOPILOT_PX4
     battery_family = "px4"  # BAT1_* parameters, COM_LOW_BAT_ACT
-    mission_protocol = PX4MissionProtocol
+    mission_protocol = PX4VehicleMissionProtocol
     modes = PX4_MODES
     mode_behaviour: ClassVar[dict[str, str]] = {
         "AUTO.MISSION": BEHAVIOUR_MISSION, "AUTO.RTL": BEHAVIOUR_RTL, "AUTO.LAND": BEHAVIOUR_LAND,

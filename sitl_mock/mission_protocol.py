@@ -1,6 +1,6 @@
 """The vehicle side of the MAVLink mission protocol (mission, fence and rally): what is shared.
 
-`MissionProtocol` runs the transfers (one upload at a time, re-requests, timeouts, the items
+`VehicleMissionProtocol` runs the transfers (one upload at a time, re-requests, timeouts, the items
 judged and stored by the firmware, downloads) and leaves to its firmware's subclass what the
 firmwares answer differently: `sitl_mock.mission_protocol_ardupilot` and
 `sitl_mock.mission_protocol_px4`; a firmware names its own (`Firmware.mission_protocol`).
@@ -28,7 +28,7 @@ from uavmon.mission.items import MissionItem, MissionType
 if TYPE_CHECKING:
     from sitl_mock.firmware import Firmware
 
-__all__ = ["SEV_CRITICAL", "SEV_INFO", "SEV_WARNING", "MissionHost", "MissionProtocol", "Upload"]
+__all__ = ["SEV_CRITICAL", "SEV_INFO", "SEV_WARNING", "MissionHost", "Upload", "VehicleMissionProtocol"]
 LISTS = (MissionType.MISSION, MissionType.FENCE, MissionType.RALLY)
 
 
@@ -70,7 +70,7 @@ def is_mavlink1(msg: mavlink.MAVLink_message) -> bool:
     return bool(buf) and buf[0] == mavlink.PROTOCOL_MARKER_V1
 
 
-class MissionProtocol:
+class VehicleMissionProtocol:
     """Answers mission messages for one vehicle; `update()` runs its timers. A firmware's
     subclass fills in the answers marked "the firmware's" below."""
 

@@ -10,7 +10,7 @@ each request is answered as it comes, unless an upload of the same list runs.
 
 from __future__ import annotations
 
-from sitl_mock.mission_protocol import SEV_WARNING, MissionProtocol, Upload
+from sitl_mock.mission_protocol import SEV_WARNING, Upload, VehicleMissionProtocol
 from sitl_mock.readiness import mission_storage_limit
 from sitl_mock.transport import Peer
 from uavmon.mavlink.codec import (
@@ -27,7 +27,7 @@ from uavmon.mission.items import MissionItem, MissionType
 NO_NAV_COMMAND = 0xFFFF  # AP_Mission's "no current nav command" index
 
 
-class ArduPilotMissionProtocol(MissionProtocol):
+class ArduPilotVehicleMissionProtocol(VehicleMissionProtocol):
     """ArduPilot's answers: NACK and go on, partial writes, home at seq 0."""
 
     unknown_list_result = UNSUPPORTED

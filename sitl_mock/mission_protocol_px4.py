@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from sitl_mock.clock import Timer
-from sitl_mock.mission_protocol import SEV_CRITICAL, MissionHost, MissionProtocol, Upload
+from sitl_mock.mission_protocol import SEV_CRITICAL, MissionHost, Upload, VehicleMissionProtocol
 from sitl_mock.mission_store import MissionStore
 from sitl_mock.transport import Peer
 from uavmon.mavlink.codec import ACCEPTED, ERROR, INVALID, NO_SPACE, OPERATION_CANCELLED
@@ -33,7 +33,7 @@ class Download:
     timeout: Timer | None = None
 
 
-class PX4MissionProtocol(MissionProtocol):
+class PX4VehicleMissionProtocol(VehicleMissionProtocol):
     """PX4's answers: staged uploads, silent drops, one transfer per link."""
 
     unknown_list_result = INVALID

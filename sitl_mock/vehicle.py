@@ -24,7 +24,7 @@ from sitl_mock.firmware import Firmware
 from sitl_mock.flavour import FLAVOURS
 from sitl_mock.flight import Flight
 from sitl_mock.kinematics import Vec3
-from sitl_mock.mission_protocol import SEV_INFO, SEV_WARNING, MissionProtocol
+from sitl_mock.mission_protocol import SEV_INFO, SEV_WARNING, VehicleMissionProtocol
 from sitl_mock.mission_runner import (
     MissionRunner,
     RunnerEvents,
@@ -151,7 +151,7 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
         self.reached_log: list[tuple[int, float]] = []  # (seq, simulated time) of every item reached
 
         self.store = MissionStore(mission_store, autopilot=self.flavour.name)
-        self.protocol: MissionProtocol = self.flavour.mission_protocol(
+        self.protocol: VehicleMissionProtocol = self.flavour.mission_protocol(
             self, self.store, truncating_upload=truncating_upload,
             rerequest_floor_s=timing.rerequest_floor_s, timeout_floor_s=timing.transfer_timeout_floor_s)
         self.runner = MissionRunner(self.flight, self.flavour, self._item_enu, RunnerEvents(
