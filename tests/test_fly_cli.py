@@ -4,6 +4,7 @@ valid partial JSON on Ctrl-C or a lost vehicle, and refuses bad options in one l
 
 from __future__ import annotations
 
+import contextlib
 import json
 import signal
 import subprocess
@@ -11,6 +12,7 @@ import time
 from pathlib import Path
 
 import pytest
+from pymavlink import mavutil
 
 from tests.processes import ENV, REPO_ROOT, Process, python_module
 
@@ -101,13 +103,35 @@ def flight_in_background(tmp_path: Path, *args: str) -> tuple[Process, Path]:
     return Process("uavmon.cli.fly", *args, "--json", str(out)), out
 
 
+def reached_in_tlog(tlog: Path, at_least_seq: int) -> bool:
+    """Whether the vehicle reported reaching an item numbered `at_least_seq` or more, as the
+    flight's tlog has recorded it so far (the link flushes it every 0.1 s)."""
+    if not tlog.exists():
+        return False
+    log = mavutil.mavlink_connection(str(tlog))
+    try:
+        while (msg := log.recv_match(type="MISSION_ITEM_REACHED")) is not None:
+            if msg.get_srcSystem() == 1 and msg.seq >= at_least_seq:
+                return True
+        return False
+    finally:
+        log.close()
+
+
 def test_ctrl_c_writes_a_valid_partial_json_stops_the_mock_and_exits_130(tmp_path):
+    tlog = tmp_path / "flight.tlog"
     process, out = flight_in_background(tmp_path, "--mock", *SCENARIO[:2], "--area-km", "10", "--hours", "50",
-                                        "--speedup", "500")
+                                        "--speedup", "500", "--tlog", str(tlog))
     _, started = process.wait_match(r"started the mock .*\(pid (\d+)\)")
     mock_pid = int(started.group(1))
     process.wait_line(r"connected to ArduPilot")
-    time.sleep(2.5)  # a few simulated hours in (a flight reports no visits on a pipe)
+    # Interrupted once the vehicle has flown past the start cell (home, takeoff, speed, start
+    # cell, then the first waypoint a decision wrote: seq 4), so some visits were made.
+    deadline = time.monotonic() + 60
+    while not reached_in_tlog(tlog, 4):
+        assert process.popen.poll() is None and time.monotonic() < deadline, process.stderr()
+        with contextlib.suppress(subprocess.TimeoutExpired):
+            process.popen.wait(0.1)  # a wait on the flight, which ends it early if it exits
     process.popen.send_signal(signal.SIGINT)
     code, _stdout, stderr = process.finish(30)
     assert code == 130, stderr

@@ -23,9 +23,8 @@ from tests.processes import ENV, REPO_ROOT, MockProcess, Process
 from uavmon.mavlink.wire import mavlink
 
 pytestmark = pytest.mark.timeout(240)
-# Two and a half simulated hours at 500x: 18 s of wall time in the air, long enough to watch
-# (a watcher's reads and commands take a few seconds; each test checks the flight was still on).
-FLIGHT = ["--dataset", "zebra:animals=100", "--hours", "2.5", "--area-km", "10", "--speedup", "500"]
+# Four simulated hours at 500x: about half a minute of wall time, long enough to watch.
+FLIGHT = ["--dataset", "zebra:animals=100", "--hours", "4", "--area-km", "10", "--speedup", "500"]
 SAFETY_S = 60.0  # a generous bound for what should take a fraction of it (never a measurement)
 RESEND_S = 1.0  # a request unanswered this long is sent again (a resend, not an assertion)
 CMD_GET_HOME_POSITION = 410  # a command uavmon never sends: its ACK belongs to the watcher alone
