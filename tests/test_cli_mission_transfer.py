@@ -170,6 +170,7 @@ def test_a_killed_session_still_leaves_a_valid_tlog(tmp_path):
     assert not (tmp_path / "x.plan").exists()
 
 
+@pytest.mark.slow
 def test_ctrl_c_during_an_ardupilot_upload_puts_the_previous_mission_back(tmp_path):
     import signal
     import time

@@ -177,6 +177,7 @@ def test_a_lost_vehicle_ends_the_flight_with_partial_results_and_exit_1(tmp_path
     (["--mock", "--bogus"], "unrecognized arguments: --bogus"),
     (["--connect", "nonsense://x"], "connection"),
 ])
+@pytest.mark.slow
 def test_bad_options_are_one_line_and_exit_2(args, message):
     done = run("uavmon.cli.fly", *args, timeout=30)
     assert done.returncode == 2, done.stderr

@@ -319,10 +319,12 @@ def one_line_exit_2(done: subprocess.CompletedProcess, message: str) -> None:
      "--gcs is for --mock; to share a real vehicle between uavmon and a ground station, fan its link out "
      "with MAVProxy (--out) or mavlink-router"),
 ])
+@pytest.mark.slow
 def test_bad_gcs_options_are_one_line_and_exit_2(args, message):
     one_line_exit_2(run_fly(*args), message)
 
 
+@pytest.mark.slow
 def test_a_gcs_port_already_in_use_is_the_users_input(tmp_path):
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as busy:
         busy.bind(("127.0.0.1", 0))

@@ -18,7 +18,7 @@ from uavmon.planners import make_planner
 from uavmon.sim.batch import run_seed
 from uavmon.sim.engine import fly as fly_offline
 
-pytestmark = pytest.mark.timeout(90)
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(90)]
 ORIGIN = (0.2930, 36.8990)
 SPEEDUP = 400.0
 MARGIN_S = 30.0  # 75 ms of wall time at 400x: generous even on a loaded machine
@@ -55,7 +55,6 @@ def same_visits(record, offline) -> None:
     assert record.decisions == offline.decisions
 
 
-@pytest.mark.slow
 def test_ardupilot_flies_the_offline_run_and_every_hold_ends_on_the_beat():
     # Half the others' speed: the timing is the point here, and the margin (30 s) must stay
     # well above a loaded machine's scheduling hiccups in wall time (150 ms at 200x).
@@ -97,7 +96,6 @@ def test_px4_leaves_when_the_next_waypoint_arrives_and_keeps_its_list_short():
     assert len(loop.rolling.on_board) == 3 and record.writes == record.decisions + 1
 
 
-@pytest.mark.slow
 def test_a_full_ardupilot_list_is_replaced_by_a_short_one_that_keeps_the_hold():
     _, loop, record, offline, _ = fly_in_process("ardupilot", "random", max_items=6)
     assert loop.rolling.compactions >= 3

@@ -33,6 +33,7 @@ def test_export_tsp_writes_a_checked_mission(tmp_path):
 
 
 @pytest.mark.parametrize("fmt", ["waypoints", "geojson", "kml"])
+@pytest.mark.slow
 def test_export_format_option_and_loiter_end(tmp_path, fmt):
     out = tmp_path / "tour.out"
     done = run_uavmon("export", "--planner", "random", "--steps", "5", "--seed", "3", "--end", "loiter",
@@ -60,6 +61,7 @@ def test_export_mdp_trains_then_rolls_out(tmp_path):
     (["--planner", "tsp", "--origin", "95,36"], "--origin: latitude 95 is outside [-90, 90]"),
     (["--planner", "random", "--cycles", "2"], "--cycles: random does not fly a repeating tour"),
 ])
+@pytest.mark.slow
 def test_export_refuses_bad_requests_and_writes_nothing(tmp_path, args, message):
     out = tmp_path / "x.plan"
     done = run_uavmon("export", *args, "-o", str(out))

@@ -91,6 +91,7 @@ def test_cli_prints_where_it_listens_and_stops_on_sigterm() -> None:
 
 @pytest.mark.parametrize("argv", [["--link", "serial:/dev/x:1"], ["--speedup", "0"], ["--home", "91,0,0"],
                                   ["--sysid", "0"], ["--signing-key", "zz"], ["--autopilot", "inav"]])
+@pytest.mark.slow
 def test_cli_bad_options_one_line_exit_2(argv: list[str]) -> None:
     env = {"PYTHONPATH": str(REPO_ROOT)}
     done = subprocess.run([sys.executable, "-m", "sitl_mock", *argv], cwd=REPO_ROOT, env=env,

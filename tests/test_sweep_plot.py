@@ -40,6 +40,7 @@ def test_the_held_parameter_is_at_the_papers_setting_when_swept(small, tmp_path)
     assert "ε 0.2" in grid_svg and "ε 0," not in grid_svg
 
 
+@pytest.mark.slow
 def test_sweep_plots_option_writes_into_the_sweep(tmp_path, capsys):
     out = tmp_path / "sweep"
     assert main(["sweep", "--dataset", "zebra:days=1", "--hours", "3", "--param", "grid=2,3", "--runs", "1",
