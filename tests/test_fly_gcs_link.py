@@ -21,10 +21,9 @@ from tests.processes import ENV, REPO_ROOT, MockProcess, Process
 from uavmon.mavlink.wire import mavlink
 
 pytestmark = pytest.mark.timeout(240)
-# Two and a half simulated hours at 500x: 18 s of wall time in the air, long enough to watch
-# (a watcher's reads and commands take a few seconds; each test checks the flight was still on).
+# Four simulated hours at 500x: about half a minute of wall time, long enough to watch.
+FLIGHT = ["--dataset", "zebra:animals=100", "--hours", "4", "--area-km", "10", "--speedup", "500"]
 CMD_GET_HOME_POSITION = 410  # a command uavmon never sends: its ACK belongs to the watcher alone
-FLIGHT = ["--dataset", "zebra:animals=100", "--hours", "2.5", "--area-km", "10", "--speedup", "500"]
 def fly(tmp_path: Path, *args: str) -> tuple[Process, Path]:
     """uavmon-fly in the background, its stderr lines collected as they come."""
     out = tmp_path / "fly.json"
@@ -179,10 +178,12 @@ def one_line_exit_2(done: subprocess.CompletedProcess, message: str) -> None:
      "--gcs is for --mock; to share a real vehicle between uavmon and a ground station, fan its link out "
      "with MAVProxy (--out) or mavlink-router"),
 ])
+@pytest.mark.slow
 def test_bad_gcs_options_are_one_line_and_exit_2(args, message):
     one_line_exit_2(run_fly(*args), message)
 
 
+@pytest.mark.slow
 def test_a_gcs_port_already_in_use_is_the_users_input(tmp_path):
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as busy:
         busy.bind(("127.0.0.1", 0))
