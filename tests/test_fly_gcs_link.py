@@ -24,6 +24,8 @@ pytestmark = pytest.mark.timeout(240)
 # Four simulated hours at 500x: about half a minute of wall time, long enough to watch.
 FLIGHT = ["--dataset", "zebra:animals=100", "--hours", "4", "--area-km", "10", "--speedup", "500"]
 CMD_GET_HOME_POSITION = 410  # a command uavmon never sends: its ACK belongs to the watcher alone
+
+
 def fly(tmp_path: Path, *args: str) -> tuple[Process, Path]:
     """uavmon-fly in the background, its stderr lines collected as they come."""
     out = tmp_path / "fly.json"
