@@ -67,8 +67,8 @@ def test_ardupilot_flies_the_offline_run_and_every_hold_ends_on_the_beat():
     # visit's round end + the margin. ArduPilot keeps whole-second holds, so the loop rounds
     # each up: a hold ends up to 1 s after its beat, never before, give or take the loop's
     # arrival estimate (it sees the vehicle arrive within 1.5 acceptance radii of the centre).
-    # The first leg began with a command (the start cell's hold is open-ended), a little later:
-    # within half the margin (75 ms of wall time at 200x).
+    # The first leg began with a command (the start cell's hold is open-ended), a little later,
+    # but its hold too is rewritten to end on its beat (see below), so it is held to the same.
     epoch_s = loop.clock.epoch_boot_ms / 1000.0
     hold_ends = np.array([t - epoch_s for seq, t in reached if seq >= 4])  # home, takeoff, speed, start
     planned = np.array([v.arrival_s + MARGIN_S for v in record.visits[1:len(hold_ends) + 1]])
@@ -77,12 +77,12 @@ def test_ardupilot_flies_the_offline_run_and_every_hold_ends_on_the_beat():
     # ArduCopter (and so the mock) starts a held waypoint's hold again when the list behind it
     # changes: the loop rewrites it with the rest of its hold, whole seconds rounded down from
     # when the write should land (three smoothed round trips, about half a second each at
-    # 400x): so a hold may also end up to a second early, give or take that estimate.
+    # 400x), until the beat: so a hold may also end up to a second early, give or take that
+    # estimate.
     write_error_s = 1.0
-    late = hold_ends[1:len(planned)] - planned[1:len(hold_ends)]
+    late = hold_ends[:len(planned)] - planned[:len(hold_ends)]
     on_beat = (late >= -1.0 - write_error_s - arrival_error_s) & (late <= 1.0 + arrival_error_s)
     assert on_beat.all(), (arrival_error_s, late.round(3))
-    assert planned[0] <= hold_ends[0] <= planned[0] + 0.5 * MARGIN_S, (hold_ends[0], planned[0])
     # The reported path is the vehicle's: it starts at the start cell and ends by the horizon.
     assert record.path_t_s[0] == 0.0 and record.path_t_s[-1] <= scenario.horizon_s
     assert np.hypot(record.path_x_m[0] - scenario.grid.centres[0][0],
