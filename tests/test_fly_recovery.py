@@ -87,7 +87,9 @@ def test_a_link_cut_past_the_failsafe_pauses_the_flight_which_then_resumes(tmp_p
 
 
 @pytest.mark.parametrize("autopilot, link, down_s, noticed", [
-    ("px4", "udp", 2.0, "vehicle heartbeat lost"),  # down longer than the heartbeat timeout
+    # down longer than the heartbeat timeout, and than the heartbeat timeout plus a restart (a
+    # dead vehicle's clock stops, so its loss is seen 3 s of wall time after its last heartbeat)
+    ("px4", "udp", 4.0, "vehicle heartbeat lost"),
     # back before that, on a new TCP connection: its clock starting again tells
     ("ardupilot", "tcp", 0.1, "the vehicle rebooted"),
 ])
