@@ -28,6 +28,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from sitl_mock.fixed_wing_paths import CirclePiece
 from sitl_mock.kinematics import Leg
 from sitl_mock.params import MAV_PARAM_TYPE_INT32, Param
 from uavmon.errors import BadInput
@@ -106,6 +107,8 @@ class Battery:
     def _power(self, leg: Leg, t: float) -> float:
         if self.pack is None:
             return 0.0
+        if hasattr(leg, "pieces"):
+            return self._wing_power(leg, t)
         moving = t < leg.t1 and math.dist(leg.start[:2], leg.end[:2]) > MOVING_M
         if moving:
             return self.pack.cruise_w
@@ -113,6 +116,14 @@ class Battery:
         if t < leg.t1 and abs(leg.end[2] - leg.start[2]) > ON_GROUND_M:
             return self.pack.hold_w  # climbing or descending in place
         return self.pack.hold_w if up > ON_GROUND_M else 0.0
+
+    def _wing_power(self, path, t: float) -> float:
+        """A fixed wing's path (`sitl_mock.fixed_wing_paths.WingPath`): cruising on its way,
+        holding once on the circle it ends in, nothing on the ground."""
+        if path.position(t)[2] <= ON_GROUND_M and path.up1 <= ON_GROUND_M:
+            return 0.0
+        on_final_circle = t >= path.t1 and isinstance(path.pieces[-1], CirclePiece)
+        return self.pack.hold_w if on_final_circle else self.pack.cruise_w
 
     def on_leg(self, leg: Leg, until: float) -> None:
         """The airframe flew `leg` up to `until` (a new leg starts there)."""

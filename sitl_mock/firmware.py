@@ -178,8 +178,9 @@ class Firmware:
         `on_board`: the items kept around a partial write)."""
         raise NotImplementedError
 
-    def make_flight(self) -> Flight:
-        """The airframe at its default speeds (a multicopter: straight legs and hovers)."""
+    def make_flight(self, home_amsl_m: float = 0.0) -> Flight:
+        """The airframe at its default speeds (a multicopter: straight legs and hovers) over
+        a field `home_amsl_m` high."""
         from sitl_mock.flight import Flight, Performance
 
         return Flight(Performance(self.cruise_speed_ms, self.climb_speed_ms, self.descent_speed_ms,

@@ -79,9 +79,10 @@ class ArduPlaneFirmware(ArduPilotFirmware):
     disarm_resets_mission = False  # AP_Arming_Plane::disarm resets it only outside AUTO
     wing: ClassVar[Wing] = Wing()  # WP_LOITER_RAD, RTL_RADIUS, AIRSPEED_MIN/MAX, ROLL_LIMIT_DEG
 
-    def make_flight(self) -> Flight:
+    def make_flight(self, home_amsl_m: float = 0.0) -> Flight:
+        wing = Wing(**{**vars(self.wing), "home_amsl_m": home_amsl_m})
         return FixedWingFlight(Performance(self.cruise_speed_ms, self.climb_speed_ms, self.descent_speed_ms),
-                               Wing(**vars(self.wing)))
+                               wing)
 
     def airframe_params(self) -> list[Param]:
         w = self.wing

@@ -27,6 +27,12 @@ from sitl_mock.kinematics import Vec3
 GRAVITY = 9.80665
 
 
+def _density(amsl_m: float) -> float:
+    """The air's density at `amsl_m` from the standard atmosphere's pressure and temperature."""
+    pressure = 101325.0 * (1.0 - 2.25577e-5 * amsl_m) ** 5.25588
+    return pressure / (287.26 * (288.15 - 0.0065 * amsl_m))
+
+
 @dataclass
 class Wing:
     """What a fixed wing's paths depend on, beside its speeds (ArduPlane parameter names)."""
@@ -36,6 +42,18 @@ class Wing:
     min_speed_ms: float = 9.0  # AIRSPEED_MIN
     max_speed_ms: float = 22.0  # AIRSPEED_MAX
     roll_limit_deg: float = 45.0  # ROLL_LIMIT_DEG
+    home_amsl_m: float = 0.0  # the field's height: loiter circles widen with it (`flown_radius`)
+
+    def flown_radius(self, radius: float, up: float) -> float:
+        """The circle flown for a loiter `radius` at `up` metres above home: ArduPlane's
+        AP_L1_Control::loiter_radius with NAVL1_LIM_BANK 0 scales it by EAS2TAS squared,
+        which AP_Baro takes from the air's density (here the standard atmosphere's)."""
+        return radius * _density(0.0) / _density(self.home_amsl_m + up)
+
+    def true_speed(self, airspeed: float) -> float:
+        """The speed over the ground in still air for an `airspeed` (ArduPlane's targets are
+        equivalent airspeeds): EAS2TAS times it, at the field's height."""
+        return airspeed * math.sqrt(self.flown_radius(1.0, 0.0))
 
     def turn_radius(self, speed: float) -> float:
         """The tightest turn at `speed`: a coordinated turn at the roll limit."""
@@ -51,8 +69,12 @@ class FixedWingFlight(Flight):
 
     # -------------------------------------------------------------- the airframe now
     def airspeed(self) -> float:
-        """The cruise speed flown, within the airframe's limits (DO_CHANGE_SPEED sets cruise)."""
+        """The cruise airspeed, within the airframe's limits (DO_CHANGE_SPEED sets cruise)."""
         return min(max(self.perf.cruise, self.wing.min_speed_ms), self.wing.max_speed_ms)
+
+    def speed(self) -> float:
+        """How fast it flies over the ground (still air): the true airspeed."""
+        return self.wing.true_speed(self.airspeed())
 
     def course(self, t: float) -> float:
         """The course now in radians (north on the ground before any flight)."""
@@ -68,7 +90,7 @@ class FixedWingFlight(Flight):
 
     def _track_to(self, t: float, point: tuple[float, float]) -> list[Piece]:
         e, n, _ = self.position(t)
-        speed = self.airspeed()
+        speed = self.speed()
         return turn_towards((e, n), self.course(t), point, self.wing.turn_radius(speed), speed)
 
     def _circle_beside(self, point: tuple[float, float], course: float) -> CirclePiece:
@@ -76,7 +98,7 @@ class FixedWingFlight(Flight):
         radius = self.wing.loiter_radius_m
         center = (point[0] + radius * math.sin(course + math.pi / 2),
                   point[1] + radius * math.cos(course + math.pi / 2))
-        return CirclePiece(center, radius, bearing(center, point), True, math.inf, self.airspeed())
+        return CirclePiece(center, radius, bearing(center, point), True, math.inf, self.speed())
 
     def _over(self, t: float, target: Vec3) -> WingPath:
         """Turn, fly straight over `target`, then circle beside it until told otherwise."""
@@ -90,8 +112,9 @@ class FixedWingFlight(Flight):
         """Fly onto the circle of `radius` round `center` (tangentially) and round it for ever."""
         e, n, _ = self.position(t)
         middle = (center[0], center[1])
+        radius = self.wing.flown_radius(radius, center[2])
         entry, angle = circle_entry((e, n), middle, radius, clockwise)
-        circle = CirclePiece(middle, radius, angle, clockwise, math.inf, self.airspeed())
+        circle = CirclePiece(middle, radius, angle, clockwise, math.inf, self.speed())
         return self._start(t, [*self._track_to(t, entry), circle], center[2], middle)
 
     # -------------------------------------------------------------- activities
@@ -109,7 +132,7 @@ class FixedWingFlight(Flight):
     def takeoff(self, t: float, alt: float, done: Event) -> None:
         """Climb forward along the course at the climb rate, then circle at `alt`."""
         e, n, up = self.position(t)
-        course, speed = self.course(t), self.airspeed()
+        course, speed = self.course(t), self.speed()
         climb_s = max(alt - up, 0.0) / self.perf.climb
         line = StraightPiece((e, n), course, speed * climb_s, speed)
         top = line.at(climb_s)[0]
@@ -148,7 +171,8 @@ class FixedWingFlight(Flight):
         circle = circle_radius or self.wing.loiter_radius_m
         self.activity = "goto"
         path = self._around(t, target, circle, clockwise)
-        self._schedule(path.t1 + turns * 2 * math.pi * circle / self.airspeed(), self._finish(done))
+        flown = self.wing.flown_radius(circle, target[2])
+        self._schedule(path.t1 + turns * 2 * math.pi * flown / self.speed(), self._finish(done))
 
     def hold_forever(self, t: float, target: Vec3, radius: float, circle_radius: float = 0.0,
                      clockwise: bool = True) -> None:
@@ -161,7 +185,7 @@ class FixedWingFlight(Flight):
         """Sink onto `at` (or straight ahead): down at the rate that touches down there, no
         faster than the sink rate allows (then further on), wings level on the final line."""
         e, n, up = self.position(t)
-        speed = self.airspeed()
+        speed = self.speed()
         ahead = [StraightPiece((e, n), self.course(t), 0.0, speed)]
         pieces = self._track_to(t, at) if at is not None else ahead
         to_point_s = sum(p.duration for p in pieces)

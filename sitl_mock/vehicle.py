@@ -126,7 +126,7 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
         self._loop_error: BaseException | None = None
 
         self.params = ParamTable(self.flavour, sysid, battery_params(self.flavour.battery_family, battery))
-        self.flight: Flight = self.flavour.make_flight()
+        self.flight: Flight = self.flavour.make_flight(home[2])
         self.battery = Battery(self.flavour.battery_family, battery, self.params)  # None: it never drains
         self.flight.on_leg_end = self.battery.on_leg
         self.mode = self.flavour.boot_mode

@@ -20,7 +20,7 @@ from sitl_mock.raw_gcs import RawGcs
 from uavmon.fly.items import FlightItems
 from uavmon.geo.frame import LocalFrame
 from uavmon.geo.network import NetworkArea
-from uavmon.mavlink.flavour import flavour_for
+from uavmon.mavlink.flavour import eas2tas_squared, flavour_for
 from uavmon.mavlink.wire import mavlink
 from uavmon.mission.items import MissionItem
 from uavmon.model.grid import Grid
@@ -29,6 +29,17 @@ pytestmark = pytest.mark.timeout(60)
 ARM, DO_SET_MODE, MISSION_START = 400, 176, 300
 PLANE_MODES = {"MANUAL": 0, "AUTO": 10, "RTL": 11, "LOITER": 12, "TAKEOFF": 13, "GUIDED": 15}
 LOITER_RADIUS = 60.0  # WP_LOITER_RAD
+
+
+def flown(radius: float, amsl_m: float) -> float:
+    """The circle ArduPlane flies for a loiter `radius` at `amsl_m`: widened by EAS2TAS squared
+    (the ground station's standard-atmosphere form; the mock computes it from pressure)."""
+    return radius * eas2tas_squared(amsl_m)
+
+
+def as_flown(radius: float, amsl_m: float) -> object:
+    """`radius` as flown at `amsl_m`, within the two atmosphere forms' 0.1 % of each other."""
+    return pytest.approx(flown(radius, amsl_m), rel=2e-3)
 
 
 def flight(cruise: float = 12.0) -> FixedWingFlight:
@@ -85,8 +96,8 @@ def test_a_loiter_is_a_circle_of_the_loiter_radius_round_its_point_for_its_time(
     on_circle = done[0] - 120.0
     track = samples(f, on_circle, done[0], 0.25)
     radii = [math.dist(p[:2], centre[:2]) for p in track]
-    assert min(radii) == pytest.approx(LOITER_RADIUS, abs=0.01)
-    assert max(radii) == pytest.approx(LOITER_RADIUS, abs=0.01)
+    assert min(radii) == as_flown(LOITER_RADIUS, 40.0) and max(radii) == as_flown(LOITER_RADIUS, 40.0)
+    assert max(radii) - min(radii) < 0.01
     turned = 120.0 * 16.0 / LOITER_RADIUS  # radians round the circle in the hold
     assert turned > 2 * math.pi  # more than one full turn: it circles, it does not hover
     assert all(p[2] == pytest.approx(40.0) for p in track)
@@ -101,7 +112,16 @@ def test_loiter_turns_take_as_long_as_their_turns_and_minimum_airspeed_holds() -
     f.loiter_turns(4.0, (0.0, 300.0, 20.0), 2.0, 3.0, 80.0, False, done.append)
     on_circle = f.leg.t1
     f.advance(1e6)
-    assert done[0] - on_circle == pytest.approx(3 * 2 * math.pi * 80.0 / 9.0)
+    assert done[0] - on_circle == pytest.approx(3 * 2 * math.pi * flown(80.0, 20.0) / 9.0, rel=2e-3)
+
+
+def test_a_loiter_circle_widens_with_the_fields_height_as_arduplanes_does() -> None:
+    """AP_L1_Control::loiter_radius: WP_LOITER_RAD times EAS2TAS squared. SITL's plane.parm
+    (WP_LOITER_RAD 80) at a 1800-m field flies a 100-m-up loiter ~107 m out: 96 m nominal."""
+    wing = Wing(loiter_radius_m=80.0, home_amsl_m=1800.0)
+    assert wing.flown_radius(80.0, 100.0) == pytest.approx(96.4, abs=0.5)
+    assert wing.flown_radius(80.0, 100.0) == pytest.approx(flown(80.0, 1900.0), rel=2e-3)
+    assert Wing().flown_radius(80.0, 0.0) == pytest.approx(80.0, rel=1e-3)  # sea level: as set
 
 
 def test_rtl_ends_circling_over_home_at_the_return_altitude() -> None:
@@ -115,7 +135,7 @@ def test_rtl_ends_circling_over_home_at_the_return_altitude() -> None:
     f.advance(1e4)
     assert arrived and not f.landed
     track = samples(f, arrived[0] + 30.0, arrived[0] + 200.0)
-    assert all(math.hypot(e, n) == pytest.approx(LOITER_RADIUS, abs=0.01) and up == pytest.approx(100.0)
+    assert all(math.hypot(e, n) == as_flown(LOITER_RADIUS, 100.0) and up == pytest.approx(100.0)
                for e, n, up in track)
 
 
@@ -166,15 +186,16 @@ def test_a_mission_circles_its_loiter_returns_and_lands_by_nav_land() -> None:
         assert gcs.command(ARM, 1) == 0
         assert gcs.command(MISSION_START) == 0
         radii, sectors = [], set()
+        circle = flown(LOITER_RADIUS, v.home[2] + 40.0)  # 72 m at the 1800-m default field
         assert v.wait_for(lambda veh: veh.mission_current == 2, 10)
         while v.mission_current == 2:
             e, n, up = v.position_enu()
             distance = math.hypot(e - centre[0], n - centre[1])
-            if distance < LOITER_RADIUS + 1.0:  # on the circle (before it: on the way there)
+            if distance < circle + 1.0:  # on the circle (before it: on the way there)
                 radii.append(distance)
                 sectors.add(int(math.degrees(math.atan2(e - centre[0], n - centre[1])) // 45))
             time.sleep(0.002)
-        assert len(radii) > 10 and max(abs(r - LOITER_RADIUS) for r in radii) < 1.0
+        assert len(radii) > 10 and max(abs(r - circle) for r in radii) < 1.0
         assert len(sectors) == 8  # all the way round (90 s at 12 m/s round 60 m: nearly three turns)
         assert v.wait_for(lambda veh: not veh.armed, 20)  # touched down, LAND_DISARMDELAY later
         e, n, up = v.position_enu()
@@ -192,14 +213,15 @@ def test_rtl_mode_circles_over_home_and_the_end_of_a_mission_is_an_rtl() -> None
         assert gcs.command(DO_SET_MODE, 1, PLANE_MODES["AUTO"]) == 0
         assert gcs.command(ARM, 1) == 0  # armed in AUTO, it takes off
         assert v.wait_for(lambda veh: veh.mode == "RTL", 10)  # "Mission complete, changing mode to RTL"
-        assert v.wait_for(lambda veh: abs(math.hypot(*veh.position_enu()[:2]) - LOITER_RADIUS) < 0.5
+        circle = flown(LOITER_RADIUS, v.home[2] + 100.0)
+        assert v.wait_for(lambda veh: abs(math.hypot(*veh.position_enu()[:2]) - circle) < 0.5
                           and veh.position_enu()[2] > 99.0, 10)
         rings = []
         for _ in range(30):
             e, n, up = v.position_enu()
             rings.append((math.hypot(e, n), up))
             v.wait_for(lambda veh: False, 0.02)
-        assert all(abs(r - LOITER_RADIUS) < 0.5 and up == pytest.approx(100.0) for r, up in rings)
+        assert all(abs(r - circle) < 0.5 and up == pytest.approx(100.0) for r, up in rings)
         assert v.armed and not v.landed
         gcs.close()
 

@@ -114,7 +114,7 @@ def test_turns_cost_time_only_for_a_fixed_wing():
     wing, quad = builtin(FIXED_WING), builtin("quad")
     params = ModelParams(area_w_m=4000, area_h_m=4000, rows=2, cols=2, speed_mps=wing.cruise_speed_mps)
     grid = Grid(2, 2, 4000, 4000)
-    for profile, turn_s in ((wing, 180 / 20), (quad, 0.0)):
+    for profile, turn_s in ((wing, 180 / 25), (quad, 0.0)):
         energy = FlightEnergy(profile, grid, params, HOME_CELL)
         east = energy.heading(0, 1)
         straight = energy.leg(0, 1, None)[0]
@@ -250,7 +250,8 @@ def test_export_flies_the_vehicle_speed_and_a_fixed_wing_loiters_at_each_cell(tm
     assert code == 0, err
     rows = [line.split("\t") for line in out.read_text().splitlines()[1:]]
     loiters = [r for r in rows if r[3] == "19"]
-    assert len(loiters) == 17 and all(float(r[6]) == 50.0 and float(r[4]) >= 18.0 for r in loiters)
+    one_circle_s = 2 * math.pi * 40 / (60 / 3.6)  # round the 40-m loiter at 60 km/h
+    assert len(loiters) == 17 and all(float(r[6]) == 40.0 and float(r[4]) >= one_circle_s for r in loiters)
     (speed,) = [r for r in rows if r[3] == "178"]
     assert float(speed[4]) == 0.0 and float(speed[5]) == pytest.approx(60 / 3.6, abs=1e-5)  # airspeed
     quad = tmp_path / "quad.waypoints"

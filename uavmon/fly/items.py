@@ -61,4 +61,6 @@ class FlightItems:
         return self._at(CMD_NAV_LAND, lat, lon, 0.0, 0.0)
 
     def speed(self, mps: float) -> MissionItem:
-        return stored_form(change_speed_item(mps), self.storage)
+        """The cruise speed; a fixed wing's as its airspeed (ArduPlane takes a ground speed as
+        the least it keeps, "Set groundspeed", and goes on at AIRSPEED_CRUISE)."""
+        return stored_form(change_speed_item(mps, airspeed=self.holds_by_circling), self.storage)

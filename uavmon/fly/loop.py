@@ -75,7 +75,7 @@ from uavmon.mavlink.errors import (
     VehicleLost,
 )
 from uavmon.mavlink.flavour import FlightMode
-from uavmon.mavlink.params import read_params
+from uavmon.mavlink.params import read_params, write_params
 from uavmon.mission.items import MissionItem
 from uavmon.model.grid import START_CELL
 from uavmon.model.vehicle import UNLIMITED, VehicleProfile, builtin
@@ -99,6 +99,9 @@ RATE_WAIT_WALL_S = 2.0  # how long to let the vehicle's clock show its speedup
 STALL_CHECK_WALL_S = 0.5  # while waiting for an arrival, the longest between checks that it still flies
 STALL_CHECK_ROUND_TRIPS = 4  # ...and at least once per this many of the link's round-trip timeouts
 CLIMB_MPS_ASSUMED = 1.0  # before the first take-off is measured, a climb at this rate
+# A circling vehicle holds this much of its circle's radius outside it and is still holding:
+# ArduPlane's L1 controller flies ~11 % outside (107 m for a 96-m circle on SITL).
+CIRCLE_SLACK = 0.25
 
 
 class FlightStopped(Exception):
@@ -186,6 +189,7 @@ class FlightLoop:
         self._battery_reset_at_s = -math.inf  # reports from before a swap's reset are the old pack's
         self._climb_s = options.alt_m / CLIMB_MPS_ASSUMED  # a take-off's climb, as the first one took
         self._swap_takeoff_s = 0.0  # the longest a swap's take-off took, upload to holding, and a margin
+        self._hold_circle_m = vehicle.flavour.hold_circle_radius_m  # the circle flown (`_set_hold_circle`)
 
     # ---- the flight -------------------------------------------------------------------
 
@@ -218,7 +222,8 @@ class FlightLoop:
         home = self._home_latlon()
         timing = plan_timing(scenario, clock.speedup, options.margin_s, self._decision_budget_wall_s())
         self.record.timing = timing
-        speed = self.items.speed(timing.cruise_mps)
+        cruise = self.vehicle.flavour.cruise_setting(timing.cruise_mps, self._flight_amsl_m())
+        speed = self.items.speed(cruise)
         self.rolling = RollingMission(self.vehicle, clock, speed, options.max_items)
         takeoff = self.items.takeoff(*home)
         start_wp = self.items.waypoint(START_CELL, LONG_HOLD_S)
@@ -226,6 +231,7 @@ class FlightLoop:
         start_x, start_y = scenario.grid.centres[START_CELL]
         to_start_s = math.hypot(float(east) - start_x, float(north) - start_y) / timing.cruise_mps
         self._check_failsafe()
+        self._set_hold_circle()
         self.planner.reset(scenario.grid, START_CELL, self.rng)
         tell_mission_end(self.planner, scenario.horizon_s)  # as offline: a planner may plan for it
         if self.steers:
@@ -338,7 +344,8 @@ class FlightLoop:
             # (ArduPilot's whole seconds, from its observed arrival), or, for a vehicle that
             # starts it again when the list changes, the rest of it until the beat V + h that
             # the write gives it (`_rest_of_hold`): the beat, however late the vehicle came.
-            if not self.vehicle.flavour.restarts_current_on_change:
+            flavour = self.vehicle.flavour
+            if not (flavour.restarts_current_on_change or flavour.returns_at_list_end):
                 hold_end_ms = state.item_start_ms + state.hold_kept_s * 1000.0
             leave_ms = max(leave_ms, hold_end_ms)
         arrive_ms = leave_ms + 1000.0 * timing.leg_s(float(self.scenario.grid.distances[cell][target]))
@@ -355,10 +362,14 @@ class FlightLoop:
         """The decided waypoint on board after the current one; the state moves on to it."""
         state = self.state
         rest = self._rest_of_hold(decision)
-        written = self.rolling.advance(self.items.waypoint(decision.target, decision.hold_s),
+        sends_on = self.vehicle.flavour.returns_at_list_end and self.rolling.appends and decision.hold_s > 0
+        slack_s = self.record.timing.round_s if sends_on else 0.0
+        written = self.rolling.advance(self.items.waypoint(decision.target, decision.hold_s + slack_s),
                                        decision.hold_end_ms, rest)
         if rest is not None:
             self._send_on_if_late(rest.param1, decision.hold_end_ms, written.index)
+        elif self.vehicle.flavour.returns_at_list_end and not self._open_hold:
+            self._send_on_at_beat(decision.hold_end_ms, written.index)
         self._after_write(written, decision.hold_end_ms, first=self._open_hold)
         self._open_hold = False
         self._progress(force=False)
@@ -561,7 +572,7 @@ class FlightLoop:
     def _observe_arrival(self, cell: int, departed_ms: float, planned_s: float) -> float:
         """The vehicle's arrival at `cell`, from its reports (waits until it is there)."""
         target = tuple(self.scenario.grid.centres[cell])
-        radius = max(self.options.accept_radius_m, 1.0) * 1.5 + self._circle_radius_m()
+        radius = self._holding_reach_m(1.5)
         found: list[float] = []
         restarted_wall = [time.monotonic()]
 
@@ -678,6 +689,19 @@ class FlightLoop:
             self._wait_vehicle(lambda: self.clock.boot_ms_now() >= hold_end_ms - self._one_way_ms(),
                                left_s, f"the end of the hold at cell {held}")
             if self._holding_at(held, next_index - 1):  # else it is on its way already
+                self.vehicle.set_current(next_index)
+                self.record.send_ons += 1
+
+    def _send_on_at_beat(self, hold_end_ms: float, next_index: int) -> None:
+        """A vehicle that flies home when its list ends (ArduPlane) holds a round longer than
+        planned (its loiters come early: it flies its own speed and captures the circle where
+        it will), so that it is still circling when the next waypoint comes: send it on at
+        the beat V + h, as the plan has it leave. If it already left, nothing to do."""
+        held = self.state.cell
+        with contextlib.suppress(MissionTransferFailed, CommandRejected, LinkTimeout, VehicleLost):
+            self._wait_vehicle(lambda: self.clock.boot_ms_now() >= hold_end_ms - self._one_way_ms(),
+                               LONG_HOLD_S, f"the end of the hold at cell {held}")
+            if self.vehicle.snapshot().mission_current == next_index - 1:  # collected: it was there
                 self.vehicle.set_current(next_index)
                 self.record.send_ons += 1
 
@@ -825,7 +849,48 @@ class FlightLoop:
 
     def _circle_radius_m(self) -> float:
         """How far from a cell's centre the vehicle holds: 0 hovering, a fixed wing's circle."""
-        return self.vehicle.flavour.hold_circle_radius_m
+        return self._hold_circle_m
+
+    def _holding_reach_m(self, accept_radii: float) -> float:
+        """How far from a cell's centre the vehicle counts as there: `accept_radii` of the
+        acceptance radius, and a circling vehicle's circle with the slack it flies outside it."""
+        circle = self._circle_radius_m() * (1 + CIRCLE_SLACK)
+        return max(self.options.accept_radius_m, 1.0) * accept_radii + circle
+
+    def _flight_amsl_m(self) -> float:
+        """The flight altitude above sea level (home's height, else the position's ground)."""
+        state = self.vehicle.snapshot()
+        if state.home is not None:
+            return state.home.alt_amsl_m + self.options.alt_m
+        if state.position is None:
+            return self.options.alt_m
+        return state.position.alt_amsl_m - state.position.rel_alt_m + self.options.alt_m
+
+    def _set_hold_circle(self) -> None:
+        """A vehicle that holds by circling flies its own loiter radius (ArduPlane's
+        WP_LOITER_RAD: a NAV_LOITER_TIME carries none), widened with altitude (`Flavour`):
+        set it so the circle at the flight altitude is the profile's, inside the heads'
+        range, confirmed by the vehicle's PARAM_VALUE; with no radius in the profile, read
+        the vehicle's. Either way the loop then knows the circle it flies."""
+        flavour, link = self.vehicle.flavour, self.vehicle.link
+        name = flavour.loiter_radius_param
+        if not flavour.holds_by_circling or name is None:
+            return
+        amsl_m = self._flight_amsl_m()
+        wanted = self.options.vehicle.loiter_radius_m
+        if wanted is None:
+            setting = read_params(link, [name], bytewise=False).get(name)
+            if setting is None:
+                raise OperationFailed(f"the vehicle did not report its loiter radius ({name})")
+        else:
+            sent = flavour.loiter_setting(wanted, amsl_m)
+            setting = write_params(link, {name: (sent, flavour.loiter_radius_param_type)},
+                                   bytewise=False).get(name)
+            if setting is None or abs(setting - sent) > 0.5:
+                answer = "nothing" if setting is None else f"{setting:g}"
+                raise OperationFailed(f"the vehicle did not take {name} = {sent:g} for a {wanted:g}-m "
+                                      f"loiter (it answered {answer})")
+        self._hold_circle_m = flavour.flown_loiter_radius(setting, amsl_m)
 
     def _holding_at(self, cell: int, index: int) -> bool:
         state = self.vehicle.snapshot()
@@ -833,8 +898,7 @@ class FlightLoop:
             return False
         east, north = self.area.frame.to_en(state.position.lat_deg, state.position.lon_deg)
         cx, cy = self.scenario.grid.centres[cell]
-        near = (math.hypot(float(east) - cx, float(north) - cy)
-                <= max(self.options.accept_radius_m, 1.0) * 2 + self._circle_radius_m())
+        near = math.hypot(float(east) - cx, float(north) - cy) <= self._holding_reach_m(2.0)
         alt_tolerance = max(1.0, 0.05 * self.options.alt_m)
         return near and abs(state.position.rel_alt_m - self.options.alt_m) <= alt_tolerance
 

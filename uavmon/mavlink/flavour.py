@@ -20,12 +20,19 @@ The flavour comes from HEARTBEAT.autopilot: 3 ArduPilot, 12 PX4, anything else *
 * takeoff: ArduCopter takes off in GUIDED with NAV_TAKEOFF's altitude *relative* to home;
   PX4 takes NAV_TAKEOFF's altitude *above mean sea level* and switches to AUTO.TAKEOFF;
 * mission start: ArduPilot MAV_CMD_MISSION_START (it switches to AUTO itself); PX4 switches
-  to AUTO.MISSION, as QGroundControl and MAVSDK do.
+  to AUTO.MISSION, as QGroundControl and MAVSDK do;
+* a fixed wing's hold: ArduPlane circles a NAV_LOITER_TIME at WP_LOITER_RAD (AP_Mission keeps
+  no radius for that item), and AP_L1_Control::loiter_radius widens it by EAS2TAS squared
+  (NAVL1_LIM_BANK 0): 80 m set at a 1900-m AMSL loiter is a 96-m circle, flown ~107 m out on
+  SITL. So the ground station sets WP_LOITER_RAD for the circle it wants at its altitude,
+  and a cruise *airspeed* (ArduPlane keeps a ground speed only as a floor) of the ground speed
+  it plans divided by EAS2TAS, the factor a true airspeed is above the equivalent one.
 """
 
 from __future__ import annotations
 
 import enum
+import math
 from dataclasses import dataclass
 
 from uavmon.mavlink.errors import ModeUnavailable
@@ -53,6 +60,12 @@ class ModeNumbers:
     sub: int = 0
 
 
+def eas2tas_squared(amsl_m: float) -> float:
+    """1 / the standard atmosphere's density ratio at `amsl_m` (troposphere): how much wider
+    ArduPlane flies a loiter circle than WP_LOITER_RAD there."""
+    return 1.0 / (1.0 - 2.25577e-5 * amsl_m) ** 4.2559
+
+
 class Flavour:
     """Generic MAVLink autopilot: no home item, no partial writes, no known modes."""
 
@@ -66,6 +79,12 @@ class Flavour:
     # waypoint's hold time, which ArduPlane does not store), this far from the point.
     holds_by_circling = False
     hold_circle_radius_m = 0.0
+    # ArduPlane ends a finished mission in RTL, flying off home: a hold that runs out before
+    # the next item is on board costs the visit, so holds get slack and are ended on time by
+    # the ground station (MAV_CMD_DO_SET_MISSION_CURRENT) instead.
+    returns_at_list_end = False
+    loiter_radius_param: str | None = None  # the parameter a circling hold's radius is set by
+    loiter_radius_param_type = mavlink.MAV_PARAM_TYPE_INT16
 
     def __init__(self, mav_type: int = 0) -> None:
         self.mav_type = mav_type
@@ -73,6 +92,11 @@ class Flavour:
     def home_offset(self, mission_type: int) -> int:
         """How many items the vehicle keeps in front of the caller's (ArduPilot's home)."""
         return 0
+
+    def cruise_setting(self, ground_mps: float, amsl_m: float) -> float:
+        """DO_CHANGE_SPEED's speed for flying over the ground at `ground_mps` (still air) at
+        `amsl_m`: the ground speed itself, or a fixed wing's equivalent airspeed."""
+        return ground_mps / math.sqrt(eas2tas_squared(amsl_m)) if self.holds_by_circling else ground_mps
 
     def writes_in_place(self, mission_type: int) -> bool:
         """True if a failed upload can leave a mix of old and new items on board."""
@@ -134,6 +158,7 @@ _PLANE_NEUTRAL = {FlightMode.GUIDED: "GUIDED", FlightMode.MISSION: "AUTO",
 ARDUPLANE_LOITER_RADIUS_M = 60.0  # WP_LOITER_RAD's default (a vehicle profile may set its own)
 
 
+
 class ArduPilot(Flavour):
     """ArduPilot (copter numbers; plane numbers when the HEARTBEAT says fixed wing)."""
 
@@ -147,11 +172,22 @@ class ArduPilot(Flavour):
         self.restarts_current_on_change = not plane  # ArduCopter's AP_Mission_ChangeDetector
         self.holds_by_circling = plane
         self.hold_circle_radius_m = ARDUPLANE_LOITER_RADIUS_M if plane else 0.0
+        self.loiter_radius_param = "WP_LOITER_RAD" if plane else None
+        self.returns_at_list_end = plane  # Plane::exit_mission_callback
         self._modes = _PLANE_MODES if plane else _COPTER_MODES
         self._neutral = _PLANE_NEUTRAL if plane else _COPTER_NEUTRAL
 
     def home_offset(self, mission_type: int) -> int:
         return 1 if mission_type == MissionType.MISSION else 0
+
+    def loiter_setting(self, flown_m: float, amsl_m: float) -> float:
+        """WP_LOITER_RAD (whole metres, rounded down: never wider) for a circle of `flown_m`
+        flown at `amsl_m`."""
+        return float(max(1, math.floor(flown_m / eas2tas_squared(amsl_m))))
+
+    def flown_loiter_radius(self, setting: float, amsl_m: float) -> float:
+        """The circle ArduPlane flies at `amsl_m` for WP_LOITER_RAD = `setting`."""
+        return abs(setting) * eas2tas_squared(amsl_m)
 
     @property
     def storage_kind(self) -> StorageKind:

@@ -1,9 +1,10 @@
-"""Read a few named parameters from the vehicle, as a ground station does before a flight.
+"""Read (or set) a few named parameters on the vehicle, as a ground station does before a flight.
 
 PARAM_REQUEST_READ by name, sent again each `resend_s` until its PARAM_VALUE comes; a name the
 vehicle does not have never answers (firmware stays silent), so it is left out after
 `timeout_s`. PX4 sends integers bytewise in the float (PARAM_ENCODE_BYTEWISE), ArduPilot
-casts them (PARAM_ENCODE_C_CAST): the caller says which.
+casts them (PARAM_ENCODE_C_CAST): the caller says which. A PARAM_SET is answered by the
+PARAM_VALUE the vehicle then holds (sent again until it comes): that value is what counts.
 """
 
 from __future__ import annotations
@@ -33,6 +34,34 @@ def read_params(link: Link, names: Sequence[str], bytewise: bool, timeout_s: flo
     vehicle = link.vehicle
     if vehicle is None:
         return {}
+
+    def request(name: str):
+        return link.mav.param_request_read_encode(vehicle.sysid, vehicle.compid, name.encode(), -1)
+
+    return _exchange(link, names, request, bytewise, timeout_s, resend_s)
+
+
+def write_params(link: Link, values: dict[str, tuple[float, int]], bytewise: bool, timeout_s: float = 5.0,
+                 resend_s: float = 1.0) -> dict[str, float]:
+    """Set each name to its (value, MAV_PARAM_TYPE); returns what the vehicle confirmed
+    (its PARAM_VALUE after the set) within `timeout_s` wall seconds, names left out if none."""
+    vehicle = link.vehicle
+    if vehicle is None:
+        return {}
+
+    def setting(name: str):
+        value, param_type = values[name]
+        sent = struct.unpack("<f", struct.pack("<i", int(value)))[0] if bytewise and param_type in INT_TYPES \
+            else float(value)
+        return link.mav.param_set_encode(vehicle.sysid, vehicle.compid, name.encode(), sent, param_type)
+
+    return _exchange(link, list(values), setting, bytewise, timeout_s, resend_s)
+
+
+def _exchange(link: Link, names: Sequence[str], message_for, bytewise: bool, timeout_s: float,
+              resend_s: float) -> dict[str, float]:
+    """Send `message_for(name)` for each name not answered yet, every `resend_s`, until each
+    has its PARAM_VALUE or `timeout_s` passes."""
     wanted = set(names)
     got: dict[str, float] = {}
     done = threading.Event()
@@ -49,8 +78,7 @@ def read_params(link: Link, names: Sequence[str], bytewise: bool, timeout_s: flo
         end = time.monotonic() + timeout_s
         while not done.is_set() and time.monotonic() < end:
             for name in sorted(wanted - set(got)):
-                request = link.mav.param_request_read_encode(vehicle.sysid, vehicle.compid, name.encode(), -1)
-                link.send(request)
+                link.send(message_for(name))
             done.wait(min(resend_s, max(end - time.monotonic(), 0.0)))
     finally:
         link.remove_listener(on_value)

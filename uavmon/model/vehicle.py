@@ -90,10 +90,12 @@ _BUILTIN = {
     "quad": VehicleProfile("quad", MULTIROTOR, cruise_speed_mps=15.0, energy_wh=200.0, cruise_w=400.0,
                            hold_w=444.0, reserve=0.15, turnaround_min=10.0),
     # The paper's aircraft (a Bayraktar mini class fixed-wing): 60 km/h, 2 h on a 300 Wh pack,
-    # loitering in 50-m circles (the heads' range) at a 20 deg/s turn rate, 20-min turnaround.
+    # loitering in 40-m circles at up to 25 deg/s (a 35 deg bank), 20-min turnaround. The circle
+    # stays inside the heads' 50-m range with room for the ~10 % an autopilot flies outside it
+    # (ArduPlane SITL: 107 m for a 96-m circle), which a circle of the range itself would not have.
     FIXED_WING: VehicleProfile(FIXED_WING, FIXED_WING, cruise_speed_mps=60.0 / 3.6, energy_wh=300.0,
                                cruise_w=150.0, hold_w=165.0, reserve=0.15, turnaround_min=20.0,
-                               loiter_radius_m=50.0, turn_rate_deg_s=20.0),
+                               loiter_radius_m=40.0, turn_rate_deg_s=25.0),
 }
 
 
