@@ -1,5 +1,10 @@
 """A fixed wing's holds as its tlog shows them: where it circled each NAV_LOITER_TIME.
 
+    python tools/plane_holds.py FLIGHT.tlog --range 70 [--json FLY.json]
+
+prints the holds' figures as markdown (docs/fixed_wing.md's table comes from here), and with
+the flight's JSON its events and VoI.
+
 A hold is a stretch of the flight in AUTO with the vehicle's MISSION_CURRENT on a
 NAV_LOITER_TIME item, from the first GLOBAL_POSITION_INT within `range_m` of the item's
 point (before that it is still on its way) until the vehicle moves on or leaves AUTO. For
@@ -10,9 +15,15 @@ and the vehicle's read-back), the latest for each seq.
 
 from __future__ import annotations
 
+import argparse
+import json
 import math
+import statistics
+import sys
 from dataclasses import dataclass
 from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from pymavlink import mavutil
 
@@ -35,6 +46,16 @@ class Hold:
     @property
     def duration_s(self) -> float:
         return self.t1_s - self.t0_s
+
+
+def hold_problems(holds: list[Hold], range_m: float, circle_s: float) -> list[str]:
+    """What is wrong with the holds of a flight: one outside `range_m`, or one at least
+    `circle_s` long (a full circle's time) whose bearing did not go all the way round."""
+    problems = [f"hold at seq {h.seq}: {h.max_m:.1f} m from the centre, outside {range_m:g} m"
+                for h in holds if h.max_m > range_m]
+    problems += [f"hold at seq {h.seq}: {h.duration_s:.0f} s but only {h.swept_deg:.0f} deg round"
+                 for h in holds if h.duration_s >= circle_s and h.swept_deg < 360.0]
+    return problems
 
 
 def holds_in(tlog: Path, range_m: float, vehicle_sysid: int = 1) -> list[Hold]:
@@ -85,3 +106,34 @@ def holds_in(tlog: Path, range_m: float, vehicle_sysid: int = 1) -> list[Hold]:
     if open_hold is not None:
         holds.append(open_hold)
     return holds
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description="a fixed wing's holds from its tlog")
+    parser.add_argument("tlog", type=Path)
+    parser.add_argument("--range", type=float, default=50.0, help="the heads' range, m")
+    parser.add_argument("--json", type=Path, default=None, help="the flight's uavmon-fly --json")
+    args = parser.parse_args(argv)
+    holds = holds_in(args.tlog, args.range)
+    if not holds:
+        print("no holds in the log")
+        return 1
+    long = [h for h in holds if h.swept_deg >= 360.0]
+    print("| holds | farthest from the centre | median of the farthest | holds once round or more "
+          "| the longest | its sweep |")
+    print("|---|---|---|---|---|---|")
+    longest = max(holds, key=lambda h: h.duration_s)
+    print(f"| {len(holds)} | {max(h.max_m for h in holds):.1f} m | "
+          f"{statistics.median(h.max_m for h in holds):.1f} m | {len(long)} | {longest.duration_s:.0f} s "
+          f"| {longest.swept_deg:.0f} deg |")
+    if args.json is not None:
+        (result,) = json.loads(args.json.read_text())
+        events = result["flight"]["events"][0]
+        print(f"\nevents {result['events_collected']['mean']:g}, VoI {result['voi_total']['mean']:.2f}, "
+              f"lost {events['lost']}, counted twice {events['counted_twice']}, "
+              f"wall {result['flight']['wall_s']['per_run'][0]:.0f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
