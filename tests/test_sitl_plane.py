@@ -8,10 +8,10 @@ MAV_CMD_DO_SET_MISSION_CURRENT. The pack is set to the profile's (BATT_CAPACITY,
 swap test does): SITL's plane draws ~11 A at 12.3 V (~140 W, the profile's 150), so 24.5 Ah is
 its 300 Wh, two hours; the hour needs no landing.
 
-The heads' range is 70 m here, not the default 50: ArduPlane SITL (plane.parm: NAVL1_PERIOD 15,
-~19 m/s true airspeed) flies the 40-m circle ~55 m out (its L1 loiter settles outside the
-circle it is given: 80 m set flew 107 m, 33 m set flew 55 m), so a 50-m head would hear it only
-on part of each circle. Measured figures: docs/fixed_wing.md.
+The heads' range is 60 m here, not the default 50: ArduPlane SITL (plane.parm: NAVL1_PERIOD 15,
+~19 m/s true airspeed) flies the 40-m circle ~52 m out, and up to 55 m while it captures it (its
+L1 loiter settles outside the circle it is given: 80 m set flew 107 m for a 96-m circle), so a
+50-m head would hear it on part of each circle only. Measured figures: docs/fixed_wing.md.
 
 Run alone, under the SITL lock: `flock /work/sitl.lock pytest -n 0 tests/test_sitl_plane.py`.
 """
@@ -28,7 +28,7 @@ from tools.plane_holds import hold_problems, holds_in
 
 pytestmark = [pytest.mark.sitl, pytest.mark.slow, pytest.mark.timeout(1500)]
 PACK_MAH = 24_500  # the fixed-wing profile's 300 Wh at SITL's 12.3 V
-RANGE_M = 70.0
+RANGE_M = 60.0
 SCENARIO = ["--area-km", "4", "--grid", "4", "--hours", "1", "--vehicle", "fixed-wing"]
 PLANNER = "mdp"  # it stays over a cell for whole rounds: holds long enough to go round
 

@@ -20,7 +20,7 @@ import json
 import math
 import statistics
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
@@ -42,6 +42,12 @@ class Hold:
     t1_s: float
     max_m: float  # the farthest from the point
     swept_deg: float  # how far the bearing from the point turned, summed
+    distances_m: list[float] = field(default_factory=list)  # every sample's, in order
+
+    @property
+    def median_m(self) -> float:
+        """The circle it settled on (most of a hold is on it)."""
+        return statistics.median(self.distances_m) if self.distances_m else 0.0
 
     @property
     def duration_s(self) -> float:
@@ -103,6 +109,7 @@ def holds_in(tlog: Path, range_m: float, vehicle_sysid: int = 1) -> list[Hold]:
         last_bearing = bearing
         open_hold.t1_s = t
         open_hold.max_m = max(open_hold.max_m, distance)
+        open_hold.distances_m.append(distance)
     if open_hold is not None:
         holds.append(open_hold)
     return holds
@@ -118,14 +125,14 @@ def main(argv: list[str] | None = None) -> int:
     if not holds:
         print("no holds in the log")
         return 1
-    long = [h for h in holds if h.swept_deg >= 360.0]
-    print("| holds | farthest from the centre | median of the farthest | holds once round or more "
+    round_ = [h for h in holds if h.swept_deg >= 360.0]
+    longest = max(holds, key=lambda h: h.duration_s)
+    settled = statistics.median(h.median_m for h in round_) if round_ else math.nan
+    print("| holds | farthest from the centre | holds once round or more | their circle (median distance) "
           "| the longest | its sweep |")
     print("|---|---|---|---|---|---|")
-    longest = max(holds, key=lambda h: h.duration_s)
-    print(f"| {len(holds)} | {max(h.max_m for h in holds):.1f} m | "
-          f"{statistics.median(h.max_m for h in holds):.1f} m | {len(long)} | {longest.duration_s:.0f} s "
-          f"| {longest.swept_deg:.0f} deg |")
+    print(f"| {len(holds)} | {max(h.max_m for h in holds):.1f} m | {len(round_)} | {settled:.1f} m "
+          f"| {longest.duration_s:.0f} s | {longest.swept_deg:.0f} deg |")
     if args.json is not None:
         (result,) = json.loads(args.json.read_text())
         events = result["flight"]["events"][0]
