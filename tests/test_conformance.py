@@ -38,6 +38,12 @@ BOOT_GUIDED = ("right after boot (arming refused, \"System not initialised\") th
                "GUIDED; the mock stays in STABILIZE until its boot stage is over (mockfw: boot). Seen since "
                "the replay gives the mock the firmware's boot timeline (sitl_mock/conformance.py "
                "FIRMWARE_BOOT); before, the mock's 0.6 s boot was over by then, or not, by timing")
+PLANE_ARM_TEXTS = ("ArduPlane announces \"Mission: 1 Takeoff\" when AUTO is set disarmed and says "
+                   "\"Armed AUTO, xaccel = ..., waiting 0.2 sec\" first when armed in AUTO; the mock says "
+                   "the takeoff at arming only (mockfw, recorded 2026-12-24, not fixed yet)")
+PLANE_LAND = ("ArduPlane reports MISSION_ITEM_REACHED up to the last waypoint (4), not for NAV_LAND, and its "
+              "texts include the landing approach and glide slope; the mock reports the land item (5) "
+              "reached too (mockfw, recorded 2026-12-24, not fixed yet)")
 AUTO_TEXT = "AUTO says \"Mission: 1 Takeoff\" on the firmware, nothing on the mock (mockfw)"
 PROGRESS = ("the firmware reports MISSION_ITEM_REACHED for the final RTL (4) at touchdown and "
             "MISSION_CURRENT 0 after disarming, with \"Mission: N WP\" / \"Reached command #N\" texts; "
@@ -75,6 +81,10 @@ KNOWN_DIVERGENCES: dict[str, str] = {
     "copter-flow:flow/download/get 0": HOME_FIX,
     "copter-flow:takeoff/auto": AUTO_TEXT,
     "copter-flow:mission/to the end": PROGRESS,
+    "plane-flow:flow/download/get 0": HOME_FIX,
+    "plane-flow:flight/auto disarmed": PLANE_ARM_TEXTS,
+    "plane-flow:flight/arm in auto": PLANE_ARM_TEXTS,
+    "plane-flow:flight/to the end": PLANE_LAND,
 }
 
 
@@ -86,7 +96,7 @@ def _session_entries(session: str) -> dict[str, str]:
 def test_there_are_recordings_of_both_vehicles():
     sessions = {read_transcript(path)["session"] for path in TRANSCRIPTS}
     assert {"copter-missions", "copter-flow", "copter-edges"} <= sessions, sessions
-    assert {"plane-missions", "plane-edges"} <= sessions, sessions
+    assert {"plane-missions", "plane-flow", "plane-edges"} <= sessions, sessions
 
 
 def test_every_known_divergence_names_a_recorded_step():
