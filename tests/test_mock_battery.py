@@ -65,7 +65,10 @@ def test_sys_status_and_battery_status_report_the_drain_and_a_reset_refills() ->
         status = gcs.wait("BATTERY_STATUS", 5, where=lambda m: m.battery_remaining <= 90)
         assert status is not None
         used_wh = status.energy_consumed / 36.0
-        assert status.battery_remaining == int(100 * (1 - used_wh / 200.0) + 1e-6)
+        # energy_consumed comes in whole hectojoules: the percentage is that of a drain within
+        # half a hectojoule of it (at a boundary either side's)
+        shares = {int(100 * (1 - (used_wh + d / 36.0) / 200.0) + 1e-6) for d in (-0.5, 0.5)}
+        assert status.battery_remaining in shares, (status.battery_remaining, used_wh)
         assert status.current_consumed == pytest.approx(1000 * used_wh / PACK_V, abs=1)
         assert gcs.command(BATTERY_RESET, 1, 100) == 0  # ACCEPTED
         refilled = gcs.wait("BATTERY_STATUS", 5, where=lambda m: m.battery_remaining >= 99)  # still hovering
