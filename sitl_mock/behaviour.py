@@ -225,6 +225,7 @@ class AutopilotBehaviour:
     def _enter_mode(self, name: str, now: float) -> None:
         previous = self._behaviour()
         self.mode = name
+        self.flavour.mode_entered(self, name, now)
         behaviour = self._behaviour()
         if previous == BEHAVIOUR_MISSION and behaviour != BEHAVIOUR_MISSION:
             self.runner.pause(now)
@@ -281,7 +282,7 @@ class AutopilotBehaviour:
         why = self.readiness.arm_refusal(t, self.needs_position())
         if why is None and self._behaviour() == BEHAVIOUR_MISSION and not self.runner.has_mission:
             why = "Arm: Mode requires mission"
-        return why
+        return why or self.flavour.airframe_prearm_failure(self)
 
     def arm(self, force: bool = False) -> int:
         if self.armed:

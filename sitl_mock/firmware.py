@@ -98,6 +98,7 @@ class Firmware:
     reached_for_final_land: ClassVar[bool] = True
     reached_for_do_items: ClassVar[bool] = False  # ArduCopter reports a DO item reached once run
     land_disarms_first: ClassVar[bool] = False  # ArduCopter: a mission LAND disarms first
+    land_completes_mission: ClassVar[bool] = True  # ArduPlane: a LAND is never verified, it stays current
     # ArduCopter's AUTO (not ArduPlane's): a change in the nav commands ahead restarts the
     # current one (ModeAuto::run, AP_Mission_ChangeDetector)
     restarts_nav_on_change: ClassVar[bool] = False
@@ -263,6 +264,13 @@ class Firmware:
     def arm_refusal(self, v: MockVehicle) -> str | None:
         """The STATUSTEXT of a refused (not forced) arm command, or None if it may arm."""
         raise NotImplementedError
+
+    def airframe_prearm_failure(self, v: MockVehicle) -> str | None:
+        """A pre-arm check of this airframe's own ("Arm: ..."), beside the common ones."""
+        return None
+
+    def mode_entered(self, v: MockVehicle, name: str, now: float) -> None:
+        """What entering mode `name` does beyond its behaviour (nothing by default)."""
 
     def takeoff_command(self, v: MockVehicle, alt: float) -> int:
         """MAV_CMD_NAV_TAKEOFF with param7 `alt`."""

@@ -57,6 +57,7 @@ class ArduPlaneFirmware(ArduPilotFirmware):
     takeoff_mode = "TAKEOFF"
     armable_modes = frozenset(PLANE_MODES)  # Mode::_pre_arm_checks: any fixed-wing mode
     position_modes = frozenset({"AUTO", "GUIDED", "LOITER", "RTL", "TAKEOFF", "CIRCLE"})
+    auto_navigation_modes = position_modes  # Mode::does_auto_navigation
     item_limits: ClassVar[dict[int, int]] = {MissionType.MISSION: 650, MissionType.FENCE: 84,
                                              MissionType.RALLY: 10}
     reached_for_do_items = True  # Plane::verify_command_callback reports every verified command
@@ -77,6 +78,7 @@ class ArduPlaneFirmware(ArduPilotFirmware):
     mission_waits_in_auto = False  # armed in AUTO, the mission flies (the takeoff throttles up)
     arming_starts_mission = True
     disarm_resets_mission = False  # AP_Arming_Plane::disarm resets it only outside AUTO
+    land_completes_mission = False  # Plane::verify_command: a NAV_LAND never completes
     wing: ClassVar[Wing] = Wing()  # WP_LOITER_RAD, RTL_RADIUS, AIRSPEED_MIN/MAX, ROLL_LIMIT_DEG
 
     def make_flight(self, home_amsl_m: float = 0.0) -> Flight:
@@ -115,6 +117,23 @@ class ArduPlaneFirmware(ArduPilotFirmware):
         if v.armed and name in self.position_modes and not v._ekf_ready():
             return [(f"Mode change to {name} failed: requires position", SEV_WARNING)]
         return []
+
+    def airframe_prearm_failure(self, v: MockVehicle) -> str | None:
+        """AP_Arming_Plane::pre_arm_checks: a plane whose mission is still in its landing
+        sequence (a LAND is never verified, so it stays there after touchdown) arms only if
+        the mission resumes with a takeoff."""
+        runner = v.runner
+        if runner.in_landing_sequence and not runner.resumes_with_takeoff():
+            return "Arm: In landing sequence"
+        return None
+
+    def mode_entered(self, v: MockVehicle, name: str, now: float) -> None:
+        """Mode::enter: disarmed on the ground in a mode that does not navigate by itself,
+        a mission left in its landing sequence starts again from the top."""
+        if (v.runner.in_landing_sequence and not v.armed and v.flight.landed
+                and name not in self.auto_navigation_modes):
+            v.statustext("In landing sequence: mission reset")
+            v.runner.reset()
 
     def takeoff_command(self, v: MockVehicle, alt: float) -> int:
         """handle_command_MAV_CMD_NAV_TAKEOFF: a quadplane's only."""

@@ -30,7 +30,7 @@ MISSION_STATE_PAUSED, MISSION_STATE_COMPLETE = 4, 5
 CMD_WAYPOINT, CMD_LOITER_UNLIM, CMD_LOITER_TURNS, CMD_LOITER_TIME = 16, 17, 18, 19
 CMD_RTL, CMD_LAND, CMD_TAKEOFF, CMD_SPLINE_WAYPOINT = 20, 21, 22, 82
 CMD_VTOL_TAKEOFF, CMD_VTOL_LAND = 84, 85
-CMD_DO_JUMP, CMD_DO_CHANGE_SPEED = 177, 178
+CMD_DO_JUMP, CMD_DO_CHANGE_SPEED, CMD_DO_LAND_START = 177, 178, 189
 LAND_COMMANDS = (CMD_LAND, CMD_VTOL_LAND)
 NAV_LIKE = {CMD_SPLINE_WAYPOINT: CMD_WAYPOINT, CMD_VTOL_TAKEOFF: CMD_TAKEOFF, CMD_VTOL_LAND: CMD_LAND}
 NAV = {CMD_WAYPOINT, CMD_LOITER_UNLIM, CMD_LOITER_TURNS, CMD_LOITER_TIME, CMD_RTL, CMD_LAND,
@@ -66,6 +66,9 @@ class MissionRunner:
         self.executing: int | None = None  # the nav item being flown, as the firmware keeps a copy
         self.nav_loaded = False  # ArduPilot: a nav command is loaded (MISSION_CURRENT reports it)
         self.flying_command: int | None = None  # the command `executing` is flown as
+        # AP_Mission's in_landing_sequence: set when a LAND (or DO_LAND_START) starts, cleared
+        # by a takeoff, a jump to an item, a reset or the mission's end; an upload keeps it.
+        self.in_landing_sequence = False
         self._jumps_left: dict[int, int] = {}
         self._token = 0  # invalidates callbacks of an item that was abandoned
 
@@ -83,10 +86,19 @@ class MissionRunner:
         return len(self.items) > self.first_seq
 
     def starts_with_takeoff(self) -> bool:
-        for item in self.items[self.first_seq:]:
+        return self.takeoff_next(self.first_seq)
+
+    def takeoff_next(self, seq: int) -> bool:
+        """Is the first navigation command at or after `seq` a takeoff?"""
+        for item in self.items[seq:]:
             if item.command in NAV:
                 return NAV_LIKE.get(item.command, item.command) == CMD_TAKEOFF
         return False
+
+    def resumes_with_takeoff(self) -> bool:
+        """AP_Mission::starts_with_takeoff_cmd: from the nav command it would resume at (the
+        loaded one, else the first)."""
+        return self.takeoff_next(self.current if self.nav_loaded else self.first_seq)
 
     # ------------------------------------------------------------------ control
     def start(self, t: float, seq: int | None = None) -> None:
@@ -123,6 +135,7 @@ class MissionRunner:
         self.nav_loaded = False
         self.current = self.first_seq
         self._jumps_left = {}
+        self.in_landing_sequence = False
 
     def in_wp_submode(self) -> bool:
         """ArduCopter's AUTO flies this command with its waypoint controller (SubMode::WP):
@@ -161,6 +174,7 @@ class MissionRunner:
         """Jump to `seq`: fly it now if running, else start there next time."""
         self.current = seq
         self.nav_loaded = True
+        self.in_landing_sequence = False
         self.events.current_changed(seq)
         if self.state == MISSION_STATE_COMPLETE:
             self.state = MISSION_STATE_PAUSED
@@ -184,6 +198,8 @@ class MissionRunner:
     def _do(self, item: MissionItem, seq: int, t: float) -> int:
         """Run a DO item; the index of the next item to look at. ArduCopter reports every DO
         item but a jump as reached once run (`ModeAuto::verify_command`)."""
+        if item.command == CMD_DO_LAND_START:
+            self.in_landing_sequence = True
         if item.command != CMD_DO_JUMP:
             self._announce(seq, item)
             if self.flavour.reached_for_do_items:
@@ -210,6 +226,10 @@ class MissionRunner:
         token = self._token
         command = NAV_LIKE.get(item.command, item.command)
         self.flying_command = command
+        if command == CMD_LAND:
+            self.in_landing_sequence = True
+        elif command == CMD_TAKEOFF:
+            self.in_landing_sequence = False
         target = self._target(t, item)
 
         def done(t_done: float) -> None:
@@ -255,9 +275,12 @@ class MissionRunner:
         self.events.touched_down(t)
         if token != self._token:
             return  # the vehicle took the mission elsewhere on touchdown (ArduCopter: disarmed)
+        if command == CMD_LAND and not self.flavour.land_completes_mission:
+            return  # ArduPlane: still on its LAND, in its landing sequence, until told otherwise
         self._complete(t)
 
     def _complete(self, t: float) -> None:
+        self.in_landing_sequence = False
         self.running = False
         self.executing = None
         self.state = MISSION_STATE_COMPLETE

@@ -21,6 +21,13 @@ def test_a_vehicle_at_null_island_has_no_usable_position():
     assert "3D fix" in reason and "EKF" in reason and "0, 0" in reason
 
 
+def test_a_position_next_to_null_island_with_a_fix_is_not_usable_yet():
+    # ArduPlane SITL, just booted, once reported 0.000297, -0.000004 with a 3D fix and its
+    # EKF's flag up: the EKF origin was not set yet.
+    state = TelemetryState(position=_position(0.000297, -0.000004), gps_fix_type=3, ekf_position_ok=True)
+    assert "no EKF origin" in position_not_usable(state)
+
+
 def test_no_report_at_all_is_not_usable():
     assert position_not_usable(TelemetryState()) == "no position report yet"
 

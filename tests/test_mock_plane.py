@@ -26,7 +26,7 @@ from uavmon.mission.items import MissionItem
 from uavmon.model.grid import Grid
 
 pytestmark = pytest.mark.timeout(60)
-ARM, DO_SET_MODE, MISSION_START = 400, 176, 300
+ARM, DO_SET_MODE, MISSION_START, DO_SET_MISSION_CURRENT = 400, 176, 300, 224
 PLANE_MODES = {"MANUAL": 0, "AUTO": 10, "RTL": 11, "LOITER": 12, "TAKEOFF": 13, "GUIDED": 15}
 LOITER_RADIUS = 60.0  # WP_LOITER_RAD
 
@@ -201,6 +201,32 @@ def test_a_mission_circles_its_loiter_returns_and_lands_by_nav_land() -> None:
         e, n, up = v.position_enu()
         assert up == 0.0 and math.hypot(e - 0.0, n + 600.0) < 1.0
         assert [s for s, _ in v.reached_log] == [1, 2, 3, 4]
+        # A LAND is never verified: the mission is still on it, in its landing sequence, and
+        # AP_Arming_Plane will not arm a plane whose mission does not go on with a takeoff.
+        assert v.mission_current == 4
+        assert gcs.command(ARM, 1) == mavlink.MAV_RESULT_FAILED
+        gcs.drain()
+        assert "Arm: In landing sequence" in gcs.statustexts
+        assert gcs.command(DO_SET_MISSION_CURRENT, 1) == 0  # AP_Mission::set_current_cmd clears it
+        assert gcs.command(ARM, 1) == 0
+        gcs.close()
+
+
+def test_a_manual_mode_on_the_ground_resets_a_mission_left_in_its_landing_sequence() -> None:
+    with MockVehicle(autopilot="arduplane", speedup=400, prearm_s=0.5) as v:
+        gcs = RawGcs(v.port())
+        items = [home_item(v), item_at(v, 1, 22, 0, 0, 30.0), item_at(v, 2, 21, 0, -400, 0.0)]
+        assert gcs.upload(items) == 0
+        assert v.wait_for(lambda veh: veh.sim_time > veh.prearm_s, 5)
+        assert gcs.command(DO_SET_MODE, 1, PLANE_MODES["AUTO"]) == 0
+        assert gcs.command(ARM, 1) == 0
+        assert v.wait_for(lambda veh: not veh.armed, 30)  # landed, LAND_DISARMDELAY later
+        assert gcs.command(DO_SET_MODE, 1, PLANE_MODES["GUIDED"]) == 0  # navigates: nothing reset
+        assert gcs.command(ARM, 1) == mavlink.MAV_RESULT_FAILED
+        assert gcs.command(DO_SET_MODE, 1, PLANE_MODES["MANUAL"]) == 0
+        gcs.drain()
+        assert "In landing sequence: mission reset" in gcs.statustexts
+        assert gcs.command(ARM, 1) == 0
         gcs.close()
 
 

@@ -362,7 +362,9 @@ class FlightLoop:
         """The decided waypoint on board after the current one; the state moves on to it."""
         state = self.state
         rest = self._rest_of_hold(decision)
-        sends_on = self.vehicle.flavour.returns_at_list_end and self.rolling.appends and decision.hold_s > 0
+        # A vehicle that flies home when its list ends gets a loiter on every leg but the last,
+        # a late one too (no hold left by the plan): it is sent on at the beat.
+        sends_on = self.vehicle.flavour.returns_at_list_end and self.rolling.appends and not decision.final
         slack_s = self.record.timing.round_s if sends_on else 0.0
         written = self.rolling.advance(self.items.waypoint(decision.target, decision.hold_s + slack_s),
                                        decision.hold_end_ms, rest)
@@ -429,7 +431,11 @@ class FlightLoop:
             [self.items.takeoff(lat, lon), self.rolling.speed_item, self.items.waypoint(cell, LONG_HOLD_S)],
             START_INDEX))
         self._leave_return_modes()
-        self.vehicle.start_mission(arm_timeout_s=ARM_TIMEOUT_S, on_wait=self.preflight.say)
+        # On the ground after a plane's LAND the mission is still in its landing sequence, and
+        # ArduPlane arms only for a mission that goes on with a takeoff: send it there.
+        on_ground = not self.vehicle.telemetry.armed
+        from_takeoff = 0 if on_ground and self.vehicle.flavour.lands_into_landing_sequence else None
+        self.vehicle.start_mission(from_takeoff, arm_timeout_s=ARM_TIMEOUT_S, on_wait=self.preflight.say)
         self._open_hold = self.rolling.appends
         self.record.writes = self.rolling.writes
 
@@ -759,7 +765,9 @@ class FlightLoop:
         self.record.flight_s = horizon
         self.collect_path()
         self._read_back()
-        if self.options.return_home:
+        # On the ground already (landed for a swap whose take-off falls after the horizon):
+        # nothing to bring home, and an ArduPlane would never be seen circling there.
+        if self.options.return_home and self.vehicle.telemetry.armed:
             self.vehicle.return_to_launch()
             if self.vehicle.flavour.holds_by_circling:  # ArduPlane's RTL ends circling over home
                 self._wait_vehicle(self._circling_home, LANDING_TIMEOUT_S, "the vehicle to circle over home")

@@ -29,6 +29,7 @@ POSITION_TIMEOUT_S = 120.0  # vehicle seconds for the EKF to use GPS after boot
 STORAGE_TIMEOUT_S = 60.0  # vehicle seconds for mission storage to come up after boot
 STORAGE_RETRY_S = 2.0  # vehicle seconds between uploads while storage is not ready
 POLL_WALL_S = 0.02
+NULL_ISLAND_DEG = 0.001  # about 110 m
 _NO_STORAGE = re.compile(r"\bonly 0 items are supported", re.IGNORECASE)
 
 T = TypeVar("T")
@@ -44,12 +45,17 @@ def position_not_usable(s: TelemetryState) -> str | None:
     if s.ekf_position_ok is False:
         reasons.append("EKF has no absolute position")
     if _is_null_island(s.position):
-        reasons.append("position reported as 0, 0")
+        reasons.append(f"position reported at {s.position.lat_deg:.6f}, {s.position.lon_deg:.6f}, "
+                       "by 0, 0: no EKF origin yet")
+    elif s.home is not None and _is_null_island(s.home):
+        reasons.append("home reported by 0, 0: no EKF origin yet")
     return "; ".join(reasons) or None
 
 
-def _is_null_island(p: Position) -> bool:
-    return p.lat_deg == 0.0 and p.lon_deg == 0.0
+def _is_null_island(p: Position | HomePosition) -> bool:
+    """At or next to 0, 0: ArduPlane SITL has reported tens of metres off it, with a 3D fix,
+    before its EKF origin was set (a real network there is in the Gulf of Guinea)."""
+    return abs(p.lat_deg) < NULL_ISLAND_DEG and abs(p.lon_deg) < NULL_ISLAND_DEG
 
 
 def storage_not_ready(failure: MissionTransferFailed) -> bool:

@@ -83,6 +83,7 @@ class Flavour:
     # the next item is on board costs the visit, so holds get slack and are ended on time by
     # the ground station (MAV_CMD_DO_SET_MISSION_CURRENT) instead.
     returns_at_list_end = False
+    lands_into_landing_sequence = False  # ArduPlane: re-arming after a LAND needs a jump to the takeoff
     loiter_radius_param: str | None = None  # the parameter a circling hold's radius is set by
     loiter_radius_param_type = mavlink.MAV_PARAM_TYPE_INT16
 
@@ -174,6 +175,9 @@ class ArduPilot(Flavour):
         self.hold_circle_radius_m = ARDUPLANE_LOITER_RADIUS_M if plane else 0.0
         self.loiter_radius_param = "WP_LOITER_RAD" if plane else None
         self.returns_at_list_end = plane  # Plane::exit_mission_callback
+        # AP_Mission stays in its landing sequence after a plane's LAND (never verified) and
+        # AP_Arming_Plane refuses to arm until the mission is sent to its takeoff.
+        self.lands_into_landing_sequence = plane
         self._modes = _PLANE_MODES if plane else _COPTER_MODES
         self._neutral = _PLANE_NEUTRAL if plane else _COPTER_NEUTRAL
 
