@@ -113,9 +113,23 @@ class FixedWingFlight(Flight):
         e, n, _ = self.position(t)
         middle = (center[0], center[1])
         radius = self.wing.flown_radius(radius, center[2])
+        if self._circling(t, middle, radius, clockwise):
+            # Already on that circle the same way round (a stay's next loiter): go on round
+            # it, as ArduPlane's L1 loiter does, rather than turn back to an entry point.
+            circle = CirclePiece(middle, radius, bearing(middle, (e, n)), clockwise, math.inf, self.speed())
+            return self._start(t, [circle], center[2], middle)
         entry, angle = circle_entry((e, n), middle, radius, clockwise)
         circle = CirclePiece(middle, radius, angle, clockwise, math.inf, self.speed())
         return self._start(t, [*self._track_to(t, entry), circle], center[2], middle)
+
+    def _circling(self, t: float, middle: tuple[float, float], radius: float, clockwise: bool) -> bool:
+        """On the circle round `middle` (within a metre or 2 %) and flying round it that way."""
+        e, n, _ = self.position(t)
+        if abs(math.dist((e, n), middle) - radius) > max(1.0, 0.02 * radius):
+            return False
+        tangent = bearing(middle, (e, n)) + (math.pi / 2 if clockwise else -math.pi / 2)
+        off = (self.course(t) - tangent + math.pi) % (2 * math.pi) - math.pi
+        return abs(off) < math.radians(20.0)
 
     # -------------------------------------------------------------- activities
     def stop(self, t: float, activity: str = "hold") -> None:

@@ -19,8 +19,8 @@ from pymavlink import mavutil
 from tests.processes import ENV, REPO_ROOT, python_module
 from tools.plane_holds import hold_problems, holds_in
 
-# Open: at 200x one hold is measured 120 m out (it passes at 400x, and failed once at 400x under
-# load); to be explained, see the closing note of 2026-12-24.
+# At 200x a stay's next loiter used to send the mock plane round a turn 114 m out (it turned
+# back to an entry point it had just passed); it now flies on round the circle, as ArduPlane does.
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(120)]
 RANGE_M = 50.0  # the heads' default range
 SCENARIO = ["--area-km", "4", "--grid", "4", "--hours", "0.5", "--planner", "mdp", "--vehicle", "fixed-wing"]
@@ -38,7 +38,7 @@ def confirmed_loiter_radius(tlog) -> float | None:
 def test_the_mock_plane_circles_each_visited_cell_inside_the_heads_range(tmp_path):
     out, tlog = tmp_path / "fly.json", tmp_path / "fly.tlog"
     command = python_module("uavmon.cli.fly", "--mock", "--autopilot", "arduplane", *SCENARIO,
-                            "--speedup", "400", "--quiet", "--tlog", str(tlog), "--json", str(out))
+                            "--speedup", "200", "--quiet", "--tlog", str(tlog), "--json", str(out))
     done = subprocess.run(command, cwd=REPO_ROOT, env=ENV, capture_output=True, text=True, timeout=100)
     assert done.returncode == 0, done.stderr[-2000:]
     (result,) = json.loads(out.read_text())
