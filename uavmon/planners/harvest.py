@@ -41,7 +41,54 @@ from uavmon.planners.final_sweep import FinalSweep
 from uavmon.planners.knowledge import CellKnowledge
 
 HOUR_S = 3600.0
-REBASE_S = 200.0 * 3600.0  # e^(B·(l − t0)) stays far from overflow (B = 0.02/min: e^80)
+
+
+@dataclass(frozen=True)
+class RowTerms:
+    """What plans from one cell over a window of `window_s` have in common whatever the rates,
+    per target j, per unit IR rate (see `HarvestPlanner._row`); H(x) = C·(1 − e^(−Bx)) + f·x is
+    what a head gathers in x seconds from empty."""
+
+    window_s: float
+    decay_kept: np.ndarray  # e^(−B·leg) − rw·e^(−B·window)
+    first_leg: np.ndarray  # f·(leg − rw·window) + rw·H(window − leg)
+    go: np.ndarray  # f·(leg − rw·window) + keep·(window − leg)
+    go_mask: np.ndarray  # 0, or −inf where (B) cannot arrive in the window (and at the cell itself)
+    stay_gain: float  # rw·H(window) − keep·window: the current cell's side of (B) − (A)
+    back_own: np.ndarray  # H(2·leg) − 2·keep·leg: the current cell's side of (C) − (A)
+    back_mask: np.ndarray
+
+    @classmethod
+    def of(cls, planner: HarvestPlanner, cell: int, window_s: float) -> RowTerms:
+        return PlanTerms(planner.legs_s[cell:cell + 1], window_s, planner._b, planner._c_fresh, planner._f,
+                         planner._keep, planner.settings.residual_weight, first_cell=cell).row(0)
+
+
+class PlanTerms:
+    """`RowTerms` of every cell of a grid (rows of `legs_s`) for one window, computed once."""
+
+    def __init__(self, legs_s: np.ndarray, window_s: float, b: float, c_fresh: float, f: float, keep: float,
+                 rw: float, first_cell: int = 0) -> None:
+        def gathered(x: np.ndarray | float) -> np.ndarray:
+            return c_fresh * -np.expm1(-b * np.asarray(x)) + f * np.asarray(x)
+
+        legs = legs_s
+        k_end = math.exp(-b * window_s)
+        own = np.zeros(legs.shape, dtype=bool)
+        own[np.arange(len(legs)), first_cell + np.arange(len(legs))] = True
+        late = window_s - legs < 0
+        decay_kept = np.exp(-b * legs) - rw * k_end
+        first_leg = f * (legs - rw * window_s) + rw * gathered(np.maximum(window_s - legs, 0.0))
+        go = f * (legs - rw * window_s) + keep * (window_s - legs)
+        go_mask = np.where(late | own, -np.inf, 0.0)
+        back_own = gathered(2.0 * legs) - 2.0 * keep * legs
+        back_mask = np.where((window_s - 2.0 * legs < 0) | own, -np.inf, 0.0)
+        stay_gain = float(rw * gathered(window_s) - keep * window_s)
+        self.rows = [RowTerms(window_s, decay_kept[i], first_leg[i], go[i], go_mask[i], stay_gain,
+                              back_own[i], back_mask[i]) for i in range(len(legs))]
+
+    def row(self, cell: int) -> RowTerms:
+        return self.rows[cell]
 
 
 @dataclass(frozen=True)
@@ -126,17 +173,19 @@ class HarvestPlanner:
         self._hold = 0
         steps = np.unique(np.geomspace(1, max(s.hover_hold_max, 1), 10).round().astype(np.int64))
         self._hold_steps = steps if s.hover_hold_max > 0 else steps[:0]
-        self._ahead_s = np.concatenate([[0.0], self._hold_steps * p.round_s])
+        ahead = self._hold_steps * p.round_s
+        self._ahead_s = ahead.tolist()
+        self._ahead_col = ahead[:, None]  # the hold rows of `_held_is_best`
+        self._ahead_decay_col = np.expm1(-self._b * ahead)[:, None]
         self.planned_hold = 0
         self.plans = 0  # how often it planned (for benchmarks)
         self._rho: np.ndarray | None = None
         self._rho_at = 0.0
-        self._t0 = 0.0
-        self._decay_legs = np.exp(-self._b * self.legs_s)  # e^(−B·leg)
-        # what the current cell gathers while the UAV flies to j and back, per unit IR rate
-        self._refill_round_trip = self._held_for(1.0, 2.0 * self.legs_s)
         self._breadth = min(s.breadth, n - 1)
-        self._diagonal = {k: np.eye(k, dtype=bool) for k in range(self._breadth + 1)}
+        self._legs_list = self.legs_s.tolist()
+        self._decay_list = np.exp(-self._b * self.legs_s).tolist()
+        self._full = PlanTerms(self.legs_s, self._window_s, self._b, self._c_fresh, self._f, self._keep,
+                               s.residual_weight)
         moves = self.legs_s[self.legs_s > p.round_s]
         self._side_leg_s = float(moves.min()) if moves.size else p.round_s
         self._near_bound_s = (1.5 * n * self._side_leg_s + 2 * float(self.legs_s.max())
@@ -188,90 +237,125 @@ class HarvestPlanner:
 
     # -- planning ---------------------------------------------------------------------------
     def _refresh(self, now_s: float) -> None:
-        """Bring the per-cell terms of `held` up to date. A head last emptied at l holds, at t,
-        ρ·((1 − f)·(1 − e^(−B(t − l)))/B + f·(t − l)) = A + F·t − G·e^(−B(t − t0)) with
-        A = ρ(C − f·l), F = ρ·f, G = ρ·C·e^(B(l − t0)) and C = (1 − f)/B: one set of
-        vectors serves every plan's arrival times, so a plan costs a few dozen numpy calls."""
+        """Bring the per-cell rate terms up to date: the IR rates are recomputed when events
+        came in or every `rate_refresh_min`, the visit times at every plan."""
         rates = self.rates
         if self._rho is None or rates.has_news() or now_s - self._rho_at >= self._refresh_s:
             rho = rates.ir_rates(now_s)
             self._rho, self._rho_at = rho, now_s
+            rw = self.settings.residual_weight
             self._hover_rate = rho * self._keep
-            self._f_rho = rho * self._f
-            self._c_rho = rho * self._c_fresh
+            self._c_rho = rho * self._c_fresh  # a head's fill from empty is ρ·(C·(1 − e^(−Bx)) + f·x)
+            self._c_rho_kept = self._c_rho * (1.0 - rw)
+            self._f_rho_kept = rho * (self._f * (1.0 - rw))
+            self._rho_list = rho.tolist()
         else:
             rates.fold()
-        if now_s - self._t0 > REBASE_S:
-            self._t0 = now_s
-        last = rates.last_visit_s
-        self._a = self._c_rho - self._f_rho * last
-        self._g = self._c_rho * np.exp(self._b * (last - self._t0))
 
-    def _held_for(self, rho: np.ndarray | float, wait: np.ndarray | float) -> np.ndarray:
-        """What heads at IR rate `rho` gather in `wait` (>= 0) seconds from empty."""
-        return rho * (self._c_fresh - self._c_fresh * np.exp(-self._b * wait) + self._f * wait)
+    def _row(self, cell: int, age: np.ndarray, terms: RowTerms) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                                           np.ndarray]:
+        """Plans (B) and (C) against (A), for every target j at once: (B − A, C − A, the part
+        of a first leg to j shared with (D), and ρ_j·C·e^(−B·age_j)), for cells last
+        emptied `age` seconds ago and a window of `terms.window_s`.
+
+        A plan's score is the VoI it collects plus `residual_weight` × what is still buffered
+        at the window's end; the cells it does not visit add the same to every plan, so only
+        differences are needed. A head emptied x seconds ago holds ρ·(C·(1 − e^(−Bx)) + f·x)
+        (C = (1 − f)/B): the terms of leg j that do not depend on the plan are in `terms`."""
+        rho_c = self._rho_list[cell]
+        decayed = self._c_rho * np.exp(age * self._minus_b)  # ρ·C·e^(−B·age)
+        kept = self._c_rho_kept + self._f_rho_kept * age - decayed * terms.decay_kept
+        rho = self._rho
+        first = kept + rho * terms.first_leg
+        go = kept + rho * terms.go + (terms.go_mask + rho_c * terms.stay_gain)
+        back = first + (rho_c * terms.back_own + terms.back_mask)
+        return go, back, first, decayed
 
     def plan(self, cell: int, now_s: float) -> list[int]:
         """The legs of the best plan (one leg: the current cell for a hover); a hover's hold
         is left in `self.planned_hold`."""
-        s = self.settings
         self._refresh(now_s)
-        a, g, f_rho, rho, hover_rate = self._a, self._g, self._f_rho, self._rho, self._hover_rate
-        assert rho is not None
-        b, t0, rw, c = self._b, self._t0, s.residual_weight, cell
-        legs_c = self.legs_s[c]
-        # Row 0 is the decision now; the others the same choice HOLD steps ahead, for a hover
-        # (the rates as now, the cell emptied every round meanwhile).
-        ts = now_s + self._ahead_s
-        ends = ts + self._window_s
-        if self.mission_end_s is not None:
-            ends = np.maximum(np.minimum(ends, self.mission_end_s), ts + self.params.round_s)
-        untouched = a + f_rho * ends[:, None] - g * np.exp(-b * (ends - t0))[:, None]
-        untouched[:, c] = 0.0  # hovering keeps it empty; flying away, it refills from ts
-        others = untouched.sum(axis=1)
-        rho_c, hover_c = float(rho[c]), float(hover_rate[c])
-        refill_c = self._held_for(rho_c, ends - ts)
-        stay = hover_c * (ends - ts) + rw * others
-        arrive = ts[:, None] + legs_c
-        at_j = a + f_rho * arrive - g * (np.exp(-b * (ts - t0))[:, None] * self._decay_legs[c])
-        after = ends[:, None] - arrive
-        common = at_j - rw * untouched + (rw * others)[:, None]
-        go = common + hover_rate * after + (rw * refill_c)[:, None]
-        late = after < 0
-        go[late] = -np.inf
-        back_after = after - legs_c  # legs are symmetric: the way back takes as long
-        refill_j = self._held_for(rho, np.maximum(after, 0.0))
-        round_trip = common + rho_c * self._refill_round_trip[c] + hover_c * back_after + rw * refill_j
-        round_trip[back_after < 0] = -np.inf
-        go[:, c] = round_trip[:, c] = -np.inf
-        go_best, back_best = go.max(axis=1), round_trip.max(axis=1)
-
-        go0 = go[0]
-        best_go, best_back = int(go0.argmax()), int(round_trip[0].argmax())
-        options = [(float(stay[0]), [c]), (float(go_best[0]), [best_go]),
-                   (float(back_best[0]), [best_back, c])]
-        k = self._breadth
-        if k >= 2:
-            top = np.argpartition(-go0, k - 1)[:k] if len(go0) > k else np.argsort(-go0)
-            top = top[np.isfinite(go0[top])]
-            if len(top) >= 2:
-                end = float(ends[0])
-                u0 = untouched[0]
-                a2 = arrive[0, top][:, None] + self.legs_s[top][:, top]
-                second = (a[top] + f_rho[top] * a2 - g[top] * np.exp(-b * (a2 - t0))
-                          + hover_rate[top] * (end - a2) - rw * u0[top])
-                first = (at_j[0, top] + rw * (refill_j[0, top] - u0[top]) + rw * (others[0] + refill_c[0]))
-                two = first[:, None] + second
-                two[(a2 > end) | self._diagonal[len(top)]] = -np.inf
-                i, j = divmod(int(two.argmax()), len(top))
-                options.append((float(two[i, j]), [int(top[i]), int(top[j])]))
+        c = cell
+        age = now_s - self.rates.last_visit_s
+        window = self._window_left(now_s)
+        terms = self._full.row(c) if window == self._window_s else RowTerms.of(self, c, window)
+        go, back, first, decayed = self._row(c, age, terms)
+        best_go, best_back = int(go.argmax()), int(back.argmax())
+        options = [(0.0, [c]), (float(go[best_go]), [best_go]), (float(back[best_back]), [best_back, c])]
+        if self._breadth >= 2:
+            two = self._two_legs(c, window, go, first, age, decayed, terms)
+            if two is not None:
+                options.append(two)
         best = max(range(len(options)), key=lambda o: options[o][0])  # ties: the first (stay)
         self.planned_hold = 0
-        if best == 0 and len(ts) > 1:
-            beaten = (go_best[1:] > stay[1:]) | (back_best[1:] > stay[1:])
-            first_beaten = int(beaten.argmax()) if beaten.any() else len(beaten)
-            self.planned_hold = int(self._hold_steps[first_beaten - 1]) if first_beaten else 0
+        if best == 0 and len(self._ahead_s):
+            self.planned_hold = self._hold_while_best(c, now_s, age, go, back, decayed, terms)
         return options[best][1]
+
+    def _window_left(self, at_s: float) -> float:
+        """The plan window from `at_s`: `window_min`, cut at the mission end (one round at least)."""
+        end = self.mission_end_s
+        if end is None or at_s + self._window_s <= end:
+            return self._window_s
+        return max(end - at_s, self.params.round_s)
+
+    def _two_legs(self, c: int, window: float, go: np.ndarray, first: np.ndarray, age: np.ndarray,
+                  decayed: np.ndarray, terms: RowTerms) -> tuple[float, list[int]] | None:
+        """(D): j then k, both among the `breadth` best (B) targets, hovering at k: (D − A, legs)."""
+        k = self._breadth
+        top = (np.argpartition(-go, k - 1)[:k] if len(go) > k else np.argsort(-go)).tolist()
+        go_l = go[top].tolist()
+        top = [j for j, v in zip(top, go_l, strict=True) if v != -math.inf]
+        if len(top) < 2:
+            return None
+        rw = self.settings.residual_weight
+        rho_c = self._rho_list[c]
+        # what the first leg to i gathers (against hovering), and what hovering at j from
+        # s seconds on gathers, as α_j + β_j·s − γ_j·e^(−B·s), less what j keeps buffered
+        f_first = (first[top] + (terms.go_mask[top] + rho_c * terms.stay_gain)).tolist()
+        rho = self._rho[top]
+        k_end = math.exp(self._minus_b * window)
+        alpha = ((self._c_rho[top] + rho * (self._f * age[top])) * (1.0 - rw) + decayed[top] * (rw * k_end)
+                 + rho * ((self._keep - rw * self._f) * window)).tolist()
+        beta = (rho * (self._f - self._keep)).tolist()
+        gamma = decayed[top].tolist()
+        legs, decay = self._legs_list, self._decay_list
+        legs_c, decay_c = legs[c], decay[c]
+        best, pair = -math.inf, None
+        for a, i in enumerate(top):
+            li, di, fi = legs_c[i], decay_c[i], f_first[a]
+            legs_i, decay_i = legs[i], decay[i]
+            for b, j in enumerate(top):
+                if j == i:
+                    continue
+                s = li + legs_i[j]
+                if s > window:
+                    continue
+                v = fi + alpha[b] + beta[b] * s - gamma[b] * (di * decay_i[j])
+                if v > best:
+                    best, pair = v, [i, j]
+        return None if pair is None else (best, pair)
+
+    def _hold_while_best(self, c: int, now_s: float, age: np.ndarray, go: np.ndarray, back: np.ndarray,
+                         decayed: np.ndarray, terms: RowTerms) -> int:
+        """How many rounds a hover stays the best of (A)-(C) when planned again 1 .. `hover_hold_max`
+        rounds ahead, with the rates as now and this cell emptied every round."""
+        ahead = self._ahead_s
+        if self._window_left(now_s + ahead[-1]) == self._window_s:
+            # the same window on every row: a plan's lead over (A) grows by
+            # τ·fρ(1 − rw) − (e^(−Bτ) − 1)·ρ·C·e^(−B·age)·(e^(−B·leg) − rw·e^(−B·window))
+            lead = (np.maximum(go, back) + self._ahead_col * self._f_rho_kept
+                    - self._ahead_decay_col * (decayed * terms.decay_kept))
+            beaten = (lead.max(axis=1) > 0.0).tolist()
+        else:
+            beaten = []
+            for tau in ahead:
+                window = self._window_left(now_s + tau)
+                row_terms = self._full.row(c) if window == self._window_s else RowTerms.of(self, c, window)
+                go_t, back_t, _, _ = self._row(c, age + tau, row_terms)
+                beaten.append(float(go_t.max()) > 0.0 or float(back_t.max()) > 0.0)
+        first_beaten = beaten.index(True) if True in beaten else len(beaten)
+        return int(self._hold_steps[first_beaten - 1]) if first_beaten else 0
 
     # -- the final sweep ----------------------------------------------------------------------
     def sweep_targets(self, now_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
