@@ -252,8 +252,7 @@ class HarvestPlanner:
         else:
             rates.fold()
 
-    def _row(self, cell: int, age: np.ndarray, terms: RowTerms) -> tuple[np.ndarray, np.ndarray, np.ndarray,
-                                                                           np.ndarray]:
+    def _row(self, cell: int, age: np.ndarray, terms: RowTerms) -> tuple[np.ndarray, ...]:
         """Plans (B) and (C) against (A), for every target j at once: (B − A, C − A, the part
         of a first leg to j shared with (D), and ρ_j·C·e^(−B·age_j)), for cells last
         emptied `age` seconds ago and a window of `terms.window_s`.
@@ -303,35 +302,31 @@ class HarvestPlanner:
                   decayed: np.ndarray, terms: RowTerms) -> tuple[float, list[int]] | None:
         """(D): j then k, both among the `breadth` best (B) targets, hovering at k: (D − A, legs)."""
         k = self._breadth
-        top = (np.argpartition(-go, k - 1)[:k] if len(go) > k else np.argsort(-go)).tolist()
-        go_l = go[top].tolist()
-        top = [j for j, v in zip(top, go_l, strict=True) if v != -math.inf]
+        pick = np.argpartition(-go, k - 1)[:k] if len(go) > k else np.argsort(-go)
+        table = np.vstack((go, first, self._c_rho, self._rho, age, decayed))[:, pick].tolist()
+        top = [col for col in zip(pick.tolist(), *table, strict=True) if col[1] != -math.inf]
         if len(top) < 2:
             return None
-        rw = self.settings.residual_weight
-        rho_c = self._rho_list[c]
-        # what the first leg to i gathers (against hovering), and what hovering at j from
-        # s seconds on gathers, as α_j + β_j·s − γ_j·e^(−B·s), less what j keeps buffered
-        f_first = (first[top] + (terms.go_mask[top] + rho_c * terms.stay_gain)).tolist()
-        rho = self._rho[top]
-        k_end = math.exp(self._minus_b * window)
-        alpha = ((self._c_rho[top] + rho * (self._f * age[top])) * (1.0 - rw) + decayed[top] * (rw * k_end)
-                 + rho * ((self._keep - rw * self._f) * window)).tolist()
-        beta = (rho * (self._f - self._keep)).tolist()
-        gamma = decayed[top].tolist()
+        # what hovering at j from s seconds after now gathers, less what j would have kept
+        # buffered, is α_j + β_j·s − γ_j·e^(−B·s) (γ: ρ_j·C·e^(−B·age_j))
+        rw, f, keep = self.settings.residual_weight, self._f, self._keep
+        k_end, hover_end = math.exp(self._minus_b * window), (keep - rw * f) * window
+        targets = [(j, (c_rho + rho * (f * age_j)) * (1.0 - rw) + gamma * (rw * k_end) + rho * hover_end,
+                    rho * (f - keep), gamma) for j, _, _, c_rho, rho, age_j, gamma in top]
+        stay = self._rho_list[c] * terms.stay_gain
         legs, decay = self._legs_list, self._decay_list
         legs_c, decay_c = legs[c], decay[c]
         best, pair = -math.inf, None
-        for a, i in enumerate(top):
-            li, di, fi = legs_c[i], decay_c[i], f_first[a]
+        for i, _, first_i, *_ in top:
+            li, di, fi = legs_c[i], decay_c[i], first_i + stay
             legs_i, decay_i = legs[i], decay[i]
-            for b, j in enumerate(top):
+            for j, alpha, beta, gamma in targets:
                 if j == i:
                     continue
                 s = li + legs_i[j]
                 if s > window:
                     continue
-                v = fi + alpha[b] + beta[b] * s - gamma[b] * (di * decay_i[j])
+                v = fi + alpha + beta * s - gamma * (di * decay_i[j])
                 if v > best:
                     best, pair = v, [i, j]
         return None if pair is None else (best, pair)
