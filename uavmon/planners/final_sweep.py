@@ -64,48 +64,72 @@ def sweep_route(cells: list[int], rates: np.ndarray, legs_s: np.ndarray, start: 
 
 
 def _busiest_last(cells: np.ndarray, rates: np.ndarray, legs_s: np.ndarray) -> list[int]:
-    """Backwards from the busiest cell, by the highest rate per second of travel."""
+    """Backwards from the busiest cell, by the highest rate per second of travel (plain
+    Python over the few cells: a numpy call per step would cost more than the step)."""
     if not len(cells):
         return []
-    last = int(cells[np.argmax(rates[cells])])  # the first of the busiest
-    backwards = [last]
-    todo = cells[cells != last]
-    while len(todo):
-        k = int(np.argmax(rates[todo] / np.maximum(legs_s[todo, backwards[-1]], 1e-9)))
-        backwards.append(int(todo[k]))
-        todo = np.delete(todo, k)
-    return backwards[::-1]
+    todo = cells.tolist()
+    rate = rates[cells].tolist()
+    legs = legs_s[np.ix_(cells, cells)].tolist()
+    at = max(range(len(todo)), key=rate.__getitem__)  # the first of the busiest
+    backwards = [at]
+    left = [k for k in range(len(todo)) if k != at]
+    while left:
+        best, best_v = 0, -np.inf
+        for pos, k in enumerate(left):
+            v = rate[k] / max(legs[k][at], 1e-9)
+            if v > best_v:
+                best, best_v = pos, v
+        at = left.pop(best)
+        backwards.append(at)
+    return [todo[k] for k in reversed(backwards)]
 
 
 def _short_path(start: int | None, cells: np.ndarray, legs_s: np.ndarray, max_passes: int = 4) -> list[int]:
-    """A short open path through `cells` from `start`: nearest neighbour, then 2-opt."""
+    """A short open path through `cells` from `start`: nearest neighbour, then 2-opt (plain
+    Python over the few cells, on their legs only)."""
+    if not len(cells):
+        return []
+    ids = cells.tolist() if start is None else [start, *cells.tolist()]
+    legs = legs_s[np.ix_(ids, ids)].tolist()
+    first = 0 if start is None else 1
+    todo = list(range(first, len(ids)))
     out: list[int] = []
-    todo, at = cells.copy(), start
-    while len(todo):
-        k = 0 if at is None else int(np.argmin(legs_s[at, todo]))
-        at = int(todo[k])
+    at = None if start is None else 0
+    while todo:
+        if at is None:
+            k = 0
+        else:
+            row = legs[at]
+            k = min(range(len(todo)), key=lambda pos: row[todo[pos]])  # the first of the nearest
+        at = todo.pop(k)
         out.append(at)
-        todo = np.delete(todo, k)
     if start is None or len(out) < 3:
-        return out
-    path = np.array([start, *out])
+        return [ids[k] for k in out]
+    path = [0, *out]
     last = len(path) - 1
     for _ in range(max_passes):
         improved = False
         for i in range(1, last):
             # Reversing path[i..j] swaps legs (i-1, i) and (j, j+1) for (i-1, j) and (i, j+1).
-            j = np.arange(i + 1, last + 1)
-            nxt = path[np.minimum(j + 1, last)]
-            has_next = j < last
-            before = legs_s[path[i - 1], path[i]] + np.where(has_next, legs_s[path[j], nxt], 0.0)
-            after = legs_s[path[i - 1], path[j]] + np.where(has_next, legs_s[path[i], nxt], 0.0)
-            k = int(np.argmax(before - after))
-            if before[k] - after[k] > 1e-9:
-                path[i:j[k] + 1] = path[i:j[k] + 1][::-1].copy()
+            prev, head = legs[path[i - 1]], path[i]
+            leg_in, head_legs = prev[head], legs[head]
+            best_j, best_gain = -1, -np.inf
+            for j in range(i + 1, last + 1):
+                pj = path[j]
+                if j < last:
+                    nxt = path[j + 1]
+                    gain = (leg_in + legs[pj][nxt]) - (prev[pj] + head_legs[nxt])
+                else:
+                    gain = (leg_in + 0.0) - (prev[pj] + 0.0)
+                if gain > best_gain:
+                    best_j, best_gain = j, gain
+            if best_gain > 1e-9:
+                path[i:best_j + 1] = path[i:best_j + 1][::-1]
                 improved = True
         if not improved:
             break
-    return path[1:].tolist()
+    return [ids[k] for k in path[1:]]
 
 
 # now -> (cells to sweep, every cell's event rate per second, events each would hold by the end)
