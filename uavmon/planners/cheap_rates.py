@@ -89,14 +89,26 @@ class CheapRates:
             return
         self._ir_numerator = None
         times = np.concatenate([v.event_times_s for v in pending])
-        irs = np.concatenate([v.event_irs for v in pending])
-        cells = np.repeat([v.cell for v in pending], [len(v.event_times_s) for v in pending])
-        n = len(self.events)
-        weights = np.exp((times - self._t0) / self.tau)
-        self.events += np.bincount(cells, minlength=n)
-        self.ir_seen += np.bincount(cells, weights=irs, minlength=n)
-        self._w_events += np.bincount(cells, weights=weights, minlength=n)
-        self._w_ir += np.bincount(cells, weights=weights * irs, minlength=n)
+        weights = np.exp((times - self._t0) / self.tau).tolist()
+        # this fold's sums per cell, in the order numpy's bincount would add them, then
+        # added in: a fold brings a few visits, so plain Python costs less than numpy calls
+        added: dict[int, list[float]] = {}
+        k = 0
+        for v in pending:
+            sums = added.setdefault(v.cell, [0.0, 0.0, 0.0, 0.0])
+            for ir in v.event_irs.tolist():
+                w = weights[k]
+                k += 1
+                sums[0] += 1.0
+                sums[1] += ir
+                sums[2] += w
+                sums[3] += w * ir
+        events, ir_seen, w_events, w_ir = self.events, self.ir_seen, self._w_events, self._w_ir
+        for c, (n_events, ir_sum, w_sum, w_ir_sum) in added.items():
+            events[c] += n_events
+            ir_seen[c] += ir_sum
+            w_events[c] += w_sum
+            w_ir[c] += w_ir_sum
 
     def _fold_presence(self, pending: list[Visit]) -> None:
         for v in pending:
@@ -152,12 +164,13 @@ class CheapRates:
         tau = self.tau
         last = self.last_visit_s
         long_ir = self._ir_numerator / (self._exposure_base + last)
-        exposure = tau * (np.exp((last - now_s) / tau) - math.exp(-now_s / tau))
+        since = last - now_s
+        exposure = tau * (np.exp(since / tau) - math.exp(-now_s / tau))
         recent = self._w_ir * math.exp(-(now_s - self._t0) / tau)
         rate = (long_ir * self.recent_prior_s + recent) / (self.recent_prior_s + exposure)
         if self.presence_window_s <= 0:
             return rate
-        still = np.exp((last - now_s) / self.presence_tau_s)
+        still = np.exp(since / self.presence_tau_s)
         return rate + still * (self.window_ir / self.presence_window_s - rate)
 
     def pooled_prior(self) -> tuple[float, float]:

@@ -182,6 +182,8 @@ class HarvestPlanner:
         self._rho: np.ndarray | None = None
         self._rho_at = 0.0
         self._breadth = min(s.breadth, n - 1)
+        # per cell, for `_two_legs`: (B) − (A), the first leg, ρ·C, ρ, age, ρ·C·e^(−B·age)
+        self._table = np.zeros((6, n))
         self._legs_list = self.legs_s.tolist()
         self._decay_list = np.exp(-self._b * self.legs_s).tolist()
         self._full = PlanTerms(self.legs_s, self._window_s, self._b, self._c_fresh, self._f, self._keep,
@@ -249,10 +251,13 @@ class HarvestPlanner:
             self._c_rho_kept = self._c_rho * (1.0 - rw)
             self._f_rho_kept = rho * (self._f * (1.0 - rw))
             self._rho_list = rho.tolist()
+            self._table[2] = self._c_rho
+            self._table[3] = rho
         else:
             rates.fold()
 
-    def _row(self, cell: int, age: np.ndarray, terms: RowTerms) -> tuple[np.ndarray, ...]:
+    def _row(self, cell: int, age: np.ndarray, terms: RowTerms, out: np.ndarray | None = None
+             ) -> tuple[np.ndarray, ...]:
         """Plans (B) and (C) against (A), for every target j at once: (B − A, C − A, the part
         of a first leg to j shared with (D), and ρ_j·C·e^(−B·age_j)), for cells last
         emptied `age` seconds ago and a window of `terms.window_s`.
@@ -260,13 +265,16 @@ class HarvestPlanner:
         A plan's score is the VoI it collects plus `residual_weight` × what is still buffered
         at the window's end; the cells it does not visit add the same to every plan, so only
         differences are needed. A head emptied x seconds ago holds ρ·(C·(1 − e^(−Bx)) + f·x)
-        (C = (1 − f)/B): the terms of leg j that do not depend on the plan are in `terms`."""
+        (C = (1 − f)/B): the terms of leg j that do not depend on the plan are in `terms`.
+        With `out` (`self._table`), B − A, the first leg and ρ_j·C·e^(−B·age_j) are written
+        into its rows 0, 1 and 5, where `_two_legs` reads them."""
         rho_c = self._rho_list[cell]
-        decayed = self._c_rho * np.exp(age * self._minus_b)  # ρ·C·e^(−B·age)
+        go, first, decayed = (None, None, None) if out is None else (out[0], out[1], out[5])
+        decayed = np.multiply(self._c_rho, np.exp(age * self._minus_b), out=decayed)  # ρ·C·e^(−B·age)
         kept = self._c_rho_kept + self._f_rho_kept * age - decayed * terms.decay_kept
         rho = self._rho
-        first = kept + rho * terms.first_leg
-        go = kept + rho * terms.go + (terms.go_mask + rho_c * terms.stay_gain)
+        first = np.add(kept, rho * terms.first_leg, out=first)
+        go = np.add(kept + rho * terms.go, terms.go_mask + rho_c * terms.stay_gain, out=go)
         back = first + (rho_c * terms.back_own + terms.back_mask)
         return go, back, first, decayed
 
@@ -275,10 +283,11 @@ class HarvestPlanner:
         is left in `self.planned_hold`."""
         self._refresh(now_s)
         c = cell
-        age = now_s - self.rates.last_visit_s
+        table = self._table
+        age = np.subtract(now_s, self.rates.last_visit_s, out=table[4])
         window = self._window_left(now_s)
         terms = self._full.row(c) if window == self._window_s else RowTerms.of(self, c, window)
-        go, back, first, decayed = self._row(c, age, terms)
+        go, back, first, decayed = self._row(c, age, terms, table)
         best_go, best_back = int(go.argmax()), int(back.argmax())
         options = [(0.0, [c]), (float(go[best_go]), [best_go]), (float(back[best_back]), [best_back, c])]
         if self._breadth >= 2:
@@ -303,7 +312,7 @@ class HarvestPlanner:
         """(D): j then k, both among the `breadth` best (B) targets, hovering at k: (D − A, legs)."""
         k = self._breadth
         pick = np.argpartition(-go, k - 1)[:k] if len(go) > k else np.argsort(-go)
-        table = np.vstack((go, first, self._c_rho, self._rho, age, decayed))[:, pick].tolist()
+        table = self._table[:, pick].tolist()  # go, first, c_rho, rho, age, decayed
         top = [col for col in zip(pick.tolist(), *table, strict=True) if col[1] != -math.inf]
         if len(top) < 2:
             return None
