@@ -11,6 +11,14 @@ the instance solved.
     python tools/planning_table.py --out planning/                  # runs everything
     python tools/planning_table.py --out planning/ --render         # re-renders the kept JSON
     python tools/planning_table.py --planners mdp,freshness,NEW      # another planner's column
+    python tools/planning_table.py --out planning/ --add harvest     # fly one more into the kept JSON
+    python tools/planning_table.py --out planning/ --readme harvest  # the README's compact table
+
+`--add` flies only the named planners (full size and window) into each kept cell, leaving its
+other rows (the optimum, the bounds, the clairvoyant) as they are: they do not depend on it, and
+take 1-2 minutes a cell. `--readme NAME` prints, from the kept JSON, one line per dataset × grid:
+MDP, NAME, the clairvoyant and the relaxation bound at full size, NAME's collected share, its
+median delay against MDP's, and over the first hours NAME against the exact optimum.
 """
 
 from __future__ import annotations
@@ -145,6 +153,30 @@ def render(cells: list[dict], planners: list[str]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def add_planners(cell: dict, names: list[str], runs: int) -> None:
+    """Fly `names` into a kept cell (full size and window), replacing their rows if present."""
+    full, window = scenarios(cell["dataset"], cell["grid"], cell["window_hours"])
+    for part, world in (("full", full), ("window", window)):
+        for name in names:
+            cell[part][name] = brief(summarise(name, run_planner(world, name, runs, 0), {}))
+
+
+def render_readme(cells: list[dict], planner: str) -> str:
+    """The README's table: one line per dataset × grid (≤ 16 lines with the header)."""
+    head = ["dataset", "grid", "MDP", planner, "clairvoyant", "upper bound", f"{planner} collected",
+            f"median delay {planner} / MDP (min)", f"first 12 h: {planner} / exact optimum"]
+    lines = ["| " + " | ".join(head) + " |", "|---|---|" + "---:|" * (len(head) - 2)]
+    for c in cells:
+        f, w = c["full"], c["window"]
+        opt = w["optimum"]["voi"]
+        window = "—" if not opt else f"{w[planner]['voi']:.0f} / {opt:.0f}"
+        row = [c["dataset"], f"{c['grid']}×{c['grid']}", f"{f['mdp']['voi']:.0f}", f"{f[planner]['voi']:.0f}",
+               f"{f['clairvoyant']['voi']:.0f}", _bound_cell(f["relaxation"]), _pct(f[planner]["collected"]),
+               f"{_min(f[planner]['median_delay'])} / {_min(f['mdp']['median_delay'])}", window]
+        lines.append("| " + " | ".join(row) + " |")
+    return "\n".join(lines) + "\n"
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", required=True, help="folder for the JSON of each cell and table.md")
@@ -156,6 +188,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--render", action="store_true", help="only re-render the kept JSON")
     ap.add_argument("--bounds", action="store_true",
                     help="recompute only the relaxation bounds of the kept JSON")
+    ap.add_argument("--add", metavar="PLANNERS", help="fly only these planners into the kept JSON")
+    ap.add_argument("--readme", metavar="PLANNER", help="print the README's compact table for PLANNER")
     args = ap.parse_args(argv)
     planners = parse_planner_list(args.planners)
     out = Path(args.out)
@@ -164,7 +198,13 @@ def main(argv: list[str] | None = None) -> int:
     for name in args.datasets.split(","):
         for grid in (int(g) for g in args.grids.split(",")):
             path = out / f"{name}_{grid}x{grid}.json"
-            if args.bounds:
+            if args.readme:
+                pass
+            elif args.add:
+                cell = json.loads(path.read_text())
+                add_planners(cell, parse_planner_list(args.add), args.runs)
+                write_text(path, json.dumps(cell, indent=1) + "\n")
+            elif args.bounds:
                 cell = json.loads(path.read_text())
                 bounds(cell, *scenarios(name, grid, cell["window_hours"]))
                 write_text(path, json.dumps(cell, indent=1) + "\n")
@@ -173,6 +213,9 @@ def main(argv: list[str] | None = None) -> int:
                 write_text(path, json.dumps(cell, indent=1) + "\n")
                 print(f"{name} {grid}x{grid}: {cell['seconds']} s", file=sys.stderr, flush=True)
             cells.append(json.loads(path.read_text()))
+    if args.readme:
+        print(render_readme(cells, args.readme), end="")
+        return 0
     table = render(cells, planners)
     write_text(out / "table.md", table)
     print(table)
