@@ -49,6 +49,7 @@ class CheapRates:
         self.last_visit_s = np.zeros(n_cells)  # this mission: observed from 0 up to here
         self._last = [0.0] * n_cells  # the same, as a list the hot path writes cheaply
         self._stale = False
+        self.folds = 0  # folds that brought visits: the estimates change only with it (and time)
         self.events = np.zeros(n_cells)  # this mission's
         self.ir_seen = np.zeros(n_cells)
         self._t0 = 0.0
@@ -81,6 +82,7 @@ class CheapRates:
         if not self._stale:
             return
         self._stale = False
+        self.folds += 1
         self.last_visit_s[:] = self._last
         pending, self._pending = self._pending, []
         if self.presence_window_s > 0:

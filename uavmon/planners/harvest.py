@@ -170,6 +170,7 @@ class HarvestPlanner:
         self.mission_end_s: float | None = None
         self._sweep: FinalSweep | None = None
         self._queue: list[int] = []  # legs of the current plan still to fly
+        self._targets_key: tuple[float, int] | None = None  # `sweep_targets`'s last answer, and when
         self._hold = 0
         steps = np.unique(np.geomspace(1, max(s.hover_hold_max, 1), 10).round().astype(np.int64))
         self._hold_steps = steps if s.hover_hold_max > 0 else steps[:0]
@@ -288,17 +289,21 @@ class HarvestPlanner:
         window = self._window_left(now_s)
         terms = self._full.row(c) if window == self._window_s else RowTerms.of(self, c, window)
         go, back, first, decayed = self._row(c, age, terms, table)
-        best_go, best_back = int(go.argmax()), int(back.argmax())
-        options = [(0.0, [c]), (float(go[best_go]), [best_go]), (float(back[best_back]), [best_back, c])]
+        best, legs = 0.0, [c]  # (A); on ties the earlier plan: (A), (B), (C), (D)
+        j = int(go.argmax())
+        if go[j] > best:
+            best, legs = float(go[j]), [j]
+        j = int(back.argmax())
+        if back[j] > best:
+            best, legs = float(back[j]), [j, c]
         if self._breadth >= 2:
             two = self._two_legs(c, window, go, first, age, decayed, terms)
-            if two is not None:
-                options.append(two)
-        best = max(range(len(options)), key=lambda o: options[o][0])  # ties: the first (stay)
+            if two is not None and two[0] > best:
+                best, legs = two
         self.planned_hold = 0
-        if best == 0 and len(self._ahead_s):
+        if legs[0] == c and len(self._ahead_s):
             self.planned_hold = self._hold_while_best(c, now_s, age, go, back, decayed, terms)
-        return options[best][1]
+        return legs
 
     def _window_left(self, at_s: float) -> float:
         """The plan window from `at_s`: `window_min`, cut at the mission end (one round at least)."""
@@ -365,11 +370,18 @@ class HarvestPlanner:
     def sweep_targets(self, now_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(cells worth sweeping, every cell's event rate per second, the events each would
         hold by the end), counted with the prior fitted to the cells seen."""
+        rates = self.rates
+        rates.fold()
+        key = (now_s, rates.folds)  # asked twice at one decision: by `_sweep_is_near` and the sweep
+        if self._targets_key == key:
+            return self._targets
         end = now_s if self.mission_end_s is None else max(self.mission_end_s, now_s)
-        prior = self.rates.pooled_prior()
-        waiting = self.rates.expected_waiting(end, prior)
-        events_per_s, _ = self.rates.rates(now_s, prior)
-        return np.flatnonzero(waiting >= self.settings.sweep_min_events), events_per_s, waiting
+        prior = rates.pooled_prior()
+        waiting = rates.expected_waiting(end, prior)
+        events_per_s, _ = rates.rates(now_s, prior)
+        self._targets_key = key
+        self._targets = np.flatnonzero(waiting >= self.settings.sweep_min_events), events_per_s, waiting
+        return self._targets
 
     def _sweep_is_near(self, now_s: float) -> bool:
         """Is the end within a generous estimate of the sweep's length (as `freshness`)?"""
