@@ -247,7 +247,6 @@ class HarvestPlanner:
             rho = rates.ir_rates(now_s)
             self._rho, self._rho_at = rho, now_s
             rw = self.settings.residual_weight
-            self._hover_rate = rho * self._keep
             self._c_rho = rho * self._c_fresh  # a head's fill from empty is ρ·(C·(1 − e^(−Bx)) + f·x)
             self._c_rho_kept = self._c_rho * (1.0 - rw)
             self._f_rho_kept = rho * (self._f * (1.0 - rw))
