@@ -63,3 +63,77 @@ def test_knowledge_adds_up_over_missions(zebra_day):
     day2 = second.knowledge()
     assert day2.missions == 2
     assert np.all(day2.exposure_s >= day1.exposure_s) and day2.events.sum() > day1.events.sum()
+
+
+def brute_force_scores(planner: HarvestPlanner, cell: int, now_s: float) -> dict[tuple[int, ...], float]:
+    """Every plan (A)-(D) of `HarvestPlanner.plan`, scored cell by cell from its definition: the
+    VoI it collects in the window plus `residual_weight` × what is still buffered at its end."""
+    s, p = planner.settings, planner.params
+    b, f, keep, rw = planner._b, planner._f, planner._keep, s.residual_weight
+    rho = planner._rho  # the rates it planned with (recomputed on news or every `rate_refresh_min`)
+    age = now_s - planner.rates.last_visit_s
+    legs = planner.legs_s
+    end = max(min(now_s + s.window_min * 60.0, planner.mission_end_s), now_s + p.round_s)
+
+    def held(j: int, x: float) -> float:  # what head j gathers in x seconds from empty
+        return float(rho[j] * ((1 - f) / b * (1 - np.exp(-b * x)) + f * x))
+
+    untouched = [held(j, age[j] + end - now_s) for j in range(len(rho))]
+    others = sum(untouched) - untouched[cell]
+    hover = rho * keep
+    scores = {(cell,): float(hover[cell]) * (end - now_s) + rw * others}
+    go = {}
+    for j in range(len(rho)):
+        arrive = now_s + legs[cell, j]
+        if j == cell or arrive > end:
+            continue
+        at_j = held(j, age[j] + arrive - now_s)
+        rest = others - untouched[j]
+        go[j] = at_j + hover[j] * (end - arrive) + rw * (rest + held(cell, end - now_s))
+        if arrive + legs[j, cell] <= end:
+            back = end - arrive - legs[j, cell]
+            scores[(j, cell)] = (at_j + held(cell, 2 * legs[cell, j]) + hover[cell] * back
+                                 + rw * (rest + held(j, end - arrive)))
+    scores.update({(j,): v for j, v in go.items()})
+    top = sorted(go, key=lambda j: -go[j])[:s.breadth]
+    for i in top:
+        for j in top:
+            a1 = now_s + legs[cell, i]
+            a2 = a1 + legs[i, j]
+            if i != j and a2 <= end:
+                legs_gather = held(i, age[i] + a1 - now_s) + held(j, age[j] + a2 - now_s)
+                legs_gather += hover[j] * (end - a2)
+                scores[(i, j)] = legs_gather + rw * (others - untouched[i] - untouched[j] + held(i, end - a1)
+                                                     + held(cell, end - now_s))
+    return scores
+
+
+def test_each_plan_is_the_best_of_its_plans_scored_one_by_one(zebra_day):
+    """The closed forms over all cells at once choose what scoring every plan separately does."""
+    planner = HarvestPlanner(zebra_day.params)
+    checked = []
+
+    class Checked:
+        name = "harvest-checked"
+
+        def reset(self, grid, start, rng):
+            planner.reset(grid, start, rng)
+
+        def set_mission_end(self, end_s):
+            planner.set_mission_end(end_s)
+
+        def learn(self, visit):
+            planner.learn(visit)
+
+        def decide(self, cell, now_s):
+            if planner._hold == 0 and not planner._queue:
+                chosen = tuple(planner.plan(cell, now_s))
+                scores = brute_force_scores(planner, cell, now_s)
+                best = max(scores.values())
+                assert scores[chosen] >= best - 1e-9 * max(1.0, abs(best)), (now_s, chosen,
+                                                                              max(scores, key=scores.get))
+                checked.append(len(chosen))
+            return planner.decide(cell, now_s)
+
+    fly(zebra_day, Checked(), run_seed(0, 0))
+    assert len(checked) > 30 and {1, 2} <= set(checked)
