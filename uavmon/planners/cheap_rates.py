@@ -10,8 +10,9 @@ the recency-weighted rate takes hours to drop.
 
 Why another class: a planner that hovers is told of a visit every round (42,000 of them in
 700 h), and most hand over nothing. Here `observe` only notes the visit's time, and keeps
-the few visits that carried events for later; the sums are brought up to date in one go,
-with numpy, when the planner next plans (`rates`). Two facts make that exact:
+the few visits that carried events for later; the sums are brought up to date in one go
+when the planner next plans (`rates`; the few visits in plain Python, the estimates with
+numpy). Two facts make that exact:
 - a visit hands over everything since the previous one, so a cell's observed history is
   the whole span from 0 to its last visit: the exposure needs no per-visit sum;
 - the recency weights e^(−(now − t)/τ) factor as e^((t − t0)/τ) · e^(−(now − t0)/τ), so each

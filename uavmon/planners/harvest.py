@@ -3,19 +3,23 @@ rate from visits — at a cost a sweep can afford, and with memory across missio
 
 What changes against `freshness`, and why:
 - **learning is nearly free** (`cheap_rates.CheapRates`): a hovering UAV is told of a visit
-  every round, and most bring nothing; the rate sums are folded in with numpy only when
-  the planner plans;
+  every round, and most bring nothing; the rate sums are folded in only when the planner
+  plans;
 - **presence**: the events of the last 1.2 Δt before a visit say which animals were there
   (one event per Δt each), believed for about 3 h, so a hover ends soon after a herd leaves;
 - **plans are closed forms over all cells at once** instead of an enumeration of plan
   patterns: over a window of `window_min`, (A) hover here; (B) fly to j and hover there;
   (C) fly to j and come back to hover here; (D) fly to j then k among the `breadth` best
   (B) targets and hover there. Each is scored, as in `lookahead`, by the VoI it collects
-  plus `residual_weight` × the VoI still buffered at the window's end (`ExpectedBuffers`);
+  plus `residual_weight` × the VoI still buffered at the window's end (`ExpectedBuffers`).
+  Only differences against (A) are computed (the cells a plan leaves alone add the same to
+  every plan), from per-grid constants of each leg (`PlanTerms`, computed once): about a
+  dozen numpy calls on one row of n cells for (B) and (C), plain Python over the few (D) pairs;
 - **plans are reused**: a (C) or (D) plan's second leg is flown without planning again,
-  and a hover is held as long as it stays the best plan when (A)-(C) are scored, in the
-  same numpy calls, for up to `hover_hold_max` rounds ahead; so a 700-h run plans a
-  thousand or two times rather than forty thousand;
+  and a hover is held as long as it stays the best of (A)-(C) when planned again 1 ..
+  `hover_hold_max` rounds ahead (the rates as now): a plan's lead over (A) then grows in
+  closed form, so that check costs a few calls and only when (A) won; so a 700-h run
+  plans a thousand or two times rather than forty thousand;
 - **the same final sweep** (`sweep.FinalSweep`) ends the mission, with every cell expected
   to hold `sweep_min_events` or more;
 - **memory** (`knowledge.KeepsKnowledge`): the Gamma-Poisson evidence of earlier missions
