@@ -84,10 +84,13 @@ class CheapRates:
             return
         self._stale = False
         self.folds += 1
-        self.last_visit_s[:] = self._last
+        changed, self._changed = self._changed, set()
+        last, last_visit_s = self._last, self.last_visit_s
+        for j in changed:  # the cells visited since the last fold (a few: cheaper than a copy)
+            last_visit_s[j] = last[j]
         pending, self._pending = self._pending, []
         if self.presence_window_s > 0:
-            self._fold_presence(pending)
+            self._fold_presence(pending, changed)
         if not pending:
             return
         self._ir_numerator = None
@@ -113,15 +116,14 @@ class CheapRates:
             w_events[c] += w_sum
             w_ir[c] += w_ir_sum
 
-    def _fold_presence(self, pending: list[Visit]) -> None:
+    def _fold_presence(self, pending: list[Visit], changed: set[int]) -> None:
         for v in pending:
             self._window[v.cell].extend(zip(v.event_times_s.tolist(), v.event_irs.tolist(), strict=True))
-        for j in self._changed:
+        for j in changed:
             since = self._last[j] - self.presence_window_s
             kept = [e for e in self._window[j] if e[0] > since]
             self._window[j] = kept
             self.window_ir[j] = sum(ir for _, ir in kept)
-        self._changed.clear()
 
     def _rebase(self, now_s: float) -> None:
         if now_s - self._t0 > REBASE_TAUS * self.tau:
