@@ -8,8 +8,13 @@ is the ratio (both timed in the same minute, interleaved); the absolute time is 
 scaled to a `freshness` run of `--freshness-s` seconds (1.8 s on an idle core). Best of
 `--repeats` each.
 
+`--floor` also times the same flight with the planner replaced by a replay of harvest's
+decisions: what the simulator, the heads and the metrics cost on their own, which no
+planner can go below.
+
     python tools/bench_harvest.py
     python tools/bench_harvest.py --grids 4 --repeats 1
+    python tools/bench_harvest.py --floor
 """
 
 from __future__ import annotations
@@ -26,14 +31,41 @@ if str(REPO_ROOT) not in sys.path:
 from tools.bench_sim import pin_to_one_core  # noqa: E402
 
 
-def timed_run(scenario, name: str) -> tuple[float, float, int]:
+class Replay:
+    """Flies a recorded list of decisions: the run without any planning."""
+
+    name = "replay"
+
+    def __init__(self, decisions: list[int]) -> None:
+        self.decisions = decisions
+
+    def reset(self, grid, start: int, rng) -> None:
+        self._next = iter(self.decisions)
+
+    def learn(self, visit) -> None:
+        pass
+
+    def decide(self, cell: int, now_s: float) -> int:
+        return next(self._next)
+
+
+def decisions_of(scenario, name: str) -> list[int]:
+    from uavmon.planners import make_planner
+    from uavmon.sim.batch import run_seed
+    from uavmon.sim.engine import fly
+
+    log = fly(scenario, make_planner(name, scenario.params), run_seed(0, 0))
+    return log.path_cells[2::2].tolist()  # the path holds (start, then each leg's target twice)
+
+
+def timed_run(scenario, name: str, planner=None) -> tuple[float, float, int]:
     """(CPU seconds, VoI, plans made; -1 if the planner does not count them) of one run."""
     from uavmon.planners import make_planner
     from uavmon.sim.batch import run_seed
     from uavmon.sim.engine import fly
     from uavmon.sim.metrics import flight_metrics
 
-    planner = make_planner(name, scenario.params)
+    planner = planner if planner is not None else make_planner(name, scenario.params)
     t0 = time.process_time()
     log = fly(scenario, planner, run_seed(0, 0))
     m = flight_metrics(log.visits, log.path_t_s, log.path_x_m, log.path_y_m, scenario.tracks,
@@ -50,6 +82,7 @@ def main(argv: list[str]) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--grids", default="4,5,8")
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--floor", action="store_true", help="also time a replay of harvest's flight")
     ap.add_argument("--freshness-s", type=float, default=1.8,
                     help="a freshness run's seconds on an idle core, to scale harvest's by the ratio")
     args = ap.parse_args(argv)
@@ -73,6 +106,12 @@ def main(argv: list[str]) -> int:
         print(f"   {n}x{n}: freshness {f[0]:.3f} CPU s/run (VoI {f[1]:.0f}); harvest {h[0]:.3f} CPU s/run "
               f"(VoI {h[1]:.0f}, {h[2]:,} plans); ratio {ratio:.3f} -> "
               f"{ratio * args.freshness_s:.3f} s at a {args.freshness_s:g}-s freshness run")
+        if args.floor:
+            replay = Replay(decisions_of(sc, "harvest"))
+            floor = min(timed_run(sc, "replay", replay) for _ in range(args.repeats))
+            assert abs(floor[1] - h[1]) <= 1e-9 * max(1.0, h[1]), "the replay must fly harvest's flight"
+            print(f"         the same flight replayed without planning: {floor[0]:.3f} CPU s "
+                  f"(ratio {floor[0] / f[0]:.3f}); harvest's own share {h[0] - floor[0]:.3f} s")
     print(f"   worst ratio {max(ratios):.3f}")
     return 0
 
