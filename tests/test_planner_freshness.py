@@ -15,7 +15,7 @@ from uavmon.model.params import ModelParams
 from uavmon.model.travel import leg_rounds
 from uavmon.planners import make_planner
 from uavmon.planners.base import Visit, tell_mission_end
-from uavmon.planners.final_sweep import FinalSweep, left_behind, route_seconds, sweep_route
+from uavmon.planners.final_sweep import FinalSweep, _SwapCosts, left_behind, route_seconds, sweep_route
 from uavmon.planners.freshness import FreshnessPlanner, FreshnessSettings
 from uavmon.planners.lookahead import STOP, Lookahead, plan_patterns
 from uavmon.planners.rates import CellRates, ExpectedBuffers
@@ -160,6 +160,19 @@ def test_left_behind_counts_arrivals_after_each_visit():
     # Route 0, 1, 2: cell 0 waits 20 min to the end, cell 1 10 min, cell 2 none.
     assert left_behind([0, 1, 2], w, legs) == pytest.approx((1 * 20 + 2 * 10) / 60)
     assert route_seconds(0, [1, 2], legs) == 1200.0
+
+
+def test_a_neighbour_swap_changes_what_is_left_behind_by_what_the_sweep_reckons():
+    rng = np.random.default_rng(5)
+    for _ in range(50):
+        points = rng.random((12, 2)) * 10
+        legs = 60.0 + 60.0 * np.hypot(*(points[:, None] - points[None]).transpose(2, 0, 1))
+        rates = rng.random(12) / HOUR
+        route = rng.permutation(12)[:int(rng.integers(2, 12))].tolist()
+        swaps, before = _SwapCosts(route, rates, legs), left_behind(route, rates, legs)
+        for i in range(len(route) - 1):
+            swapped = [*route[:i], route[i + 1], route[i], *route[i + 2:]]
+            assert swaps.change(i) == pytest.approx(left_behind(swapped, rates, legs) - before, abs=1e-12)
 
 
 def test_the_sweep_goes_busiest_last_and_quiet_cells_first_on_a_short_path():

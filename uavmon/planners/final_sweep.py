@@ -51,16 +51,59 @@ def sweep_route(cells: list[int], rates: np.ndarray, legs_s: np.ndarray, start: 
     n_busy = len(todo) if start is None else int(np.searchsorted(share, busy_share - 1e-12)) + 1
     busy = _busiest_last(np.sort(by_rate[:n_busy]), rates, legs_s)
     best = left_behind(busy, rates, legs_s)
+    swaps = _SwapCosts(busy, rates, legs_s)
     for _ in range(max_passes):
         improved = False
         for i in range(len(busy) - 1):
+            # a swap that clearly leaves more behind is not tried (the same routes, fewer calls)
+            if swaps.change(i) > 1e-9 * (1.0 + abs(best)):
+                continue
             trial = [*busy[:i], busy[i + 1], busy[i], *busy[i + 2:]]
             cost = left_behind(trial, rates, legs_s)
             if cost < best - 1e-12:
                 busy, best, improved = trial, cost, True
+                swaps.follow(busy)
         if not improved:
             break
     return _short_path(start, np.sort(by_rate[n_busy:]), legs_s) + busy
+
+
+class _SwapCosts:
+    """What swapping neighbours i, i + 1 of a route changes in `left_behind`, in O(1) from the
+    route's prefix sums of rates and suffix sums of legs (plain Python over its cells)."""
+
+    def __init__(self, route: list[int], rates: np.ndarray, legs_s: np.ndarray) -> None:
+        cells = sorted(route)
+        self._at = {c: k for k, c in enumerate(cells)}
+        self._rate = rates[cells].tolist()
+        self._legs = legs_s[np.ix_(cells, cells)].tolist()
+        self.follow(route)
+
+    def follow(self, route: list[int]) -> None:
+        """Take `route` as the current one."""
+        q = [self._at[c] for c in route]
+        legs, rate = self._legs, self._rate
+        to_end = [0.0] * len(q)  # flight time from each visit to the last
+        for k in range(len(q) - 2, -1, -1):
+            to_end[k] = legs[q[k]][q[k + 1]] + to_end[k + 1]
+        before = [0.0] * (len(q) + 1)  # the rates of the visits before each
+        for k, c in enumerate(q):
+            before[k + 1] = before[k] + rate[c]
+        self._q, self._to_end, self._before = q, to_end, before
+
+    def change(self, i: int) -> float:
+        """`left_behind` after swapping route[i] and route[i + 1], less before (to rounding)."""
+        q, legs, rate = self._q, self._legs, self._rate
+        a, b = q[i], q[i + 1]
+        if i + 2 < len(q):
+            nxt, tail = q[i + 2], self._to_end[i + 2]
+            old_1, new_1 = legs[b][nxt] + tail, legs[a][nxt] + tail
+        else:
+            old_1 = new_1 = 0.0
+        old_0, new_0 = legs[a][b] + old_1, legs[b][a] + new_1
+        moved = new_0 - old_0 + (legs[q[i - 1]][b] - legs[q[i - 1]][a] if i else 0.0)
+        return (self._before[i] * moved + rate[b] * new_0 - rate[a] * old_0
+                + rate[a] * new_1 - rate[b] * old_1)
 
 
 def _busiest_last(cells: np.ndarray, rates: np.ndarray, legs_s: np.ndarray) -> list[int]:
@@ -101,7 +144,7 @@ def _short_path(start: int | None, cells: np.ndarray, legs_s: np.ndarray, max_pa
             k = 0
         else:
             row = legs[at]
-            k = min(range(len(todo)), key=lambda pos: row[todo[pos]])  # the first of the nearest
+            k = min(range(len(todo)), key=[row[t] for t in todo].__getitem__)  # the first of the nearest
         at = todo.pop(k)
         out.append(at)
     if start is None or len(out) < 3:
