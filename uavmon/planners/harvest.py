@@ -191,6 +191,7 @@ class HarvestPlanner:
         self._table = np.zeros((6, n))
         self._legs_list = self.legs_s.tolist()
         self._decay_list = np.exp(-self._b * self.legs_s).tolist()
+        self._near_end_terms: dict[tuple[int, float], RowTerms] = {}
         self._full = PlanTerms(self.legs_s, self._window_s, self._b, self._c_fresh, self._f, self._keep,
                                s.residual_weight)
         moves = self.legs_s[self.legs_s > p.round_s]
@@ -290,7 +291,7 @@ class HarvestPlanner:
         table = self._table
         age = np.subtract(now_s, self.rates.last_visit_s, out=table[4])
         window = self._window_left(now_s)
-        terms = self._full.row(c) if window == self._window_s else RowTerms.of(self, c, window)
+        terms = self._terms(c, window)
         go, back, first, decayed = self._row(c, age, terms, table)
         best, legs = 0.0, [c]  # (A); on ties the earlier plan: (A), (B), (C), (D)
         j = int(go.argmax())
@@ -307,6 +308,17 @@ class HarvestPlanner:
         if legs[0] == c and len(self._ahead_s):
             self.planned_hold = self._hold_while_best(c, now_s, age, go, back, decayed, terms)
         return legs
+
+    def _terms(self, cell: int, window: float) -> RowTerms:
+        """The row of `PlanTerms` for plans from `cell` over `window` s (a shorter window only
+        near the mission end, where the same few come back plan after plan: kept)."""
+        if window == self._window_s:
+            return self._full.row(cell)
+        key = (cell, window)
+        terms = self._near_end_terms.get(key)
+        if terms is None:
+            terms = self._near_end_terms[key] = RowTerms.of(self, cell, window)
+        return terms
 
     def _window_left(self, at_s: float) -> float:
         """The plan window from `at_s`: `window_min`, cut at the mission end (one round at least)."""
@@ -363,7 +375,7 @@ class HarvestPlanner:
             beaten = []
             for tau in ahead:
                 window = self._window_left(now_s + tau)
-                row_terms = self._full.row(c) if window == self._window_s else RowTerms.of(self, c, window)
+                row_terms = self._terms(c, window)
                 go_t, back_t, _, _ = self._row(c, age + tau, row_terms)
                 beaten.append(float(go_t.max()) > 0.0 or float(back_t.max()) > 0.0)
         first_beaten = beaten.index(True) if True in beaten else len(beaten)
