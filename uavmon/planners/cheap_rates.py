@@ -10,8 +10,9 @@ the recency-weighted rate takes hours to drop.
 
 Why another class: a planner that hovers is told of a visit every round (42,000 of them in
 700 h), and most hand over nothing. Here `observe` only notes the visit's time, and keeps
-the few visits that carried events for later; the sums are brought up to date in one go,
-with numpy, when the planner next plans (`rates`). Two facts make that exact:
+the few visits that carried events for later; the sums are brought up to date in one go
+when the planner next plans (`rates`; the few visits in plain Python, the estimates with
+numpy). Two facts make that exact:
 - a visit hands over everything since the previous one, so a cell's observed history is
   the whole span from 0 to its last visit: the exposure needs no per-visit sum;
 - the recency weights e^(−(now − t)/τ) factor as e^((t − t0)/τ) · e^(−(now − t0)/τ), so each
@@ -49,6 +50,7 @@ class CheapRates:
         self.last_visit_s = np.zeros(n_cells)  # this mission: observed from 0 up to here
         self._last = [0.0] * n_cells  # the same, as a list the hot path writes cheaply
         self._stale = False
+        self.folds = 0  # folds that brought visits: the estimates change only with it (and time)
         self.events = np.zeros(n_cells)  # this mission's
         self.ir_seen = np.zeros(n_cells)
         self._t0 = 0.0
@@ -81,32 +83,47 @@ class CheapRates:
         if not self._stale:
             return
         self._stale = False
-        self.last_visit_s[:] = self._last
+        self.folds += 1
+        changed, self._changed = self._changed, set()
+        last, last_visit_s = self._last, self.last_visit_s
+        for j in changed:  # the cells visited since the last fold (a few: cheaper than a copy)
+            last_visit_s[j] = last[j]
         pending, self._pending = self._pending, []
         if self.presence_window_s > 0:
-            self._fold_presence(pending)
+            self._fold_presence(pending, changed)
         if not pending:
             return
         self._ir_numerator = None
         times = np.concatenate([v.event_times_s for v in pending])
-        irs = np.concatenate([v.event_irs for v in pending])
-        cells = np.repeat([v.cell for v in pending], [len(v.event_times_s) for v in pending])
-        n = len(self.events)
-        weights = np.exp((times - self._t0) / self.tau)
-        self.events += np.bincount(cells, minlength=n)
-        self.ir_seen += np.bincount(cells, weights=irs, minlength=n)
-        self._w_events += np.bincount(cells, weights=weights, minlength=n)
-        self._w_ir += np.bincount(cells, weights=weights * irs, minlength=n)
+        weights = np.exp((times - self._t0) / self.tau).tolist()
+        # this fold's sums per cell, in the order numpy's bincount would add them, then
+        # added in: a fold brings a few visits, so plain Python costs less than numpy calls
+        added: dict[int, list[float]] = {}
+        k = 0
+        for v in pending:
+            sums = added.setdefault(v.cell, [0.0, 0.0, 0.0, 0.0])
+            for ir in v.event_irs.tolist():
+                w = weights[k]
+                k += 1
+                sums[0] += 1.0
+                sums[1] += ir
+                sums[2] += w
+                sums[3] += w * ir
+        events, ir_seen, w_events, w_ir = self.events, self.ir_seen, self._w_events, self._w_ir
+        for c, (n_events, ir_sum, w_sum, w_ir_sum) in added.items():
+            events[c] += n_events
+            ir_seen[c] += ir_sum
+            w_events[c] += w_sum
+            w_ir[c] += w_ir_sum
 
-    def _fold_presence(self, pending: list[Visit]) -> None:
+    def _fold_presence(self, pending: list[Visit], changed: set[int]) -> None:
         for v in pending:
             self._window[v.cell].extend(zip(v.event_times_s.tolist(), v.event_irs.tolist(), strict=True))
-        for j in self._changed:
+        for j in changed:
             since = self._last[j] - self.presence_window_s
             kept = [e for e in self._window[j] if e[0] > since]
             self._window[j] = kept
             self.window_ir[j] = sum(ir for _, ir in kept)
-        self._changed.clear()
 
     def _rebase(self, now_s: float) -> None:
         if now_s - self._t0 > REBASE_TAUS * self.tau:
@@ -152,12 +169,13 @@ class CheapRates:
         tau = self.tau
         last = self.last_visit_s
         long_ir = self._ir_numerator / (self._exposure_base + last)
-        exposure = tau * (np.exp((last - now_s) / tau) - math.exp(-now_s / tau))
+        since = last - now_s
+        exposure = tau * (np.exp(since / tau) - math.exp(-now_s / tau))
         recent = self._w_ir * math.exp(-(now_s - self._t0) / tau)
         rate = (long_ir * self.recent_prior_s + recent) / (self.recent_prior_s + exposure)
         if self.presence_window_s <= 0:
             return rate
-        still = np.exp((last - now_s) / self.presence_tau_s)
+        still = np.exp(since / self.presence_tau_s)
         return rate + still * (self.window_ir / self.presence_window_s - rate)
 
     def pooled_prior(self) -> tuple[float, float]:

@@ -51,61 +51,128 @@ def sweep_route(cells: list[int], rates: np.ndarray, legs_s: np.ndarray, start: 
     n_busy = len(todo) if start is None else int(np.searchsorted(share, busy_share - 1e-12)) + 1
     busy = _busiest_last(np.sort(by_rate[:n_busy]), rates, legs_s)
     best = left_behind(busy, rates, legs_s)
+    swaps = _SwapCosts(busy, rates, legs_s)
     for _ in range(max_passes):
         improved = False
         for i in range(len(busy) - 1):
+            # a swap that clearly leaves more behind is not tried (the same routes, fewer calls)
+            if swaps.change(i) > 1e-9 * (1.0 + abs(best)):
+                continue
             trial = [*busy[:i], busy[i + 1], busy[i], *busy[i + 2:]]
             cost = left_behind(trial, rates, legs_s)
             if cost < best - 1e-12:
                 busy, best, improved = trial, cost, True
+                swaps.follow(busy)
         if not improved:
             break
     return _short_path(start, np.sort(by_rate[n_busy:]), legs_s) + busy
 
 
+class _SwapCosts:
+    """What swapping neighbours i, i + 1 of a route changes in `left_behind`, in O(1) from the
+    route's prefix sums of rates and suffix sums of legs (plain Python over its cells)."""
+
+    def __init__(self, route: list[int], rates: np.ndarray, legs_s: np.ndarray) -> None:
+        cells = sorted(route)
+        self._at = {c: k for k, c in enumerate(cells)}
+        self._rate = rates[cells].tolist()
+        self._legs = legs_s[np.ix_(cells, cells)].tolist()
+        self.follow(route)
+
+    def follow(self, route: list[int]) -> None:
+        """Take `route` as the current one."""
+        q = [self._at[c] for c in route]
+        legs, rate = self._legs, self._rate
+        to_end = [0.0] * len(q)  # flight time from each visit to the last
+        for k in range(len(q) - 2, -1, -1):
+            to_end[k] = legs[q[k]][q[k + 1]] + to_end[k + 1]
+        before = [0.0] * (len(q) + 1)  # the rates of the visits before each
+        for k, c in enumerate(q):
+            before[k + 1] = before[k] + rate[c]
+        self._q, self._to_end, self._before = q, to_end, before
+
+    def change(self, i: int) -> float:
+        """`left_behind` after swapping route[i] and route[i + 1], less before (to rounding)."""
+        q, legs, rate = self._q, self._legs, self._rate
+        a, b = q[i], q[i + 1]
+        if i + 2 < len(q):
+            nxt, tail = q[i + 2], self._to_end[i + 2]
+            old_1, new_1 = legs[b][nxt] + tail, legs[a][nxt] + tail
+        else:
+            old_1 = new_1 = 0.0
+        old_0, new_0 = legs[a][b] + old_1, legs[b][a] + new_1
+        moved = new_0 - old_0 + (legs[q[i - 1]][b] - legs[q[i - 1]][a] if i else 0.0)
+        return (self._before[i] * moved + rate[b] * new_0 - rate[a] * old_0
+                + rate[a] * new_1 - rate[b] * old_1)
+
+
 def _busiest_last(cells: np.ndarray, rates: np.ndarray, legs_s: np.ndarray) -> list[int]:
-    """Backwards from the busiest cell, by the highest rate per second of travel."""
+    """Backwards from the busiest cell, by the highest rate per second of travel (plain
+    Python over the few cells: a numpy call per step would cost more than the step)."""
     if not len(cells):
         return []
-    last = int(cells[np.argmax(rates[cells])])  # the first of the busiest
-    backwards = [last]
-    todo = cells[cells != last]
-    while len(todo):
-        k = int(np.argmax(rates[todo] / np.maximum(legs_s[todo, backwards[-1]], 1e-9)))
-        backwards.append(int(todo[k]))
-        todo = np.delete(todo, k)
-    return backwards[::-1]
+    todo = cells.tolist()
+    rate = rates[cells].tolist()
+    legs = legs_s[np.ix_(cells, cells)].tolist()
+    at = max(range(len(todo)), key=rate.__getitem__)  # the first of the busiest
+    backwards = [at]
+    left = [k for k in range(len(todo)) if k != at]
+    while left:
+        best, best_v = 0, -np.inf
+        for pos, k in enumerate(left):
+            v = rate[k] / max(legs[k][at], 1e-9)
+            if v > best_v:
+                best, best_v = pos, v
+        at = left.pop(best)
+        backwards.append(at)
+    return [todo[k] for k in reversed(backwards)]
 
 
 def _short_path(start: int | None, cells: np.ndarray, legs_s: np.ndarray, max_passes: int = 4) -> list[int]:
-    """A short open path through `cells` from `start`: nearest neighbour, then 2-opt."""
+    """A short open path through `cells` from `start`: nearest neighbour, then 2-opt (plain
+    Python over the few cells, on their legs only)."""
+    if not len(cells):
+        return []
+    ids = cells.tolist() if start is None else [start, *cells.tolist()]
+    legs = legs_s[np.ix_(ids, ids)].tolist()
+    first = 0 if start is None else 1
+    todo = list(range(first, len(ids)))
     out: list[int] = []
-    todo, at = cells.copy(), start
-    while len(todo):
-        k = 0 if at is None else int(np.argmin(legs_s[at, todo]))
-        at = int(todo[k])
+    at = None if start is None else 0
+    while todo:
+        if at is None:
+            k = 0
+        else:
+            row = legs[at]
+            k = min(range(len(todo)), key=[row[t] for t in todo].__getitem__)  # the first of the nearest
+        at = todo.pop(k)
         out.append(at)
-        todo = np.delete(todo, k)
     if start is None or len(out) < 3:
-        return out
-    path = np.array([start, *out])
+        return [ids[k] for k in out]
+    path = [0, *out]
     last = len(path) - 1
     for _ in range(max_passes):
         improved = False
         for i in range(1, last):
             # Reversing path[i..j] swaps legs (i-1, i) and (j, j+1) for (i-1, j) and (i, j+1).
-            j = np.arange(i + 1, last + 1)
-            nxt = path[np.minimum(j + 1, last)]
-            has_next = j < last
-            before = legs_s[path[i - 1], path[i]] + np.where(has_next, legs_s[path[j], nxt], 0.0)
-            after = legs_s[path[i - 1], path[j]] + np.where(has_next, legs_s[path[i], nxt], 0.0)
-            k = int(np.argmax(before - after))
-            if before[k] - after[k] > 1e-9:
-                path[i:j[k] + 1] = path[i:j[k] + 1][::-1].copy()
+            prev, head = legs[path[i - 1]], path[i]
+            leg_in, head_legs = prev[head], legs[head]
+            best_j, best_gain = -1, -np.inf
+            for j in range(i + 1, last + 1):
+                pj = path[j]
+                if j < last:
+                    nxt = path[j + 1]
+                    gain = (leg_in + legs[pj][nxt]) - (prev[pj] + head_legs[nxt])
+                else:
+                    gain = (leg_in + 0.0) - (prev[pj] + 0.0)
+                if gain > best_gain:
+                    best_j, best_gain = j, gain
+            if best_gain > 1e-9:
+                path[i:best_j + 1] = path[i:best_j + 1][::-1]
                 improved = True
         if not improved:
             break
-    return path[1:].tolist()
+    return [ids[k] for k in path[1:]]
 
 
 # now -> (cells to sweep, every cell's event rate per second, events each would hold by the end)
