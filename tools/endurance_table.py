@@ -11,6 +11,7 @@ switched off, `sim.batch.vehicle_metrics(own_returns=False)`), the same runs.
     python tools/endurance_table.py --out endurance/            # runs everything
     python tools/endurance_table.py --out endurance/ --render   # only re-renders the kept JSON
     python tools/endurance_table.py --spot-checks               # own returns vs the plain layer
+    python tools/endurance_table.py --out endurance/ --readme   # the README's compact table
 
 `--spot-checks` prints freshness with its own returns against freshness behind the plain layer
 on scenarios beyond the table (other datasets, seeds and areas; one run each: freshness draws
@@ -152,8 +153,51 @@ def block(name: str, area: int, out: Path) -> list[str]:
             rows.append(_row(f"*{PLAIN}*", vehicle, plain_result, unlimited.get("freshness")))
         refused = out / f"{stem(name, area, vehicle)}.refused"
         if refused.exists():
-            refusals.append(f"- {vehicle}: `{refused.read_text().strip()}`")
+            refusals.append(f"- {vehicle}: `{refused.read_text().strip().removeprefix('uavmon: error: ')}`")
     return [*rows, "", *refusals, ""] if refusals else [*rows, ""]
+
+
+def _results(name: str, area: int, vehicle: str, out: Path) -> dict[str, dict] | None:
+    """The kept rows of one block, by planner (the plain layer's as PLAIN); None if refused."""
+    base = out / stem(name, area, vehicle)
+    if base.with_suffix(".refused").exists():
+        return None
+    rows = {r["planner"]: r for r in json.loads(base.with_suffix(".json").read_text())}
+    plain = base.with_suffix(".plain.json")
+    if plain.exists():
+        rows[PLAIN] = json.loads(plain.read_text())
+    return rows
+
+
+def _cell(r: dict, unlimited: dict | None) -> str:
+    voi = r["voi_total"]["mean"]
+    share = f" ({voi / unlimited['voi_total']['mean']:.2f})" if unlimited else ""
+    d = r["delay_minutes"]["median"]
+    delay = "–" if d is None else f"{d:.0f} min"
+    flights = f"{r['flights']['mean']:.0f}" if "flights" in r else "1"
+    ground = f"{r['ground_hours']['mean']:.0f}" if "ground_hours" in r else "0"
+    return f"{voi:.0f}{share} · {100 * r['collected_fraction']['mean']:.1f} % · {delay} · {flights} · {ground} h"
+
+
+def readme(names: list[str], out: Path, area: int = 10) -> str:
+    """One row per planner and vehicle, one column per dataset, on the `area`-km network."""
+    header = " | ".join(names)
+    lines = [f"| planner | vehicle | {header} |", "|---|---|" + "---|" * len(names)]
+    blocks = {(n, v): _results(n, area, v, out) for n in names for v in VEHICLES}
+    planners = list(blocks[(names[0], "unlimited")])
+    for planner in [*planners, PLAIN]:
+        for vehicle in VEHICLES:
+            cells = []
+            for n in names:
+                rows = blocks[(n, vehicle)]
+                if rows is None or planner not in rows:
+                    break
+                unlimited = blocks[(n, "unlimited")].get("freshness" if planner == PLAIN else planner)
+                cells.append(_cell(rows[planner], unlimited if vehicle != "unlimited" else None))
+            else:
+                label = f"*{planner}*" if planner == PLAIN else planner
+                lines.append(f"| {label} | {vehicle} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
 
 
 def render(names: list[str], runs: int, out: Path) -> str:
@@ -175,11 +219,15 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--datasets", default="buffalo,zebra")
     ap.add_argument("--render", action="store_true", help="only render the JSON already in --out")
     ap.add_argument("--spot-checks", action="store_true", help="only the own-returns spot checks")
+    ap.add_argument("--readme", action="store_true", help="only the README's compact table of the kept JSON")
     args = ap.parse_args(argv)
     if args.spot_checks:
         print(spot_checks())
         return 0
     names = args.datasets.split(",")
+    if args.readme:
+        print(readme(names, args.out))
+        return 0
     if not args.render:
         run_all(names, args.runs, args.out)
     print(render(names, args.runs, args.out))
