@@ -355,8 +355,15 @@ def read_transcript(path: Path) -> dict[str, Any]:
 
 # ---- comparing ---------------------------------------------------------------------------
 
+_MEASURED = re.compile(r"\d+\.\d+")  # a decimal in a STATUSTEXT is a measurement
+
+
 def _same(a: Any, b: Any) -> bool:
     a, b = _from_json(a), _from_json(b)
+    if isinstance(a, str) and isinstance(b, str):
+        # "Takeoff complete at 40.56m" on one run of the firmware is 40.62m on the next: the
+        # words and the indices must match, a measured quantity cannot.
+        return _MEASURED.sub("#", a) == _MEASURED.sub("#", b)
     if isinstance(a, float) or isinstance(b, float):
         if not (isinstance(a, int | float) and isinstance(b, int | float)):
             return False
