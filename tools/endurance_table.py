@@ -117,15 +117,20 @@ def run_all(names: list[str], runs: int, out: Path) -> None:
                 print(f"{shown(cmd)}  ({time.perf_counter() - t0:.0f} s)", file=sys.stderr, flush=True)
 
 
-def _row(label: str, vehicle: str, r: dict, unlimited: dict | None) -> str:
-    voi = r["voi_total"]["mean"]
-    share = f"{voi / unlimited['voi_total']['mean']:.2f}" if unlimited else "–"
+def _figures(r: dict) -> tuple[float, str, str, str, str]:
+    """(VoI, collected, median delay in minutes, flights, hours on the ground) of a row."""
     d = r["delay_minutes"]["median"]
-    delay = "–" if d is None else f"{d:.0f}"
-    flights = f"{r['flights']['mean']:.0f}" if "flights" in r else "1"
-    ground = f"{r['ground_hours']['mean']:.0f}" if "ground_hours" in r else "0"
+    return (r["voi_total"]["mean"], f"{100 * r['collected_fraction']['mean']:.1f} %",
+            "–" if d is None else f"{d:.0f}",
+            f"{r['flights']['mean']:.0f}" if "flights" in r else "1",
+            f"{r['ground_hours']['mean']:.0f}" if "ground_hours" in r else "0")
+
+
+def _row(label: str, vehicle: str, r: dict, unlimited: dict | None) -> str:
+    voi, collected, delay, flights, ground = _figures(r)
+    share = f"{voi / unlimited['voi_total']['mean']:.2f}" if unlimited else "–"
     return (f"| {label} | {vehicle} | {voi:.0f} ± {r['voi_total']['std']:.0f} | {share} | "
-            f"{100 * r['collected_fraction']['mean']:.1f} % | {delay} | {flights} | {ground} |")
+            f"{collected} | {delay} | {flights} | {ground} |")
 
 
 def block(name: str, area: int, out: Path) -> list[str]:
@@ -170,13 +175,10 @@ def _results(name: str, area: int, vehicle: str, out: Path) -> dict[str, dict] |
 
 
 def _cell(r: dict, unlimited: dict | None) -> str:
-    voi = r["voi_total"]["mean"]
+    voi, collected, delay, flights, ground = _figures(r)
     share = f" ({voi / unlimited['voi_total']['mean']:.2f})" if unlimited else ""
-    d = r["delay_minutes"]["median"]
-    delay = "–" if d is None else f"{d:.0f} min"
-    flights = f"{r['flights']['mean']:.0f}" if "flights" in r else "1"
-    ground = f"{r['ground_hours']['mean']:.0f}" if "ground_hours" in r else "0"
-    return f"{voi:.0f}{share} · {100 * r['collected_fraction']['mean']:.1f} % · {delay} · {flights} · {ground} h"
+    minutes = delay if delay == "–" else f"{delay} min"
+    return f"{voi:.0f}{share} · {collected} · {minutes} · {flights} · {ground} h"
 
 
 def readme(names: list[str], out: Path, area: int = 10) -> str:
