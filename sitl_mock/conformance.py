@@ -47,6 +47,7 @@ WAIT_TYPES = ("HEARTBEAT", "GPS_RAW_INT", "GLOBAL_POSITION_INT", "SYS_STATUS", "
               "MISSION_CURRENT", "MISSION_ITEM_REACHED")
 COMMAND_TEXT_WINDOW_S = 1.0  # vehicle seconds after an ACK: its STATUSTEXT may come a tick later
 MIN_WINDOW_WALL_S = 0.3  # a quiet window never shorter than this on the wall clock
+DISARM_SETTLE_S = 1.0  # vehicle seconds listened for after the disarm
 ANSWER_WALL_S = 5.0  # the most a step that expects an answer waits for it (wall seconds)
 
 
@@ -264,6 +265,9 @@ class Session:
         self.receive(WAIT_TYPES, timeout, where=state.done, on_message=state.see)
         out: dict[str, Any] = {"reached": state.reached}
         if until == "disarmed":
+            # ArduPilot's MISSION_CURRENT of the disarm follows its HEARTBEAT, in the same or
+            # the next send slot: listen a moment longer so the progress log has it.
+            self.receive((), self.wall(DISARM_SETTLE_S), on_message=state.see)
             since = step.get("progress_since", step["id"])
             first = next((i for i, e in enumerate(self.progress) if e[0] == since), len(self.progress))
             log = self.progress[first:]
