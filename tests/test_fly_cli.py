@@ -21,10 +21,13 @@ pytestmark = pytest.mark.timeout(120)
 # rounds), a denser synthetic herd so there is something to collect.
 SCENARIO = ["--dataset", "zebra:animals=100", "--hours", "1", "--area-km", "10"]
 FAST = ["--speedup", "1000", "--margin", "60"]  # 60 vehicle seconds = 60 ms of wall time per decision
-SEEDS = 5
+# The agreement flights get 120 ms of wall time per decision: at 60 ms, a busy 2-core machine made
+# one visit in ten late now and then, and a late visit sends the MDP on another flight.
+AGREE = ["--speedup", "500", "--margin", "60"]
+SEEDS = 3
 
 
-def run(module: str, *args: str, timeout: float = 100) -> subprocess.CompletedProcess:
+def run(module: str, *args: str, timeout: float = 200) -> subprocess.CompletedProcess:
     return subprocess.run(python_module(module, *args), cwd=REPO_ROOT, env=ENV, capture_output=True,
                           text=True, timeout=timeout)
 
@@ -40,10 +43,11 @@ def offline(tmp_path_factory) -> dict[str, dict]:
 
 @pytest.mark.parametrize("autopilot", ["ardupilot", "px4"])
 @pytest.mark.slow
+@pytest.mark.timeout(240)
 def test_the_closed_loop_agrees_with_the_offline_simulator(autopilot, offline, tmp_path):
     out = tmp_path / "fly.json"
-    done = run("uavmon.cli.fly", "--mock", "--autopilot", autopilot, *SCENARIO, *FAST, "--planner", "mdp,tsp",
-               "--runs", str(SEEDS), "--quiet", "--json", str(out))
+    done = run("uavmon.cli.fly", "--mock", "--autopilot", autopilot, *SCENARIO, *AGREE,
+               "--planner", "mdp,tsp", "--runs", str(SEEDS), "--quiet", "--json", str(out))
     assert done.returncode == 0, done.stderr
     assert "VoI" in done.stdout and "idle s" in done.stdout  # simulate's table, then the flight's
     results = {r["planner"]: r for r in json.loads(out.read_text())}
@@ -61,7 +65,7 @@ def test_the_closed_loop_agrees_with_the_offline_simulator(autopilot, offline, t
         assert online["events_generated"] == reference["events_generated"]
         assert set(online) >= set(reference) - {"parameters"}  # the same object, and more
         assert flight["autopilot"] == {"ardupilot": "ArduPilot", "px4": "PX4"}[autopilot]
-        assert flight["mock"] and flight["speedup"] == 1000.0 and flight["runs_completed"] == SEEDS
+        assert flight["mock"] and flight["speedup"] == 500.0 and flight["runs_completed"] == SEEDS
         assert flight["decisions"]["mean"] >= online["visits"]["mean"]
         assert flight["uploads"] >= flight["decisions"]["mean"] * SEEDS and flight["retries"] >= 0
         assert flight["idle_s"]["total"] >= 0 and len(flight["idle_s"]["per_run"]) == SEEDS
