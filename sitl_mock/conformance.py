@@ -27,6 +27,7 @@ import math
 import re
 import subprocess
 import sys
+import tempfile
 import time
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
@@ -451,15 +452,22 @@ FIRMWARE_BOOT = ("--ready-s", "41.3", "--boot-s", "5")
 def start_mock(flavour: str, speedup: float, home: str, cwd: Path | None = None,
                extra: tuple[str, ...] = ()) -> tuple[subprocess.Popen, str]:
     """`python -m sitl_mock` on TCP; the process and the `tcp:` string a GCS opens."""
+    # Its stderr goes to a file (a pipe nobody reads could fill and stop it), read if it fails.
+    errors = tempfile.TemporaryFile(mode="w+")
     mock = subprocess.Popen([sys.executable, "-m", "sitl_mock", "--autopilot", flavour, "--speedup",
                              f"{speedup:g}", "--home", home, "--link", "tcpin:127.0.0.1:0",
                              "--boot-on-connect", *extra],
-                            cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+                            cwd=cwd, stdout=subprocess.PIPE, stderr=errors, text=True)
     line = mock.stdout.readline() if mock.stdout is not None else ""
     found = re.search(r"tcpin:127\.0\.0\.1:(\d+)", line)
     if not found:
         mock.kill()
-        raise RuntimeError(f"the mock did not say where it listens: {line!r}")
+        mock.wait()
+        errors.seek(0)
+        said = errors.read().strip()[-1500:]
+        raise RuntimeError(f"the mock did not say where it listens: {line!r} (exit {mock.returncode}; "
+                           f"stderr: {said or 'nothing'})")
+    errors.close()
     return mock, f"tcp:127.0.0.1:{found.group(1)}"
 
 
