@@ -453,21 +453,20 @@ def start_mock(flavour: str, speedup: float, home: str, cwd: Path | None = None,
                extra: tuple[str, ...] = ()) -> tuple[subprocess.Popen, str]:
     """`python -m sitl_mock` on TCP; the process and the `tcp:` string a GCS opens."""
     # Its stderr goes to a file (a pipe nobody reads could fill and stop it), read if it fails.
-    errors = tempfile.TemporaryFile(mode="w+")
-    mock = subprocess.Popen([sys.executable, "-m", "sitl_mock", "--autopilot", flavour, "--speedup",
-                             f"{speedup:g}", "--home", home, "--link", "tcpin:127.0.0.1:0",
-                             "--boot-on-connect", *extra],
-                            cwd=cwd, stdout=subprocess.PIPE, stderr=errors, text=True)
-    line = mock.stdout.readline() if mock.stdout is not None else ""
-    found = re.search(r"tcpin:127\.0\.0\.1:(\d+)", line)
-    if not found:
-        mock.kill()
-        mock.wait()
-        errors.seek(0)
-        said = errors.read().strip()[-1500:]
-        raise RuntimeError(f"the mock did not say where it listens: {line!r} (exit {mock.returncode}; "
-                           f"stderr: {said or 'nothing'})")
-    errors.close()
+    with tempfile.TemporaryFile(mode="w+") as errors:
+        mock = subprocess.Popen([sys.executable, "-m", "sitl_mock", "--autopilot", flavour, "--speedup",
+                                 f"{speedup:g}", "--home", home, "--link", "tcpin:127.0.0.1:0",
+                                 "--boot-on-connect", *extra],
+                                cwd=cwd, stdout=subprocess.PIPE, stderr=errors, text=True)
+        line = mock.stdout.readline() if mock.stdout is not None else ""
+        found = re.search(r"tcpin:127\.0\.0\.1:(\d+)", line)
+        if not found:
+            mock.kill()
+            mock.wait()
+            errors.seek(0)
+            said = errors.read().strip()[-1500:]
+            raise RuntimeError(f"the mock did not say where it listens: {line!r} (exit {mock.returncode}; "
+                               f"stderr: {said or 'nothing'})")
     return mock, f"tcp:127.0.0.1:{found.group(1)}"
 
 

@@ -80,8 +80,12 @@ def test_ardupilot_flies_the_offline_run_and_every_hold_ends_on_the_beat():
     # 400x), until the beat: so a hold may also end up to a second early, give or take that
     # estimate.
     write_error_s = 1.0
+    # And a write that a busy 2-core machine sends 10 ms late lands 2 s of flight late at 200x
+    # (the full suite's load did that to one hold in about every other run).
+    scheduling_s = 0.010 * loop.clock.speedup
     late = hold_ends[:len(planned)] - planned[:len(hold_ends)]
-    on_beat = (late >= -1.0 - write_error_s - arrival_error_s) & (late <= 1.0 + arrival_error_s)
+    on_beat = ((late >= -1.0 - write_error_s - arrival_error_s - scheduling_s)
+               & (late <= 1.0 + arrival_error_s + scheduling_s))
     assert on_beat.all(), (arrival_error_s, late.round(3))
     # The reported path is the vehicle's: it starts at the start cell and ends by the horizon.
     assert record.path_t_s[0] == 0.0 and record.path_t_s[-1] <= scenario.horizon_s
