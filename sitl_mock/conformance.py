@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import re
 import subprocess
 import sys
@@ -449,6 +450,13 @@ def mock_flavour(vehicle: str) -> str:
 FIRMWARE_BOOT = ("--ready-s", "41.3", "--boot-s", "5")
 
 
+def _env_with_this_checkout() -> dict[str, str]:
+    """The environment with this checkout first on PYTHONPATH: the mock started is this one,
+    whichever Python runs the tests (one without the package installed finds it too)."""
+    root = str(Path(__file__).resolve().parents[1])
+    return {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in (root, os.environ.get("PYTHONPATH")) if p)}
+
+
 def start_mock(flavour: str, speedup: float, home: str, cwd: Path | None = None,
                extra: tuple[str, ...] = ()) -> tuple[subprocess.Popen, str]:
     """`python -m sitl_mock` on TCP; the process and the `tcp:` string a GCS opens."""
@@ -457,7 +465,8 @@ def start_mock(flavour: str, speedup: float, home: str, cwd: Path | None = None,
         mock = subprocess.Popen([sys.executable, "-m", "sitl_mock", "--autopilot", flavour, "--speedup",
                                  f"{speedup:g}", "--home", home, "--link", "tcpin:127.0.0.1:0",
                                  "--boot-on-connect", *extra],
-                                cwd=cwd, stdout=subprocess.PIPE, stderr=errors, text=True)
+                                cwd=cwd, env=_env_with_this_checkout(), stdout=subprocess.PIPE,
+                                stderr=errors, text=True)
         line = mock.stdout.readline() if mock.stdout is not None else ""
         found = re.search(r"tcpin:127\.0\.0\.1:(\d+)", line)
         if not found:
