@@ -78,10 +78,10 @@ def test_signed_link_works_and_the_key_stays_out_of_the_tlog(tmp_path):
         signed = [bytes(m.get_msgbuf())[0] == 0xFD and bytes(m.get_msgbuf())[2] & 0x01 for m in ours]
         assert ours and all(signed)  # MAVLink 2 frames with the SIGNED incompat flag
         # Without the key, the vehicle still talks but refuses the mission write, and says so
-        # (the mock says it at most once a second, hence a transfer that lasts longer). Its boot
+        # (the mock says it at most once a second, hence a transfer of 3 s, six tries). Its boot
         # is over first, so a late boot text ("EKF3 IMU0 is using GPS") is not its last word.
         assert mock.wait_for(lambda v: v.sim_time > v.prearm_s + 1.0, 30)
-        with Vehicle.connect(connect, timeout_s=10, transfer=TransferSettings(0.25, 5)) as stranger:
+        with Vehicle.connect(connect, timeout_s=10, transfer=TransferSettings(0.5, 5)) as stranger:
             with pytest.raises(MissionTransferFailed) as err:
                 stranger.upload_mission(one_waypoint(mock.home) * 2)
             message = str(err.value)
