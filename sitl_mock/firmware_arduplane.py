@@ -94,6 +94,7 @@ class ArduPlaneFirmware(ArduPilotFirmware):
                     "FS_GCS_ENABL": 0, "ARMING_CHECK": 1, "FENCE_ENABLE": 0}
         reals = {"AIRSPEED_CRUISE": self.cruise_speed_ms, "TECS_CLMB_MAX": self.climb_speed_ms,
                  "TECS_SINK_MAX": self.descent_speed_ms, "ROLL_LIMIT_DEG": w.roll_limit_deg,
+                 "NAVL1_PERIOD": w.l1_period_s,
                  "RTL_ALTITUDE": self.rtl_alt_m, "TKOFF_ALT": 50.0, "FS_LONG_TIMEOUT": self.gcs_failsafe_s}
         return ([Param(name, value) for name, value in reals.items()]
                 + [Param(name, value, MAV_PARAM_TYPE_INT32) for name, value in integers.items()])
@@ -157,9 +158,11 @@ class ArduPlaneFirmware(ArduPilotFirmware):
             return
         fields = {"WP_LOITER_RAD": "loiter_radius_m", "RTL_RADIUS": "rtl_radius_m",
                   "AIRSPEED_MIN": "min_speed_ms", "AIRSPEED_MAX": "max_speed_ms",
-                  "ROLL_LIMIT_DEG": "roll_limit_deg"}
+                  "ROLL_LIMIT_DEG": "roll_limit_deg", "NAVL1_PERIOD": "l1_period_s"}
         if name in fields:
             setattr(flight.wing, fields[name], float(value))
+            if name == "WP_LOITER_RAD":
+                flight.loiter_radius_changed()
         elif name == "AIRSPEED_CRUISE":
             flight.perf.cruise = float(value)
         elif name == "TECS_CLMB_MAX":

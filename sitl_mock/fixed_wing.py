@@ -43,12 +43,30 @@ class Wing:
     max_speed_ms: float = 22.0  # AIRSPEED_MAX
     roll_limit_deg: float = 45.0  # ROLL_LIMIT_DEG
     home_amsl_m: float = 0.0  # the field's height: loiter circles widen with it (`flown_radius`)
+    l1_period_s: float = 15.0  # NAVL1_PERIOD (SITL's plane.parm; ArduPlane's own default is 17)
+    turn_share: float = 0.745  # the share of the L1 loiter's turn it flies (`settled_radius`)
 
     def flown_radius(self, radius: float, up: float) -> float:
         """The circle flown for a loiter `radius` at `up` metres above home: ArduPlane's
         AP_L1_Control::loiter_radius with NAVL1_LIM_BANK 0 scales it by EAS2TAS squared,
         which AP_Baro takes from the air's density (here the standard atmosphere's)."""
         return radius * _density(0.0) / _density(self.home_amsl_m + up)
+
+    def settled_radius(self, radius: float, up: float, speed: float) -> float:
+        """The circle a loiter of `radius` settles on at `speed`. AP_L1_Control::update_loiter
+        asks for the centripetal turn at the distance d flown, v²/d, plus Kx (d - r) outside
+        the circle r it widened (`flown_radius`), Kx = (2π / NAVL1_PERIOD)². An airframe that
+        turns `turn_share` of what it is asked settles where that share is v²/d. ArduPlane
+        SITL's plane turns 0.745 of it: its circles for settings of 21 to 33 m at 16.7 and
+        19.2 m/s are within 0.7 m of the model (docs/fixed_wing.md). Not modelled: at
+        19.2 m/s it flew no tighter than 42.8 m, however small the setting."""
+        r = self.flown_radius(radius, up)
+        share = self.turn_share
+        if share >= 1.0 or r <= 0.0:
+            return r
+        kx = (2.0 * math.pi / self.l1_period_s) ** 2
+        excess = (1.0 - share) * speed * speed / (share * kx)
+        return 0.5 * (r + math.sqrt(r * r + 4.0 * excess))
 
     def true_speed(self, airspeed: float) -> float:
         """The speed over the ground in still air for an `airspeed` (ArduPlane's targets are
@@ -66,6 +84,21 @@ class FixedWingFlight(Flight):
     def __init__(self, perf: Performance, wing: Wing) -> None:
         super().__init__(perf)
         self.wing = wing
+        self._now = 0.0  # the latest time advanced to
+        self._default_circle: tuple[Vec3, bool] | None = None  # a loiter on WP_LOITER_RAD: its centre, way
+
+    def advance(self, now: float) -> int:
+        self._now = max(self._now, now)
+        return super().advance(now)
+
+    def loiter_radius_changed(self) -> None:
+        """WP_LOITER_RAD set while loitering on it: ArduPlane reads it on every update, so the
+        plane flies onto the new circle (its schedule, the hold's end, is unchanged)."""
+        if self._default_circle is None:
+            return
+        center, clockwise = self._default_circle
+        self._around(self._now, center, self.wing.loiter_radius_m, clockwise)
+        self._default_circle = (center, clockwise)
 
     # -------------------------------------------------------------- the airframe now
     def airspeed(self) -> float:
@@ -84,6 +117,7 @@ class FixedWingFlight(Flight):
     def _start(self, t: float, pieces: list[Piece], up1: float, goal: tuple[float, float]) -> WingPath:
         up = self.position(t)[2]
         rate = self.perf.climb if up1 >= up else self.perf.descent
+        self._default_circle = None
         self.leg = WingPath(t, tuple(pieces), up, up1, rate, goal)
         self.landed = False
         return self.leg
@@ -112,7 +146,7 @@ class FixedWingFlight(Flight):
         """Fly onto the circle of `radius` round `center` (tangentially) and round it for ever."""
         e, n, _ = self.position(t)
         middle = (center[0], center[1])
-        radius = self.wing.flown_radius(radius, center[2])
+        radius = self.wing.settled_radius(radius, center[2], self.speed())
         if self._circling(t, middle, radius, clockwise):
             # Already on that circle the same way round (a stay's next loiter): go on round
             # it, as ArduPlane's L1 loiter does, rather than turn back to an entry point.
@@ -139,6 +173,7 @@ class FixedWingFlight(Flight):
             return
         e, n, up = self.position(t)
         circle = self._circle_beside((e, n), self.course(t))
+        self._default_circle = None
         self.leg = WingPath(t, (circle,), up, up, 0.0, circle.center)
         self.activity = activity
         self._schedule(math.inf, None)
@@ -151,6 +186,7 @@ class FixedWingFlight(Flight):
         line = StraightPiece((e, n), course, speed * climb_s, speed)
         top = line.at(climb_s)[0]
         circle = self._circle_beside(top, course)
+        self._default_circle = None
         self.leg = WingPath(t, (line, circle), up, max(alt, up), self.perf.climb, top)
         self.landed = False
         self.activity = "takeoff"
@@ -177,7 +213,12 @@ class FixedWingFlight(Flight):
         """LOITER_TIME: onto the loiter circle round `target`, `hold_s` on it, then `done`."""
         self.activity = "goto"
         path = self._around(t, target, circle_radius or self.wing.loiter_radius_m, clockwise)
+        self._on_default_circle(target, circle_radius, clockwise)
         self._schedule(path.t1 + max(hold_s, 0.0), self._finish(done))
+
+    def _on_default_circle(self, target: Vec3, circle_radius: float, clockwise: bool) -> None:
+        if not circle_radius:
+            self._default_circle = (target, clockwise)
 
     def loiter_turns(self, t: float, target: Vec3, radius: float, turns: float, circle_radius: float,
                      clockwise: bool, done: Event) -> None:
@@ -185,7 +226,7 @@ class FixedWingFlight(Flight):
         circle = circle_radius or self.wing.loiter_radius_m
         self.activity = "goto"
         path = self._around(t, target, circle, clockwise)
-        flown = self.wing.flown_radius(circle, target[2])
+        flown = self.wing.settled_radius(circle, target[2], self.speed())
         self._schedule(path.t1 + turns * 2 * math.pi * flown / self.speed(), self._finish(done))
 
     def hold_forever(self, t: float, target: Vec3, radius: float, circle_radius: float = 0.0,
@@ -193,6 +234,7 @@ class FixedWingFlight(Flight):
         """LOITER_UNLIM: round `target` until told otherwise."""
         self.activity = "goto"
         self._around(t, target, circle_radius or self.wing.loiter_radius_m, clockwise)
+        self._on_default_circle(target, circle_radius, clockwise)
         self._schedule(math.inf, None)
 
     def land(self, t: float, touchdown: Event, at: tuple[float, float] | None = None) -> None:
@@ -204,6 +246,7 @@ class FixedWingFlight(Flight):
         pieces = self._track_to(t, at) if at is not None else ahead
         to_point_s = sum(p.duration for p in pieces)
         rate = self.perf.descent if to_point_s <= 0 else min(max(up / to_point_s, 0.1), self.perf.descent)
+        self._default_circle = None
         self.leg = WingPath(t, tuple(pieces), up, 0.0, rate, at or (e, n))
         self.activity = "land"
         self._schedule(t + up / rate, self._touchdown(touchdown))

@@ -1,10 +1,14 @@
 """`uavmon-fly --vehicle fixed-wing` on the mock ArduPlane: it circles each visited cell inside
 the head's range, as on ArduPlane SITL (`tests/test_sitl_plane.py`).
 
-The mock flies a loiter as ArduPlane does, on a circle of WP_LOITER_RAD widened by EAS2TAS
-squared: at its 1800-m field the default 60 m is a 72-m circle, outside the heads' 50 m. The
-loop sets WP_LOITER_RAD so the circle is the profile's 40 m (33 m set, PARAM_VALUE confirmed);
-a loop that assumed the default radius waited for ever for the plane to hold at the start.
+The mock flies a loiter as ArduPlane SITL's plane does: on a circle of WP_LOITER_RAD widened
+by EAS2TAS squared (at its 1800-m field the default 60 m is a 72-m circle, outside the heads'
+50 m), and settled outside even that (`sitl_mock.fixed_wing.Wing.settled_radius`). The loop
+sets WP_LOITER_RAD so the promised circle is the profile's 40 m (33 m set, PARAM_VALUE
+confirmed): the plane flies it 50.5 m out. Circling the start cell before the flight's epoch
+the loop measures that and trims the setting until the circle is 40 m. A loop that assumed
+the default radius waited for ever for the plane to hold at the start; one that did not trim
+would circle outside the heads. Each leg's loiter comes after an entry on its circle's tangent.
 """
 
 from __future__ import annotations
@@ -18,6 +22,7 @@ from pymavlink import mavutil
 
 from tests.processes import ENV, REPO_ROOT, python_module
 from tools.plane_holds import hold_problems, holds_in
+from uavmon.geo.frame import LocalFrame
 
 # At 200x a stay's next loiter used to send the mock plane round a turn 114 m out (it turned
 # back to an entry point it had just passed); it now flies on round the circle, as ArduPlane does.
@@ -26,13 +31,23 @@ RANGE_M = 50.0  # the heads' default range
 SCENARIO = ["--area-km", "4", "--grid", "4", "--hours", "0.5", "--planner", "mdp", "--vehicle", "fixed-wing"]
 
 
-def confirmed_loiter_radius(tlog) -> float | None:
+def confirmed_loiter_radii(tlog) -> list[float]:
     log = mavutil.mavlink_connection(str(tlog))
-    value = None
+    values = []
     while (msg := log.recv_match(type="PARAM_VALUE")) is not None:
         if msg.param_id == "WP_LOITER_RAD":
-            value = msg.param_value
-    return value
+            values.append(msg.param_value)
+    return values
+
+
+def written_items(tlog) -> dict[int, object]:
+    """The last MISSION_ITEM_INT the ground station sent for each seq."""
+    log = mavutil.mavlink_connection(str(tlog))
+    items = {}
+    while (msg := log.recv_match(type="MISSION_ITEM_INT")) is not None:
+        if msg.get_srcSystem() == 255:
+            items[msg.seq] = msg
+    return items
 
 
 def test_the_mock_plane_circles_each_visited_cell_inside_the_heads_range(tmp_path):
@@ -46,8 +61,23 @@ def test_the_mock_plane_circles_each_visited_cell_inside_the_heads_range(tmp_pat
     assert flight["runs_completed"] == 1 and not result["partial"]
     events = flight["events"][0]
     assert events["counted_twice"] == events["lost"] == 0
-    assert confirmed_loiter_radius(tlog) == 33.0  # 40 m / EAS2TAS^2 at 1900 m AMSL, whole metres down
-    holds = holds_in(tlog, RANGE_M)
+    settings = confirmed_loiter_radii(tlog)
+    assert settings[0] == 33.0  # 40 m / EAS2TAS^2 at 1900 m AMSL, whole metres down
+    trials = flight["loiter_circle"][0]
+    assert trials[0]["setting"] == 33.0 and trials[0]["circle_m"] > RANGE_M  # as SITL: 50.5 m
+    assert trials[-1]["setting"] == settings[-1] < 33.0
+    assert abs(trials[-1]["circle_m"] - 40.0) <= 2.0
+    circle = trials[-1]["circle_m"]
+    items = written_items(tlog)
+    entries = [(items[seq], items[seq + 1]) for seq in sorted(items)
+               if items[seq].command == 16 and seq + 1 in items and items[seq + 1].command == 19]
+    assert len(entries) >= 10
+    for entry, loiter in entries:  # on the loiter's circle, passed at 1 m
+        frame = LocalFrame(loiter.x / 1e7, loiter.y / 1e7)
+        east, north = frame.to_en(entry.x / 1e7, entry.y / 1e7)
+        assert math.hypot(float(east), float(north)) == pytest.approx(circle, abs=0.5)
+        assert entry.param2 == 1.0
+    holds = holds_in(tlog, RANGE_M, from_boot_ms=flight["epoch_boot_ms"][0])
     assert len(holds) >= result["visits"]["mean"] - 1  # each visit a hold (the last may be cut)
     circle_s = 2 * math.pi * 40.0 / (60 / 3.6)
     assert any(h.duration_s >= circle_s for h in holds)  # stays: long enough to go round

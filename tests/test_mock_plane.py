@@ -43,7 +43,8 @@ def as_flown(radius: float, amsl_m: float) -> object:
 
 
 def flight(cruise: float = 12.0) -> FixedWingFlight:
-    return FixedWingFlight(Performance(cruise, 5.0, 5.0), Wing())
+    """An airframe that turns as its L1 loiter asks: it settles on the circle it is given."""
+    return FixedWingFlight(Performance(cruise, 5.0, 5.0), Wing(turn_share=1.0))
 
 
 def samples(f: FixedWingFlight, t0: float, t1: float, step: float = 0.5) -> list[Vec3]:
@@ -124,6 +125,21 @@ def test_a_loiter_circle_widens_with_the_fields_height_as_arduplanes_does() -> N
     assert Wing().flown_radius(80.0, 0.0) == pytest.approx(80.0, rel=1e-3)  # sea level: as set
 
 
+def test_a_loiter_settles_outside_its_circle_as_arduplane_sitls_plane_does() -> None:
+    """Measured on ArduPlane SITL (plane model, plane.parm, NAVL1_PERIOD 15), a 1800-m field,
+    100 m up: WP_LOITER_RAD 33, 25 and 21 at 15.2 m/s airspeed flew circles of 50.5, 42.7 and
+    39.0 m once settled, and 33 and 21 at 17.5 m/s 53.3 and 42.9 m; plane.parm's own 80 at its
+    22 m/s cruise ~107 m. An airframe that turns as asked flies the circle it is given."""
+    wing = Wing(home_amsl_m=1800.0)
+    for setting, airspeed, circle in ((33, 15.2, 50.5), (25, 15.2, 42.7), (21, 15.2, 39.0),
+                                      (33, 17.5, 53.3), (21, 17.5, 42.9)):
+        settled = wing.settled_radius(setting, 100.0, wing.true_speed(airspeed))
+        assert settled == pytest.approx(circle, abs=0.8)
+    assert wing.settled_radius(80.0, 100.0, wing.true_speed(22.0)) == pytest.approx(107.0, abs=1.5)
+    assert Wing(turn_share=1.0, home_amsl_m=1800.0).settled_radius(33.0, 100.0, 20.0) == \
+        pytest.approx(wing.flown_radius(33.0, 100.0))
+
+
 def test_rtl_ends_circling_over_home_at_the_return_altitude() -> None:
     f = flight()
     f.takeoff(0.0, 30.0, lambda t: None)
@@ -186,7 +202,8 @@ def test_a_mission_circles_its_loiter_returns_and_lands_by_nav_land() -> None:
         assert gcs.command(ARM, 1) == 0
         assert gcs.command(MISSION_START) == 0
         radii, sectors = [], set()
-        circle = flown(LOITER_RADIUS, v.home[2] + 40.0)  # 72 m at the 1800-m default field
+        # 72 m at the 1800-m default field, settled ~76 m out at 12 m/s (the SITL airframe's)
+        circle = v.flight.wing.settled_radius(LOITER_RADIUS, 40.0, v.flight.speed())
         assert v.wait_for(lambda veh: veh.mission_current == 2, 10)
         while v.mission_current == 2:
             e, n, up = v.position_enu()
@@ -239,7 +256,7 @@ def test_rtl_mode_circles_over_home_and_the_end_of_a_mission_is_an_rtl() -> None
         assert gcs.command(DO_SET_MODE, 1, PLANE_MODES["AUTO"]) == 0
         assert gcs.command(ARM, 1) == 0  # armed in AUTO, it takes off
         assert v.wait_for(lambda veh: veh.mode == "RTL", 10)  # "Mission complete, changing mode to RTL"
-        circle = flown(LOITER_RADIUS, v.home[2] + 100.0)
+        circle = v.flight.wing.settled_radius(LOITER_RADIUS, 100.0, v.flight.speed())
         assert v.wait_for(lambda veh: abs(math.hypot(*veh.position_enu()[:2]) - circle) < 0.5
                           and veh.position_enu()[2] > 99.0, 10)
         rings = []

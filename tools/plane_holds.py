@@ -3,7 +3,8 @@
     python tools/plane_holds.py FLIGHT.tlog --range 70 [--json FLY.json]
 
 prints the holds' figures as markdown (docs/fixed_wing.md's table comes from here), and with
-the flight's JSON its events and VoI.
+the flight's JSON its events and VoI, and the holds from the flight's epoch on (before it the
+loop measures and trims the start cell's circle, `uavmon.fly.hold_circle`).
 
 A hold is a stretch of the flight in AUTO with the vehicle's MISSION_CURRENT on a
 NAV_LOITER_TIME item, from the first GLOBAL_POSITION_INT within `range_m` of the item's
@@ -64,8 +65,11 @@ def hold_problems(holds: list[Hold], range_m: float, circle_s: float) -> list[st
     return problems
 
 
-def holds_in(tlog: Path, range_m: float, vehicle_sysid: int = 1) -> list[Hold]:
-    """Every hold of the flight in `tlog` (see the module docstring)."""
+def holds_in(tlog: Path, range_m: float, vehicle_sysid: int = 1,
+             from_boot_ms: float | None = None) -> list[Hold]:
+    """Every hold of the flight in `tlog` (see the module docstring); with `from_boot_ms` (the
+    flight's epoch, `epoch_boot_ms` in its JSON), only what the vehicle flew from then on: the
+    start cell's circle is measured and trimmed before it."""
     log = mavutil.mavlink_connection(str(tlog))
     items: dict[int, tuple[int, float, float]] = {}
     current: int | None = None
@@ -92,6 +96,8 @@ def holds_in(tlog: Path, range_m: float, vehicle_sysid: int = 1) -> list[Hold]:
             holds.append(open_hold)
             open_hold, last_bearing = None, None
         if kind != "GLOBAL_POSITION_INT" or not auto or current not in items:
+            continue
+        if from_boot_ms is not None and msg.time_boot_ms < from_boot_ms:
             continue
         command, lat, lon = items[current]
         if command != LOITER_TIME:
@@ -121,7 +127,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--range", type=float, default=50.0, help="the heads' range, m")
     parser.add_argument("--json", type=Path, default=None, help="the flight's uavmon-fly --json")
     args = parser.parse_args(argv)
-    holds = holds_in(args.tlog, args.range)
+    epoch_ms = None
+    if args.json is not None:
+        (result,) = json.loads(args.json.read_text())
+        epoch_ms = (result["flight"].get("epoch_boot_ms") or [None])[0]
+    holds = holds_in(args.tlog, args.range, from_boot_ms=epoch_ms)
     if not holds:
         print("no holds in the log")
         return 1

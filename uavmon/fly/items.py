@@ -4,7 +4,10 @@ Takeoff where the vehicle stands, the cruise speed, and one waypoint per visit a
 centre (param1 the hold in seconds, param2 the acceptance radius, yaw left to the autopilot),
 in MAV_FRAME_GLOBAL_RELATIVE_ALT_INT as every mission uavmon writes. A vehicle that holds by
 circling (a fixed wing, `Flavour.holds_by_circling`) gets a NAV_LOITER_TIME at the centre
-instead of a waypoint with a hold: the same seconds, flown round the cell's centre.
+instead of a waypoint with a hold: the same seconds, flown round the cell's centre, and
+before it an `entry`: a waypoint on the circle's tangent (`uavmon.fly.loiter_entry`), whose
+acceptance radius is ENTRY_ACCEPT_M, so that ArduPlane flies to the point itself rather than
+turning for the loiter up to WP_RADIUS early.
 
 Each item is sent as the target firmware stores it (`uavmon.mavlink.storage.stored_form`):
 what a vehicle does not keep is not sent as if it mattered. On ArduCopter a waypoint carries
@@ -32,6 +35,8 @@ from uavmon.mission.items import (
     MissionItem,
 )
 
+ENTRY_ACCEPT_M = 1.0  # ArduPlane keeps whole metres; 0 would mean its own turn anticipation
+
 
 @dataclass(frozen=True)
 class FlightItems:
@@ -54,6 +59,10 @@ class FlightItems:
         if self.holds_by_circling and hold_s > 0:
             return self._at(mavlink.MAV_CMD_NAV_LOITER_TIME, lat, lon, hold_s, 0.0)
         return self._at(CMD_NAV_WAYPOINT, lat, lon, hold_s, self.accept_radius_m)
+
+    def entry(self, lat: float, lon: float) -> MissionItem:
+        """A waypoint flown through on the way into a loiter circle (no hold)."""
+        return self._at(CMD_NAV_WAYPOINT, lat, lon, 0.0, ENTRY_ACCEPT_M)
 
     def land(self, cell: int) -> MissionItem:
         """Fly to `cell`'s centre at the flight altitude, descend there and land (a swap)."""

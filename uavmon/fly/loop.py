@@ -57,8 +57,10 @@ from uavmon.fly.battery import (
     path_energy_wh,
 )
 from uavmon.fly.handover import EventId, Handover, HandoverSource
+from uavmon.fly.hold_circle import HoldCircle
 from uavmon.fly.items import FlightItems
 from uavmon.fly.link_budget import WRITE_ROUND_TRIPS, decision_budget_wall_s
+from uavmon.fly.loiter_entry import tangent_entry
 from uavmon.fly.path import FlightClock, PathRecorder
 from uavmon.fly.preflight import Preflight
 from uavmon.fly.records import FlightProgress, FlightRecord
@@ -75,8 +77,8 @@ from uavmon.mavlink.errors import (
     VehicleLost,
 )
 from uavmon.mavlink.flavour import FlightMode
-from uavmon.mavlink.params import read_params, write_params
-from uavmon.mission.items import MissionItem
+from uavmon.mavlink.params import read_params
+from uavmon.mission.items import CMD_NAV_LOITER_TIME, MissionItem
 from uavmon.model.grid import START_CELL
 from uavmon.model.vehicle import UNLIMITED, VehicleProfile, builtin
 from uavmon.model.voi import voi
@@ -189,7 +191,7 @@ class FlightLoop:
         self._battery_reset_at_s = -math.inf  # reports from before a swap's reset are the old pack's
         self._climb_s = options.alt_m / CLIMB_MPS_ASSUMED  # a take-off's climb, as the first one took
         self._swap_takeoff_s = 0.0  # the longest a swap's take-off took, upload to holding, and a margin
-        self._hold_circle_m = vehicle.flavour.hold_circle_radius_m  # the circle flown (`_set_hold_circle`)
+        self.circle = HoldCircle(vehicle, options.vehicle.loiter_radius_m)  # the circle flown
 
     # ---- the flight -------------------------------------------------------------------
 
@@ -231,7 +233,7 @@ class FlightLoop:
         start_x, start_y = scenario.grid.centres[START_CELL]
         to_start_s = math.hypot(float(east) - start_x, float(north) - start_y) / timing.cruise_mps
         self._check_failsafe()
-        self._set_hold_circle()
+        self.circle.set_before_flight(self._flight_amsl_m())
         self.planner.reset(scenario.grid, START_CELL, self.rng)
         tell_mission_end(self.planner, scenario.horizon_s)  # as offline: a planner may plan for it
         if self.steers:
@@ -248,9 +250,16 @@ class FlightLoop:
         self._wait_vehicle(lambda: self._holding_at(START_CELL, START_INDEX), takeoff_s,
                            "the vehicle to take off and hold over the start cell")
         self._climb_s = self.vehicle.link.clock.now_s() - armed_s - to_start_s
+        self.circle.trim(tuple(scenario.grid.centres[START_CELL]), timing.cruise_mps, self.path,
+                         clock.boot_ms_now, self._wait_vehicle)
+        self.record.loiter_circle = self.circle.record()
+        warning = self.circle.outside(scenario.params.collect_range_m, timing.cruise_mps)
+        if warning:
+            self.preflight.say(warning)
         if self.battery is not None:
             self.battery.took_off_in(self._climb_s)
         clock.set_epoch(round(clock.boot_ms_now() + EPOCH_LEAD_MARGINS * timing.margin_s * 1000.0))
+        self.record.epoch_boot_ms = clock.epoch_boot_ms
         self.state = LoopState(departed_ms=float(clock.epoch_boot_ms))
         self.source.start(clock.epoch_boot_ms, self._on_offer)
         if self.battery is not None:
@@ -366,12 +375,12 @@ class FlightLoop:
         # a late one too (no hold left by the plan): it is sent on at the beat.
         sends_on = self.vehicle.flavour.returns_at_list_end and self.rolling.appends and not decision.final
         slack_s = self.record.timing.round_s if sends_on else 0.0
-        written = self.rolling.advance(self.items.waypoint(decision.target, decision.hold_s + slack_s),
+        written = self.rolling.advance(self._visit_items(decision.target, decision.hold_s + slack_s),
                                        decision.hold_end_ms, rest)
         if rest is not None:
-            self._send_on_if_late(rest.param1, decision.hold_end_ms, written.index)
+            self._send_on_if_late(rest.param1, decision.hold_end_ms, written.first_index)
         elif self.vehicle.flavour.returns_at_list_end and not self._open_hold:
-            self._send_on_at_beat(decision.hold_end_ms, written.index)
+            self._send_on_at_beat(decision.hold_end_ms, written.first_index)
         self._after_write(written, decision.hold_end_ms, first=self._open_hold)
         self._open_hold = False
         self._progress(force=False)
@@ -380,6 +389,20 @@ class FlightLoop:
                                departed_ms=decision.leave_ms,
                                item_start_ms=decision.leave_ms if stay else None,
                                hold_kept_s=decision.hold_s, final=decision.final)
+
+    def _visit_items(self, target: int, hold_s: float) -> list[MissionItem]:
+        """The waypoint of a visit to `target`; a loiter flown into from another cell comes
+        after an entry on its circle's tangent (`uavmon.fly.loiter_entry`)."""
+        waypoint = self.items.waypoint(target, hold_s)
+        if waypoint.command != CMD_NAV_LOITER_TIME or target == self.state.cell:
+            return [waypoint]
+        grid = self.scenario.grid
+        point = tangent_entry(tuple(grid.centres[self.state.cell]), tuple(grid.centres[target]),
+                              self.circle.radius_m, self.circle.clockwise)
+        if point is None:
+            return [waypoint]
+        lat, lon = self.area.frame.to_latlon(*point)
+        return [self.items.entry(float(lat), float(lon)), waypoint]
 
     # ---- trouble on the link ------------------------------------------------------------
 
@@ -717,10 +740,10 @@ class FlightLoop:
         onboard_ms = written.onboard_boot_ms
         if first and rolling.appends:
             # The start cell's hold is open-ended: send the vehicle on now.
-            rolling.restart_at(written.index)
+            rolling.restart_at(written.first_index)
             onboard_ms = self.clock.boot_ms_now()
-        elif rolling.appends and self._ended_list(written.index):
-            rolling.restart_at(written.index)
+        elif rolling.appends and self._ended_list(written.first_index):
+            rolling.restart_at(written.first_index)
             self.record.restarts += 1
             onboard_ms = self.clock.boot_ms_now()
         self.record.idle_s.append(max(0.0, (onboard_ms - hold_end_ms) / 1000.0))
@@ -736,8 +759,8 @@ class FlightLoop:
         if time.monotonic() - restarted_wall[0] < self._stall_check_wall_s():
             return
         restarted_wall[0] = time.monotonic()
-        if self._ended_list(rolling.current_index):
-            rolling.restart_at(rolling.current_index)
+        if self._ended_list(rolling.first_index):
+            rolling.restart_at(rolling.first_index)
             self.record.restarts += 1
 
     def _stall_check_wall_s(self) -> float:
@@ -857,7 +880,7 @@ class FlightLoop:
 
     def _circle_radius_m(self) -> float:
         """How far from a cell's centre the vehicle holds: 0 hovering, a fixed wing's circle."""
-        return self._hold_circle_m
+        return self.circle.radius_m
 
     def _holding_reach_m(self, accept_radii: float) -> float:
         """How far from a cell's centre the vehicle counts as there: `accept_radii` of the
@@ -873,32 +896,6 @@ class FlightLoop:
         if state.position is None:
             return self.options.alt_m
         return state.position.alt_amsl_m - state.position.rel_alt_m + self.options.alt_m
-
-    def _set_hold_circle(self) -> None:
-        """A vehicle that holds by circling flies its own loiter radius (ArduPlane's
-        WP_LOITER_RAD: a NAV_LOITER_TIME carries none), widened with altitude (`Flavour`):
-        set it so the circle at the flight altitude is the profile's, inside the heads'
-        range, confirmed by the vehicle's PARAM_VALUE; with no radius in the profile, read
-        the vehicle's. Either way the loop then knows the circle it flies."""
-        flavour, link = self.vehicle.flavour, self.vehicle.link
-        name = flavour.loiter_radius_param
-        if not flavour.holds_by_circling or name is None:
-            return
-        amsl_m = self._flight_amsl_m()
-        wanted = self.options.vehicle.loiter_radius_m
-        if wanted is None:
-            setting = read_params(link, [name], bytewise=False).get(name)
-            if setting is None:
-                raise OperationFailed(f"the vehicle did not report its loiter radius ({name})")
-        else:
-            sent = flavour.loiter_setting(wanted, amsl_m)
-            setting = write_params(link, {name: (sent, flavour.loiter_radius_param_type)},
-                                   bytewise=False).get(name)
-            if setting is None or abs(setting - sent) > 0.5:
-                answer = "nothing" if setting is None else f"{setting:g}"
-                raise OperationFailed(f"the vehicle did not take {name} = {sent:g} for a {wanted:g}-m "
-                                      f"loiter (it answered {answer})")
-        self._hold_circle_m = flavour.flown_loiter_radius(setting, amsl_m)
 
     def _holding_at(self, cell: int, index: int) -> bool:
         state = self.vehicle.snapshot()

@@ -59,6 +59,8 @@ class FlightRecord:
     swaps: list[dict] = field(default_factory=list)  # each landing for a fresh battery, as flown
     returns_on_report: dict = field(default_factory=dict)  # returns its battery report called early
     lowest_battery_pct: int | None = None  # the lowest the vehicle reported
+    loiter_circle: list[dict] = field(default_factory=list)  # a fixed wing's circle, measured and trimmed
+    epoch_boot_ms: int | None = None  # the vehicle's time_boot_ms at the flight's t = 0
     path_t_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
     path_x_m: np.ndarray = field(default_factory=lambda: np.zeros(0))
     path_y_m: np.ndarray = field(default_factory=lambda: np.zeros(0))

@@ -78,6 +78,8 @@ def flight_fields(records: Sequence[FlightRecord], vehicle_info: dict[str, Any])
         "swaps": [r.swaps for r in records],
         "returns_on_battery_report": [r.returns_on_report for r in records],
         "lowest_battery_pct": [r.lowest_battery_pct for r in records],
+        "loiter_circle": [r.loiter_circle for r in records],
+        "epoch_boot_ms": [r.epoch_boot_ms for r in records],
     }
 
 
