@@ -8,8 +8,9 @@ WP_LOITER_RAD to SETTING, takes off to 100 m and flies to a waypoint 700 m north
 to a NAV_LOITER_UNLIM 990 m to the north-east of that: straight at its centre (ENTRY 0), or
 through a waypoint where the track touches a circle of ENTRY metres round it (accepted at 1 m),
 as `uavmon-fly` enters a loiter (`uavmon.fly.loiter_entry`). It prints, per run, the distance
-from the centre when the loiter starts, the nearest and farthest in its first 60 s, and the
-settled circle (median, and range, over 90-150 s). docs/fixed_wing.md's table comes from here.
+from the centre when the loiter starts, the nearest and farthest in the 60 s from its first
+report within 10 m of the settled circle, and the settled circle (median, and range, over
+90-150 s of the loiter). docs/fixed_wing.md's table comes from here.
 Run it alone (SITL starves on a shared machine).
 """
 
@@ -85,8 +86,9 @@ def fly_one(setting: int, entry_m: float, airspeed: float) -> dict:
         finally:
             vehicle.close()
     since = [(t - samples[0][0], d) for t, d in samples]
-    first = [d for s, d in since if s < 60.0]
     late = [d for s, d in since if s > 90.0]
+    arrived = next(s for s, d in since if d <= statistics.median(late) + 10.0)  # at the circle
+    first = [d for s, d in since if arrived <= s < arrived + 60.0]
     return {"setting": setting, "entry_m": entry_m, "start_m": since[0][1], "nearest_m": min(first),
             "farthest_m": max(first), "circle_m": statistics.median(late), "low_m": min(late),
             "high_m": max(late)}
@@ -103,7 +105,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"plane_loiters: runs: expected SETTING:ENTRY, got {args.runs}", file=sys.stderr)
         return 2
     print(f"airspeed {args.airspeed:g} m/s\n")
-    print("| WP_LOITER_RAD | entry | at the start | first 60 s: nearest, farthest | settled circle [range] |")
+    print("| WP_LOITER_RAD | entry | at the start | 60 s from the circle: nearest, farthest "
+          "| settled circle [range] |")
     print("|---:|---|---:|---|---|")
     for setting, entry in runs:
         try:
