@@ -55,6 +55,9 @@ ANSWER_WALL_S = 5.0  # the most a step that expects an answer waits for it (wall
 
 # ---- summaries of what the vehicle sent --------------------------------------------------
 
+REQUESTS = ("MISSION_REQUEST", "MISSION_REQUEST_INT")
+
+
 def _enum_name(enum: str, value: int) -> str:
     entry = mavlink.enums[enum].get(int(value))
     return entry.name if entry is not None else str(int(value))
@@ -114,6 +117,7 @@ class Session:
     # can report a flight's progress from the step that started it (AUTO), not from its own start.
     progress: list[tuple[str, str, int]] = field(default_factory=list)
     step_id: str = ""
+    outstanding_request: int | None = None  # the seq the vehicle last asked for in an upload
     # (wall, vehicle) seconds of the first and latest time_boot_ms heard: the speedup achieved.
     clock_first: tuple[float, float] | None = None
     clock_last: tuple[float, float] | None = None
@@ -240,16 +244,32 @@ class Session:
         timeout = ANSWER_WALL_S if until else max(self.wall(step.get("window_s", 2.0)),
                                                    step.get("min_wall_s", 0.0))
         deadline = time.monotonic() + timeout
+        crossing = self._request_this_item_answers(step)
         while (left := deadline - time.monotonic()) > 0:
             msg = self.receive(PROTOCOL_TYPES, left, where=_to_us)
             if msg is None:
                 break
+            if crossing is not None and msg.get_type() in REQUESTS and msg.seq == crossing:
+                crossing = None  # the vehicle's resend of that request, crossing the item on the wire
+                continue
             messages.append(summary(msg))
             if msg.get_type() in until:
                 if msg.get_type() == "MISSION_ACK":  # its STATUSTEXT ("Only 0 items...") may trail it
                     self.receive((), self.wall(COMMAND_TEXT_WINDOW_S))
                 break
+        requests = [m["seq"] for m in messages if m["type"] in REQUESTS]
+        self.outstanding_request = requests[-1] if requests else None
         return {"messages": _dedup(messages)}
+
+    def _request_this_item_answers(self, step: dict[str, Any]) -> int | None:
+        """The item a step sends, if it is the one the vehicle asked for last: a resend of that
+        request (ArduPilot asks again about once a second) may already be on its way, and is
+        not the answer to this item. One such request is skipped, a second one counts."""
+        sent = step.get("send") or {}
+        if sent.get("type") not in ("MISSION_ITEM", "MISSION_ITEM_INT"):
+            return None
+        seq = sent["fields"].get("seq")
+        return seq if seq == self.outstanding_request else None
 
     def _command_answer(self, step: dict[str, Any]) -> dict[str, Any]:
         command = step["send"]["fields"]["command"]
