@@ -10,13 +10,15 @@ import pytest
 
 from tests.test_vehicle_endurance import _scenario
 from uavmon.fly.battery import BatteryReport, FlightBattery, path_energy_wh
-from uavmon.model.vehicle import MULTIROTOR, VehicleProfile
+from uavmon.model.vehicle import FIXED_WING, MULTIROTOR, VehicleProfile
 from uavmon.planners import make_planner
 from uavmon.sim.batch import run_seed
 from uavmon.sim.endurance import HOME_CELL, fly_vehicle
 from uavmon.sim.heads import ClusterHeads
 
 SHORT = VehicleProfile("short", MULTIROTOR, 10.0, 100.0, 6000.0 / 20, 6000.0 / 18, 0.2, 15.0)
+SHORT_WING = VehicleProfile("short-wing", FIXED_WING, 16.8, 100.0, 6000.0 / 20, 6000.0 / 18, 0.2, 15.0,
+                            40.0, 25.0)
 
 
 def loop_ledger(sc, planner_name: str, profile: VehicleProfile) -> tuple[FlightBattery, list]:
@@ -42,8 +44,7 @@ def loop_ledger(sc, planner_name: str, profile: VehicleProfile) -> tuple[FlightB
             cell, k = HOME_CELL, planned.takeoff_round
             heads.handover(HOME_CELL, k * round_s)
             heads_visits.append((HOME_CELL, k * round_s))
-        battery.fly_leg(cell, target)
-        k += sc.leg_rounds[cell][target]
+        k += battery.fly_leg(cell, target)
         if k > sc.n_rounds:
             break
         cell = target
@@ -52,11 +53,17 @@ def loop_ledger(sc, planner_name: str, profile: VehicleProfile) -> tuple[FlightB
     return battery, heads_visits
 
 
-@pytest.mark.parametrize("planner", ["tsp", "greedy"])
-def test_the_loops_ledger_returns_lands_and_takes_off_where_the_simulator_does(planner):
-    sc = _scenario(1, 3, 3.0, hours=4.0, speed=10.0)
-    battery, visits = loop_ledger(sc, planner, SHORT)
-    log, stats = fly_vehicle(sc, make_planner(planner, sc.params), SHORT, run_seed(0, 0))
+@pytest.mark.parametrize(("planner", "profile"), [("tsp", SHORT), ("greedy", SHORT), ("tsp", SHORT_WING),
+                                                   ("greedy", SHORT_WING)])
+def test_the_loops_ledger_returns_lands_and_takes_off_where_the_simulator_does(planner, profile):
+    """A fixed wing at 16.8 m/s on 1-km cells: a straight leg is 59.5 s, one round; with the
+    turn onto it, two (the simulator's count, which the loop took from the grid alone before)."""
+    sc = _scenario(1, 3, 3.0, hours=4.0, speed=profile.cruise_speed_mps)
+    battery, visits = loop_ledger(sc, planner, profile)
+    log, stats = fly_vehicle(sc, make_planner(planner, sc.params), profile, run_seed(0, 0))
+    if profile.fixed_wing:  # the case is there: a turn makes a one-round leg two
+        n = sc.grid.n_cells
+        assert any(battery.energy.leg(c, t, 0.0)[1] > sc.leg_rounds[c][t] for c in range(n) for t in range(n))
     assert [v.cell for v in log.visits] == [cell for cell, _ in visits]
     assert [v.arrival_s for v in log.visits] == pytest.approx([at for _, at in visits])
     assert battery.stats() == stats and stats.flights >= 5

@@ -144,10 +144,12 @@ class FlightBattery:
         self.returns_on_charge += by_charge and not by_excess
         return by_excess or by_charge
 
-    def fly_leg(self, cell: int, target: int) -> None:
-        """The leg is flown: spend it as the simulator does."""
-        cost, _, self.heading = self.energy.visit_cost(cell, target, self.heading)
+    def fly_leg(self, cell: int, target: int) -> int:
+        """The leg is flown: spend it as the simulator does. Its rounds, as the simulator counts
+        them on a battery (a fixed wing's turn onto the leg included)."""
+        cost, rounds, self.heading = self.energy.visit_cost(cell, target, self.heading)
         self._spend(cost)
+        return rounds
 
     def fly_home(self, cell: int, k: int) -> Return:
         """Return after round `k` from `cell`: spend the way home, account the ground time

@@ -335,14 +335,16 @@ class FlightLoop:
         visit_s = timing.round_end_s(state.rounds)
         hold_end_ms = clock.to_boot_ms(visit_s + timing.margin_s)
         timed_hold = self.rolling.appends and state.item_start_ms is not None and not self._open_hold
+        leg_rounds = timing.legs[cell][target]
         if self.battery is not None:
             excess, charge = self._battery_view()
             if target == LAND or self.battery.must_return(cell, target, excess, charge):
                 self._check_reach_on_report(cell, target)
                 held_ms = state.item_start_ms + state.hold_kept_s * 1000.0 if timed_hold else hold_end_ms
                 return Decision(target, state.rounds, False, 0.0, held_ms, clock.boot_ms_now(), swap=True)
-            self.battery.fly_leg(cell, target)
-        next_rounds = state.rounds + timing.legs[cell][target]
+            # On a battery the simulator counts a fixed wing's turn onto the leg in its rounds.
+            leg_rounds = self.battery.fly_leg(cell, target)
+        next_rounds = state.rounds + leg_rounds
         final = next_rounds > timing.n_rounds
         # The vehicle leaves `cell` when its hold ends (ArduPilot, after the start), or as soon
         # as the next waypoint is on board (PX4; ArduPilot at the start and after a recovery,
