@@ -85,7 +85,8 @@ class FixedWingFlight(Flight):
         super().__init__(perf)
         self.wing = wing
         self._now = 0.0  # the latest time advanced to
-        self._default_circle: tuple[Vec3, bool] | None = None  # a loiter on WP_LOITER_RAD: its centre, way
+        # A loiter flown on WP_LOITER_RAD: its centre, its way round, and the path flying it.
+        self._default_circle: tuple[Vec3, bool, WingPath] | None = None
 
     def advance(self, now: float) -> int:
         self._now = max(self._now, now)
@@ -94,11 +95,11 @@ class FixedWingFlight(Flight):
     def loiter_radius_changed(self) -> None:
         """WP_LOITER_RAD set while loitering on it: ArduPlane reads it on every update, so the
         plane flies onto the new circle (its schedule, the hold's end, is unchanged)."""
-        if self._default_circle is None:
-            return
-        center, clockwise = self._default_circle
-        self._around(self._now, center, self.wing.loiter_radius_m, clockwise)
-        self._default_circle = (center, clockwise)
+        if self._default_circle is None or self._default_circle[2] is not self.leg:
+            return  # not loitering on it (any longer)
+        center, clockwise, _ = self._default_circle
+        path = self._around(self._now, center, self.wing.loiter_radius_m, clockwise)
+        self._default_circle = (center, clockwise, path)
 
     # -------------------------------------------------------------- the airframe now
     def airspeed(self) -> float:
@@ -117,7 +118,6 @@ class FixedWingFlight(Flight):
     def _start(self, t: float, pieces: list[Piece], up1: float, goal: tuple[float, float]) -> WingPath:
         up = self.position(t)[2]
         rate = self.perf.climb if up1 >= up else self.perf.descent
-        self._default_circle = None
         self.leg = WingPath(t, tuple(pieces), up, up1, rate, goal)
         self.landed = False
         return self.leg
@@ -173,7 +173,6 @@ class FixedWingFlight(Flight):
             return
         e, n, up = self.position(t)
         circle = self._circle_beside((e, n), self.course(t))
-        self._default_circle = None
         self.leg = WingPath(t, (circle,), up, up, 0.0, circle.center)
         self.activity = activity
         self._schedule(math.inf, None)
@@ -186,7 +185,6 @@ class FixedWingFlight(Flight):
         line = StraightPiece((e, n), course, speed * climb_s, speed)
         top = line.at(climb_s)[0]
         circle = self._circle_beside(top, course)
-        self._default_circle = None
         self.leg = WingPath(t, (line, circle), up, max(alt, up), self.perf.climb, top)
         self.landed = False
         self.activity = "takeoff"
@@ -218,7 +216,7 @@ class FixedWingFlight(Flight):
 
     def _on_default_circle(self, target: Vec3, circle_radius: float, clockwise: bool) -> None:
         if not circle_radius:
-            self._default_circle = (target, clockwise)
+            self._default_circle = (target, clockwise, self.leg)
 
     def loiter_turns(self, t: float, target: Vec3, radius: float, turns: float, circle_radius: float,
                      clockwise: bool, done: Event) -> None:
@@ -246,7 +244,6 @@ class FixedWingFlight(Flight):
         pieces = self._track_to(t, at) if at is not None else ahead
         to_point_s = sum(p.duration for p in pieces)
         rate = self.perf.descent if to_point_s <= 0 else min(max(up / to_point_s, 0.1), self.perf.descent)
-        self._default_circle = None
         self.leg = WingPath(t, tuple(pieces), up, 0.0, rate, at or (e, n))
         self.activity = "land"
         self._schedule(t + up / rate, self._touchdown(touchdown))

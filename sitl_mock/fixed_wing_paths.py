@@ -15,17 +15,12 @@ import math
 from dataclasses import dataclass
 
 from sitl_mock.kinematics import Vec3
+from uavmon.geo.circles import EN, bearing, circle_entry
+from uavmon.geo.circles import on_circle as _on_circle
 
-EN = tuple[float, float]
+__all__ = ["bearing", "circle_entry"]  # the geometry the airframe's paths use, shared with uavmon
+
 MIN_SPEED = 0.1
-
-
-def bearing(a: EN, b: EN) -> float:
-    return math.atan2(b[0] - a[0], b[1] - a[1])
-
-
-def _on_circle(center: EN, radius: float, angle: float) -> EN:
-    return (center[0] + radius * math.sin(angle), center[1] + radius * math.cos(angle))
 
 
 @dataclass(frozen=True)
@@ -170,15 +165,3 @@ def turn_towards(here: EN, course: float, target: EN, turn_radius: float, speed:
                                     speed))
         return pieces
     return [StraightPiece(here, bearing(here, target), math.dist(here, target), speed)]
-
-
-def circle_entry(here: EN, center: EN, radius: float, clockwise: bool) -> tuple[EN, float]:
-    """Where a straight line from `here` joins the circle round `center` tangentially in the
-    circle's direction, and that point's bearing from the centre (inside it: the nearest point)."""
-    d = math.dist(here, center)
-    from_center = bearing(center, here) if d > 1e-6 else 0.0
-    if d <= radius:
-        return _on_circle(center, radius, from_center), from_center
-    beta = math.acos(radius / d)
-    angle = from_center + beta if clockwise else from_center - beta
-    return _on_circle(center, radius, angle), angle

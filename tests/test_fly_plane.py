@@ -21,8 +21,7 @@ import pytest
 from pymavlink import mavutil
 
 from tests.processes import ENV, REPO_ROOT, python_module
-from tools.plane_holds import hold_problems, holds_in
-from uavmon.geo.frame import LocalFrame
+from tools.plane_holds import entries_in, hold_problems, holds_in
 
 # At 200x a stay's next loiter used to send the mock plane round a turn 114 m out (it turned
 # back to an entry point it had just passed); it now flies on round the circle, as ArduPlane does.
@@ -38,16 +37,6 @@ def confirmed_loiter_radii(tlog) -> list[float]:
         if msg.param_id == "WP_LOITER_RAD":
             values.append(msg.param_value)
     return values
-
-
-def written_items(tlog) -> dict[int, object]:
-    """The last MISSION_ITEM_INT the ground station sent for each seq."""
-    log = mavutil.mavlink_connection(str(tlog))
-    items = {}
-    while (msg := log.recv_match(type="MISSION_ITEM_INT")) is not None:
-        if msg.get_srcSystem() == 255:
-            items[msg.seq] = msg
-    return items
 
 
 def test_the_mock_plane_circles_each_visited_cell_inside_the_heads_range(tmp_path):
@@ -68,15 +57,11 @@ def test_the_mock_plane_circles_each_visited_cell_inside_the_heads_range(tmp_pat
     assert trials[-1]["setting"] == settings[-1] < 33.0
     assert abs(trials[-1]["circle_m"] - 40.0) <= 2.0
     circle = trials[-1]["circle_m"]
-    items = written_items(tlog)
-    entries = [(items[seq], items[seq + 1]) for seq in sorted(items)
-               if items[seq].command == 16 and seq + 1 in items and items[seq + 1].command == 19]
+    entries = entries_in(tlog)
     assert len(entries) >= 10
-    for entry, loiter in entries:  # on the loiter's circle, passed at 1 m
-        frame = LocalFrame(loiter.x / 1e7, loiter.y / 1e7)
-        east, north = frame.to_en(entry.x / 1e7, entry.y / 1e7)
-        assert math.hypot(float(east), float(north)) == pytest.approx(circle, abs=0.5)
-        assert entry.param2 == 1.0
+    for entry in entries:  # on the loiter's circle, passed at 1 m
+        assert entry.from_centre_m == pytest.approx(circle, abs=0.5)
+        assert entry.accept_m == 1.0
     holds = holds_in(tlog, RANGE_M, from_boot_ms=flight["epoch_boot_ms"][0])
     assert len(holds) >= result["visits"]["mean"] - 1  # each visit a hold (the last may be cut)
     circle_s = 2 * math.pi * 40.0 / (60 / 3.6)

@@ -17,8 +17,7 @@ from pathlib import Path
 import pytest
 from pymavlink import mavutil
 
-from tools.plane_holds import hold_problems, holds_in
-from uavmon.geo.frame import LocalFrame
+from tools.plane_holds import entries_in, hold_problems, holds_in
 
 FLIGHTS = Path(__file__).parent / "fixtures" / "sitl" / "flights"
 RANGE_M = 50.0
@@ -59,18 +58,11 @@ def test_the_loiter_radius_was_trimmed_until_the_circle_was_the_profiles(recorde
 
 def test_each_legs_loiter_was_entered_from_its_circles_tangent(recorded) -> None:
     tlog, flown, _ = recorded
-    log = mavutil.mavlink_connection(str(tlog))
-    items = {}
-    while (msg := log.recv_match(type="MISSION_ITEM_INT")) is not None:
-        if msg.get_srcSystem() == 255:
-            items[msg.seq] = msg
     circle = flown["flight"]["loiter_circle"][0][-1]["circle_m"]
-    entries = [(items[s], items[s + 1]) for s in sorted(items)
-               if items[s].command == 16 and items.get(s + 1) is not None and items[s + 1].command == 19]
+    entries = entries_in(tlog)
     assert len(entries) >= 20
-    for entry, loiter in entries:
-        east, north = LocalFrame(loiter.x / 1e7, loiter.y / 1e7).to_en(entry.x / 1e7, entry.y / 1e7)
-        assert math.hypot(float(east), float(north)) == pytest.approx(circle, abs=0.5)
+    for entry in entries:
+        assert entry.from_centre_m == pytest.approx(circle, abs=0.5)
 
 
 def test_the_sitl_hour_collected_what_the_simulator_does(recorded) -> None:

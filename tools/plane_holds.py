@@ -30,7 +30,7 @@ from pymavlink import mavutil
 
 from uavmon.geo.frame import LocalFrame
 
-LOITER_TIME = 19
+WAYPOINT, LOITER_TIME = 16, 19
 ARDUPLANE_AUTO = 10
 
 
@@ -119,6 +119,34 @@ def holds_in(tlog: Path, range_m: float, vehicle_sysid: int = 1,
     if open_hold is not None:
         holds.append(open_hold)
     return holds
+
+
+@dataclass(frozen=True)
+class Entry:
+    """A waypoint the ground station wrote just before a NAV_LOITER_TIME: how far from the
+    loiter's point it is, and its acceptance radius (param2)."""
+
+    seq: int
+    from_centre_m: float
+    accept_m: float
+
+
+def entries_in(tlog: Path, gcs_sysid: int = 255) -> list[Entry]:
+    """Every loiter entry (`uavmon.fly.loiter_entry`) in the ground station's writes, the latest
+    item for each seq."""
+    log = mavutil.mavlink_connection(str(tlog))
+    items = {}
+    while (msg := log.recv_match(type="MISSION_ITEM_INT")) is not None:
+        if msg.get_srcSystem() == gcs_sysid:
+            items[msg.seq] = msg
+    entries = []
+    for seq in sorted(items):
+        entry, loiter = items[seq], items.get(seq + 1)
+        if entry.command != WAYPOINT or loiter is None or loiter.command != LOITER_TIME:
+            continue
+        east, north = LocalFrame(loiter.x / 1e7, loiter.y / 1e7).to_en(entry.x / 1e7, entry.y / 1e7)
+        entries.append(Entry(seq, math.hypot(float(east), float(north)), entry.param2))
+    return entries
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -23,6 +23,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from uavmon.fly.loiter_entry import tangent_entry
 from uavmon.geo.network import NetworkArea
 from uavmon.mavlink.storage import StorageKind, stored_form
 from uavmon.mavlink.wire import mavlink
@@ -63,6 +64,21 @@ class FlightItems:
     def entry(self, lat: float, lon: float) -> MissionItem:
         """A waypoint flown through on the way into a loiter circle (no hold)."""
         return self._at(CMD_NAV_WAYPOINT, lat, lon, 0.0, ENTRY_ACCEPT_M)
+
+    def visit(self, from_cell: int, cell: int, hold_s: float, circle_m: float,
+              clockwise: bool) -> list[MissionItem]:
+        """The items of a visit to `cell`: its waypoint, after an entry on the tangent of the
+        circle (`circle_m`, flown `clockwise` or not) when it is a loiter flown into from
+        another cell."""
+        waypoint = self.waypoint(cell, hold_s)
+        if waypoint.command != mavlink.MAV_CMD_NAV_LOITER_TIME or cell == from_cell:
+            return [waypoint]
+        centres = self.area.grid.centres
+        point = tangent_entry(tuple(centres[from_cell]), tuple(centres[cell]), circle_m, clockwise)
+        if point is None:
+            return [waypoint]
+        lat, lon = self.area.frame.to_latlon(*point)
+        return [self.entry(float(lat), float(lon)), waypoint]
 
     def land(self, cell: int) -> MissionItem:
         """Fly to `cell`'s centre at the flight altitude, descend there and land (a swap)."""

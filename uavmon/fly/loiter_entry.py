@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 
-EN = tuple[float, float]
+from uavmon.geo.circles import EN, circle_entry
 
 MIN_DISTANCE_RADII = 1.5  # closer than this there is no straight track to the circle to speak of
 
@@ -21,12 +21,6 @@ def tangent_entry(start: EN, centre: EN, radius_m: float, clockwise: bool) -> EN
     """The point where a straight track from `start` touches the circle of `radius_m` round
     `centre` so that flying on round it goes clockwise (the centre on the right) or not; None
     when `start` is within `MIN_DISTANCE_RADII` of the circle's radius from the centre."""
-    de, dn = centre[0] - start[0], centre[1] - start[1]
-    distance = math.hypot(de, dn)
-    if radius_m <= 0 or distance < MIN_DISTANCE_RADII * radius_m:
+    if radius_m <= 0 or math.dist(start, centre) < MIN_DISTANCE_RADII * radius_m:
         return None
-    to_centre = math.atan2(de, dn)  # bearing, clockwise from north
-    off = math.asin(radius_m / distance)
-    track = to_centre - off if clockwise else to_centre + off
-    along = math.sqrt(distance * distance - radius_m * radius_m)
-    return start[0] + along * math.sin(track), start[1] + along * math.cos(track)
+    return circle_entry(start, centre, radius_m, clockwise)[0]

@@ -60,7 +60,6 @@ from uavmon.fly.handover import EventId, Handover, HandoverSource
 from uavmon.fly.hold_circle import HoldCircle
 from uavmon.fly.items import FlightItems
 from uavmon.fly.link_budget import WRITE_ROUND_TRIPS, decision_budget_wall_s
-from uavmon.fly.loiter_entry import tangent_entry
 from uavmon.fly.path import FlightClock, PathRecorder
 from uavmon.fly.preflight import Preflight
 from uavmon.fly.records import FlightProgress, FlightRecord
@@ -78,7 +77,7 @@ from uavmon.mavlink.errors import (
 )
 from uavmon.mavlink.flavour import FlightMode
 from uavmon.mavlink.params import read_params
-from uavmon.mission.items import CMD_NAV_LOITER_TIME, MissionItem
+from uavmon.mission.items import MissionItem
 from uavmon.model.grid import START_CELL
 from uavmon.model.vehicle import UNLIMITED, VehicleProfile, builtin
 from uavmon.model.voi import voi
@@ -377,8 +376,9 @@ class FlightLoop:
         # a late one too (no hold left by the plan): it is sent on at the beat.
         sends_on = self.vehicle.flavour.returns_at_list_end and self.rolling.appends and not decision.final
         slack_s = self.record.timing.round_s if sends_on else 0.0
-        written = self.rolling.advance(self._visit_items(decision.target, decision.hold_s + slack_s),
-                                       decision.hold_end_ms, rest)
+        visit = self.items.visit(state.cell, decision.target, decision.hold_s + slack_s,
+                                 self.circle.radius_m, self.circle.clockwise)
+        written = self.rolling.advance(visit, decision.hold_end_ms, rest)
         if rest is not None:
             self._send_on_if_late(rest.param1, decision.hold_end_ms, written.first_index)
         elif self.vehicle.flavour.returns_at_list_end and not self._open_hold:
@@ -391,20 +391,6 @@ class FlightLoop:
                                departed_ms=decision.leave_ms,
                                item_start_ms=decision.leave_ms if stay else None,
                                hold_kept_s=decision.hold_s, final=decision.final)
-
-    def _visit_items(self, target: int, hold_s: float) -> list[MissionItem]:
-        """The waypoint of a visit to `target`; a loiter flown into from another cell comes
-        after an entry on its circle's tangent (`uavmon.fly.loiter_entry`)."""
-        waypoint = self.items.waypoint(target, hold_s)
-        if waypoint.command != CMD_NAV_LOITER_TIME or target == self.state.cell:
-            return [waypoint]
-        grid = self.scenario.grid
-        point = tangent_entry(tuple(grid.centres[self.state.cell]), tuple(grid.centres[target]),
-                              self.circle.radius_m, self.circle.clockwise)
-        if point is None:
-            return [waypoint]
-        lat, lon = self.area.frame.to_latlon(*point)
-        return [self.items.entry(float(lat), float(lon)), waypoint]
 
     # ---- trouble on the link ------------------------------------------------------------
 
