@@ -11,8 +11,6 @@ was passed. Then, against the scenario's own event table:
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 import pytest
 from sim_kit import random_walk_tracks, small_params
@@ -74,7 +72,7 @@ def test_a_planner_sees_only_what_visits_handed_over(scenario, name):
 
     visits = [args[0] for kind, args in recorder.calls if kind == "learn"]
     assert visits == log.visits
-    assert [f.name for f in dataclasses.fields(Visit)] == ["cell", "arrival_s", "event_times_s", "event_irs"]
+    assert Visit._fields == ("cell", "arrival_s", "event_times_s", "event_irs")
     ev = scenario.events
     delivered: list[tuple[float, int]] = []
     for v in visits:

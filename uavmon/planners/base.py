@@ -7,8 +7,7 @@ flight.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -17,9 +16,11 @@ from uavmon.model.grid import Grid
 from uavmon.model.params import ModelParams
 
 
-@dataclass(frozen=True)
-class Visit:
-    """What one visit to a cell handed over: nothing else reaches a planner."""
+class Visit(NamedTuple):
+    """What one visit to a cell handed over: nothing else reaches a planner.
+
+    A named tuple, not a dataclass: immutable all the same, and a 700-h run makes forty
+    thousand of them, one per hovered round (a tuple is built five times faster)."""
 
     cell: int
     arrival_s: float
@@ -70,6 +71,19 @@ def tell_mission_end(planner: Planner, end_s: float) -> None:
 def reward_of(visit: Visit, params: ModelParams) -> float:
     """The paper's reward R (eq. 11): the IR sum of collected events, or R_negative."""
     return visit.ir_sum if visit.n_events else params.r_negative
+
+
+@runtime_checkable
+class HoversAhead(Protocol):
+    """Optional: a planner that, having decided to hover, already knows it will hover the
+    next rounds too, whatever they hand over. The simulator then flies those rounds in one
+    step: it does not ask `decide` for them, and calls `learn` only with the ones that
+    brought events and with the last (an empty visit tells nothing but its time, which the
+    next visit of the same cell supersedes). The flight is the same, visit for visit."""
+
+    def take_hover(self) -> int:
+        """Rounds after the hover just decided that the planner hovers regardless; it will not
+        be asked to decide them (0: none)."""
 
 
 LAND = -1  # what `PlansOwnReturns.decide_on_battery` returns to fly home and land now

@@ -57,7 +57,6 @@ class CheapRates:
         self._w_events = np.zeros(n_cells)  # Σ e^((t − t0)/τ) over this mission's events
         self._w_ir = np.zeros(n_cells)
         self._pending: list[Visit] = []
-        self._ir_numerator: np.ndarray | None = None  # cached between folds that bring events
         self._exposure_base = prior_exposure_s + self.memory.exposure_s
         # Presence: the IR of the events in the window before each cell's last visit.
         self.presence_window_s = presence_window_s
@@ -65,6 +64,17 @@ class CheapRates:
         self._changed: set[int] = set()
         self._window: list[list[tuple[float, float]]] = [[] for _ in range(n_cells)]
         self.window_ir = np.zeros(n_cells)
+        # What `ir_rates` needs per cell, changed only where a fold brings visits: the long-run
+        # IR rate times the recent prior's weight, e^((last − t0)/τ), e^((last − t0)/τ_presence)
+        # and the presence window's IR rate. Time then enters as three scalars.
+        self._rebase_s = REBASE_TAUS * (min(recent_tau_s, presence_tau_s) if presence_tau_s > 0
+                                        else recent_tau_s)
+        self._prior_ir_events = prior_rate_per_s * prior_exposure_s * prior_ir
+        self._long_ir_weighted = ((self._prior_ir_events + self.memory.ir) / self._exposure_base
+                                  * recent_prior_s)
+        self._at_visit = np.ones(n_cells)
+        self._at_visit_presence = np.ones(n_cells)
+        self._window_rate = np.zeros(n_cells)
 
     # -- learning (the hot path) -----------------------------------------------------------
     def observe(self, visit: Visit) -> None:
@@ -88,12 +98,16 @@ class CheapRates:
         last, last_visit_s = self._last, self.last_visit_s
         for j in changed:  # the cells visited since the last fold (a few: cheaper than a copy)
             last_visit_s[j] = last[j]
+        if changed:  # keeps e^((last − t0)/τ) in range however long the planner was not asked
+            self._rebase(max(last[j] for j in changed))
         pending, self._pending = self._pending, []
         if self.presence_window_s > 0:
             self._fold_presence(pending, changed)
-        if not pending:
-            return
-        self._ir_numerator = None
+        if pending:
+            self._fold_events(pending)
+        self._fold_rate_terms(changed)
+
+    def _fold_events(self, pending: list[Visit]) -> None:
         times = np.concatenate([v.event_times_s for v in pending])
         weights = np.exp((times - self._t0) / self.tau).tolist()
         # this fold's sums per cell, in the order numpy's bincount would add them, then
@@ -116,6 +130,18 @@ class CheapRates:
             w_events[c] += w_sum
             w_ir[c] += w_ir_sum
 
+    def _fold_rate_terms(self, changed: set[int]) -> None:
+        """`ir_rates`' per-cell terms of the cells visited since the last fold."""
+        t0, tau, ptau = self._t0, self.tau, self.presence_tau_s
+        last, ir_seen, memory_ir, base = self._last, self.ir_seen, self.memory.ir, self._exposure_base
+        weighted, at_visit, at_visit_p = self._long_ir_weighted, self._at_visit, self._at_visit_presence
+        for j in changed:
+            weighted[j] = ((self._prior_ir_events + memory_ir[j] + ir_seen[j]) / (base[j] + last[j])
+                           * self.recent_prior_s)
+            at_visit[j] = math.exp((last[j] - t0) / tau)
+            if ptau > 0:
+                at_visit_p[j] = math.exp((last[j] - t0) / ptau)
+
     def _fold_presence(self, pending: list[Visit], changed: set[int]) -> None:
         for v in pending:
             self._window[v.cell].extend(zip(v.event_times_s.tolist(), v.event_irs.tolist(), strict=True))
@@ -124,12 +150,17 @@ class CheapRates:
             kept = [e for e in self._window[j] if e[0] > since]
             self._window[j] = kept
             self.window_ir[j] = sum(ir for _, ir in kept)
+            self._window_rate[j] = self.window_ir[j] / self.presence_window_s
 
     def _rebase(self, now_s: float) -> None:
-        if now_s - self._t0 > REBASE_TAUS * self.tau:
-            shift = math.exp(-(now_s - self._t0) / self.tau)
+        if now_s - self._t0 > self._rebase_s:
+            gone = now_s - self._t0
+            shift = math.exp(-gone / self.tau)
             self._w_events *= shift
             self._w_ir *= shift
+            self._at_visit *= shift
+            if self.presence_tau_s > 0:
+                self._at_visit_presence *= math.exp(-gone / self.presence_tau_s)
             self._t0 = now_s
 
     # -- estimates -----------------------------------------------------------------------
@@ -159,24 +190,25 @@ class CheapRates:
 
     def ir_rates(self, now_s: float) -> np.ndarray:
         """IR per second expected in each cell at `now_s` (the second half of `rates` with the
-        optimistic prior, in a dozen numpy calls: planners ask for it thousands of times)."""
+        optimistic prior). Planners ask for it thousands of times, so the per-cell terms are
+        kept up to date by `fold` and time enters as scalars: nine numpy calls.
+
+        With since = last − now: the recent exposure τ·(e^(since/τ) − e^(−now/τ)) is
+        e^((last − t0)/τ)·τe^(−(now − t0)/τ) − τe^(−now/τ); the recent IR sum decays by the same
+        e^(−(now − t0)/τ); presence is believed e^(since/τ_p) = e^((last − t0)/τ_p)·e^(−(now − t0)/τ_p)."""
         self.fold()
         self._rebase(now_s)
-        if self._ir_numerator is None:
-            m = self.memory
-            self._ir_numerator = (self.prior_rate_per_s * self.prior_exposure_s * self.prior_ir + m.ir
-                                  + self.ir_seen)
-        tau = self.tau
-        last = self.last_visit_s
-        long_ir = self._ir_numerator / (self._exposure_base + last)
-        since = last - now_s
-        exposure = tau * (np.exp(since / tau) - math.exp(-now_s / tau))
-        recent = self._w_ir * math.exp(-(now_s - self._t0) / tau)
-        rate = (long_ir * self.recent_prior_s + recent) / (self.recent_prior_s + exposure)
+        tau, t0 = self.tau, self._t0
+        to_now = math.exp(-(now_s - t0) / tau)
+        total = self._at_visit * (tau * to_now)
+        total += self.recent_prior_s - tau * math.exp(-now_s / tau)
+        rate = self._w_ir * to_now
+        rate += self._long_ir_weighted
+        rate /= total
         if self.presence_window_s <= 0:
             return rate
-        still = np.exp(since / self.presence_tau_s)
-        return rate + still * (self.window_ir / self.presence_window_s - rate)
+        still = self._at_visit_presence * math.exp(-(now_s - t0) / self.presence_tau_s)
+        return rate + still * (self._window_rate - rate)
 
     def pooled_prior(self) -> tuple[float, float]:
         """(rate per second, exposure seconds): a Gamma prior fitted by moments to the cells

@@ -180,8 +180,9 @@ class HarvestPlanner:
         self._hold_steps = steps if s.hover_hold_max > 0 else steps[:0]
         ahead = self._hold_steps * p.round_s
         self._ahead_s = ahead.tolist()
-        self._ahead_col = ahead[:, None]  # the hold rows of `_held_is_best`
-        self._ahead_decay_col = np.expm1(-self._b * ahead)[:, None]
+        # a plan's lead over (A) planned τ ahead: [1, τ, 1 − e^(−Bτ)] · `_lead_terms` (see `_hold_while_best`)
+        self._hold_coeff = np.column_stack([np.ones(len(ahead)), ahead, -np.expm1(-self._b * ahead)])
+        self._lead_terms = np.zeros((3, n))  # max(B, C) − A; fρ(1 − rw); ρC·e^(−B·age)·decay_kept
         self.planned_hold = 0
         self.plans = 0  # how often it planned (for benchmarks)
         self._rho: np.ndarray | None = None
@@ -243,6 +244,12 @@ class HarvestPlanner:
                 self._hold = max(0, min(self._hold, int((watch_from - now_s) // self.params.round_s)))
         return step
 
+    def take_hover(self) -> int:
+        """The rounds of the hover just decided that are held without planning (`HoversAhead`):
+        the simulator flies them in one step."""
+        ahead, self._hold = self._hold, 0
+        return ahead
+
     # -- planning ---------------------------------------------------------------------------
     def _refresh(self, now_s: float) -> None:
         """Bring the per-cell rate terms up to date: the IR rates are recomputed when events
@@ -254,7 +261,7 @@ class HarvestPlanner:
             rw = self.settings.residual_weight
             self._c_rho = rho * self._c_fresh  # a head's fill from empty is ρ·(C·(1 − e^(−Bx)) + f·x)
             self._c_rho_kept = self._c_rho * (1.0 - rw)
-            self._f_rho_kept = rho * (self._f * (1.0 - rw))
+            self._f_rho_kept = np.multiply(rho, self._f * (1.0 - rw), out=self._lead_terms[1])
             self._rho_list = rho.tolist()
             self._table[2] = self._c_rho
             self._table[3] = rho
@@ -272,11 +279,13 @@ class HarvestPlanner:
         differences are needed. A head emptied x seconds ago holds ρ·(C·(1 − e^(−Bx)) + f·x)
         (C = (1 − f)/B): the terms of leg j that do not depend on the plan are in `terms`.
         With `out` (`self._table`), B − A, the first leg and ρ_j·C·e^(−B·age_j) are written
-        into its rows 0, 1 and 5, where `_two_legs` reads them."""
+        into its rows 0, 1 and 5, where `_two_legs` reads them, and ρ_j·C·e^(−B·age_j)·decay_kept
+        into `_lead_terms`, where `_hold_while_best` does."""
         rho_c = self._rho_list[cell]
         go, first, decayed = (None, None, None) if out is None else (out[0], out[1], out[5])
         decayed = np.multiply(self._c_rho, np.exp(age * self._minus_b), out=decayed)  # ρ·C·e^(−B·age)
-        kept = self._c_rho_kept + self._f_rho_kept * age - decayed * terms.decay_kept
+        lasting = np.multiply(decayed, terms.decay_kept, out=None if out is None else self._lead_terms[2])
+        kept = self._c_rho_kept + self._f_rho_kept * age - lasting
         rho = self._rho
         first = np.add(kept, rho * terms.first_leg, out=first)
         go = np.add(kept + rho * terms.go, terms.go_mask + rho_c * terms.stay_gain, out=go)
@@ -330,18 +339,20 @@ class HarvestPlanner:
     def _two_legs(self, c: int, window: float, go: np.ndarray, first: np.ndarray, age: np.ndarray,
                   decayed: np.ndarray, terms: RowTerms) -> tuple[float, list[int]] | None:
         """(D): j then k, both among the `breadth` best (B) targets, hovering at k: (D − A, legs)."""
-        k = self._breadth
-        pick = np.argpartition(-go, k - 1)[:k] if len(go) > k else np.argsort(-go)
-        table = self._table[:, pick].tolist()  # go, first, c_rho, rho, age, decayed
-        top = [col for col in zip(pick.tolist(), *table, strict=True) if col[1] != -math.inf]
+        # the best `breadth` by (B), best first (a full sort of a few dozen cells costs less
+        # than a partition), with their columns of the table: go, first, c_rho, rho, age, decayed
+        pick = np.argsort(go, kind="stable")[:-self._breadth - 1:-1]  # ties: the higher-numbered cell first
+        columns = self._table.take(pick, axis=1).tolist()
+        top = [col for col in zip(pick.tolist(), *columns, strict=True) if col[1] != -math.inf]
         if len(top) < 2:
             return None
         # what hovering at j from s seconds after now gathers, less what j would have kept
         # buffered, is α_j + β_j·s − γ_j·e^(−B·s) (γ: ρ_j·C·e^(−B·age_j))
         rw, f, keep = self.settings.residual_weight, self._f, self._keep
-        k_end, hover_end = math.exp(self._minus_b * window), (keep - rw * f) * window
-        targets = [(j, (c_rho + rho * (f * age_j)) * (1.0 - rw) + gamma * (rw * k_end) + rho * hover_end,
-                    rho * (f - keep), gamma) for j, _, _, c_rho, rho, age_j, gamma in top]
+        kept, end_share = 1.0 - rw, rw * math.exp(self._minus_b * window)
+        hover_end, gain = (keep - rw * f) * window, f - keep
+        targets = [(j, (c_rho + rho * (f * age_j)) * kept + gamma * end_share + rho * hover_end,
+                    rho * gain, gamma) for j, _, _, c_rho, rho, age_j, gamma in top]
         stay = self._rho_list[c] * terms.stay_gain
         legs, decay = self._legs_list, self._decay_list
         legs_c, decay_c = legs[c], decay[c]
@@ -367,10 +378,12 @@ class HarvestPlanner:
         ahead = self._ahead_s
         if self._window_left(now_s + ahead[-1]) == self._window_s:
             # the same window on every row: a plan's lead over (A) grows by
-            # τ·fρ(1 − rw) − (e^(−Bτ) − 1)·ρ·C·e^(−B·age)·(e^(−B·leg) − rw·e^(−B·window))
-            lead = (np.maximum(go, back) + self._ahead_col * self._f_rho_kept
-                    - self._ahead_decay_col * (decayed * terms.decay_kept))
-            beaten = (lead.max(axis=1) > 0.0).tolist()
+            # τ·fρ(1 − rw) − (e^(−Bτ) − 1)·ρ·C·e^(−B·age)·(e^(−B·leg) − rw·e^(−B·window)):
+            # one small product of the hold rows' coefficients with `_lead_terms` (fmax: a BLAS
+            # may turn a masked plan's −inf into NaN, and such a plan beats nothing either way)
+            terms3 = self._lead_terms
+            np.maximum(go, back, out=terms3[0])
+            beaten = (np.fmax.reduce(self._hold_coeff @ terms3, axis=1) > 0.0).tolist()
         else:
             beaten = []
             for tau in ahead:

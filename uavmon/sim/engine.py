@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from uavmon.model.grid import START_CELL
-from uavmon.planners.base import Planner, Visit, tell_mission_end
+from uavmon.planners.base import HoversAhead, Planner, Visit, tell_mission_end
 from uavmon.sim.heads import ClusterHeads
 from uavmon.sim.scenario import Scenario
 
@@ -50,6 +50,7 @@ def fly(scenario: Scenario, planner: Planner, rng: np.random.Generator) -> Fligh
     last_round = scenario.n_rounds
     heads = ClusterHeads(scenario)
     handover, decide, learn = heads.handover, planner.decide, planner.learn
+    take_hover = planner.take_hover if isinstance(planner, HoversAhead) else None
 
     planner.reset(grid, START_CELL, rng)
     tell_mission_end(planner, scenario.horizon_s)
@@ -71,10 +72,33 @@ def fly(scenario: Scenario, planner: Planner, rng: np.random.Generator) -> Fligh
         times += (now + flight_s[cell][target], k_arrive * round_s)
         if k_arrive > last_round:
             break
-        visit = handover(target, k_arrive * round_s)
-        visits.append(visit)
-        learn(visit)
-        cell, k = target, k_arrive
+        ahead = take_hover() if take_hover is not None and target == cell else 0
+        if ahead <= 0:
+            visit = handover(target, k_arrive * round_s)
+            visits.append(visit)
+            learn(visit)
+            cell, k = target, k_arrive
+            continue
+        # A hover the planner holds for `ahead` more rounds: flown in one step, the same
+        # visits and path as round by round (see `HoversAhead`).
+        last = min(k_arrive + ahead, last_round)
+        block = heads.hover(cell, k_arrive, last, round_s)
+        visits += block
+        for visit in block[:-1]:
+            if len(visit.event_times_s):
+                learn(visit)
+        learn(block[-1])
+        stay_s = flight_s[cell][cell]
+        for r in range(k_arrive, last):
+            cells += (cell, cell)
+            times += (r * round_s + stay_s, (r + 1) * round_s)
+        decisions += last - k_arrive
+        k = last
+        if k_arrive + ahead > last_round:  # still holding at the horizon: the last stay lands past it
+            cells += (cell, cell)
+            times += (k * round_s + stay_s, (k + 1) * round_s)
+            decisions += 1
+            break
 
     path_cells = np.array(cells, dtype=np.int64)
     centres = grid.centres[path_cells]
