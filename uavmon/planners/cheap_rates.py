@@ -108,8 +108,8 @@ class CheapRates:
         self._fold_rate_terms(changed)
 
     def _fold_events(self, pending: list[Visit]) -> None:
-        times = np.concatenate([v.event_times_s for v in pending])
-        weights = np.exp((times - self._t0) / self.tau).tolist()
+        t0, tau, exp = self._t0, self.tau, math.exp
+        weights = [exp((t - t0) / tau) for v in pending for t in v.event_times_s.tolist()]
         # this fold's sums per cell, in the order numpy's bincount would add them, then
         # added in: a fold brings a few visits, so plain Python costs less than numpy calls
         added: dict[int, list[float]] = {}

@@ -339,26 +339,32 @@ class HarvestPlanner:
     def _two_legs(self, c: int, window: float, go: np.ndarray, first: np.ndarray, age: np.ndarray,
                   decayed: np.ndarray, terms: RowTerms) -> tuple[float, list[int]] | None:
         """(D): j then k, both among the `breadth` best (B) targets, hovering at k: (D − A, legs)."""
-        # the best `breadth` by (B), best first (a full sort of a few dozen cells costs less
-        # than a partition), with their columns of the table: go, first, c_rho, rho, age, decayed
-        pick = np.argsort(go, kind="stable")[:-self._breadth - 1:-1]  # ties: the higher-numbered cell first
-        columns = self._table.take(pick, axis=1).tolist()
-        top = [col for col in zip(pick.tolist(), *columns, strict=True) if col[1] != -math.inf]
-        if len(top) < 2:
-            return None
+        # the best `breadth` by (B), with their columns of the table: go, first, c_rho, rho, age,
+        # decayed. Ties (cells alike and as far away) fall as the partition leaves them; a
+        # stable order instead (lowest or highest cell first) flies 3-5 % less VoI on the
+        # tuning set, so this is kept (`tools/tune_freshness.py --planner harvest`).
+        k = self._breadth
+        pick = np.argpartition(-go, k - 1)[:k] if len(go) > k else np.argsort(-go)
         # what hovering at j from s seconds after now gathers, less what j would have kept
         # buffered, is α_j + β_j·s − γ_j·e^(−B·s) (γ: ρ_j·C·e^(−B·age_j))
         rw, f, keep = self.settings.residual_weight, self._f, self._keep
         kept, end_share = 1.0 - rw, rw * math.exp(self._minus_b * window)
         hover_end, gain = (keep - rw * f) * window, f - keep
-        targets = [(j, (c_rho + rho * (f * age_j)) * kept + gamma * end_share + rho * hover_end,
-                    rho * gain, gamma) for j, _, _, c_rho, rho, age_j, gamma in top]
         stay = self._rho_list[c] * terms.stay_gain
+        targets, firsts = [], []
+        for j, (go_j, first_j, c_rho, rho, age_j, gamma) in zip(
+                pick.tolist(), self._table.take(pick, axis=1).T.tolist(), strict=True):
+            if go_j != -math.inf:
+                targets.append((j, (c_rho + rho * (f * age_j)) * kept + gamma * end_share + rho * hover_end,
+                                rho * gain, gamma))
+                firsts.append((j, first_j + stay))
+        if len(targets) < 2:
+            return None
         legs, decay = self._legs_list, self._decay_list
         legs_c, decay_c = legs[c], decay[c]
         best, pair = -math.inf, None
-        for i, _, first_i, *_ in top:
-            li, di, fi = legs_c[i], decay_c[i], first_i + stay
+        for i, fi in firsts:
+            li, di = legs_c[i], decay_c[i]
             legs_i, decay_i = legs[i], decay[i]
             for j, alpha, beta, gamma in targets:
                 if j == i:
