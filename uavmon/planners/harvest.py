@@ -16,10 +16,11 @@ What changes against `freshness`, and why:
   every plan), from per-grid constants of each leg (`PlanTerms`, computed once): about a
   dozen numpy calls on one row of n cells for (B) and (C), plain Python over the few (D) pairs;
 - **plans are reused**: a (C) or (D) plan's second leg is flown without planning again,
-  and a hover is held as long as it stays the best of (A)-(C) when planned again 1 ..
-  `hover_hold_max` rounds ahead (the rates as now): a plan's lead over (A) then grows in
-  closed form, so that check costs a few calls and only when (A) won; so a 700-h run
-  plans a thousand or two times rather than forty thousand;
+  and a hover is held as long as it stays the best of (A)-(C) when planned again at each
+  round 1 .. `hover_hold_max` ahead (the rates as now): a plan's lead over (A) then grows in
+  closed form, so that check is one small matrix product and only when (A) won; so a 700-h
+  run plans a thousand or two times rather than forty thousand. The simulator flies a held
+  hover in one step (`base.HoversAhead`);
 - **the same final sweep** (`sweep.FinalSweep`) ends the mission, with every cell expected
   to hold `sweep_min_events` or more;
 - **memory** (`knowledge.KeepsKnowledge`): the Gamma-Poisson evidence of earlier missions
@@ -176,7 +177,7 @@ class HarvestPlanner:
         self._queue: list[int] = []  # legs of the current plan still to fly
         self._targets_key: tuple[float, int] | None = None  # `sweep_targets`'s last answer, and when
         self._hold = 0
-        steps = np.unique(np.geomspace(1, max(s.hover_hold_max, 1), 10).round().astype(np.int64))
+        steps = np.arange(1, max(s.hover_hold_max, 1) + 1)  # every round: one product checks them all
         self._hold_steps = steps if s.hover_hold_max > 0 else steps[:0]
         ahead = self._hold_steps * p.round_s
         self._ahead_s = ahead.tolist()
@@ -397,6 +398,8 @@ class HarvestPlanner:
                 row_terms = self._terms(c, window)
                 go_t, back_t, _, _ = self._row(c, age + tau, row_terms)
                 beaten.append(float(go_t.max()) > 0.0 or float(back_t.max()) > 0.0)
+                if beaten[-1]:  # only the first row that beats the hover counts
+                    break
         first_beaten = beaten.index(True) if True in beaten else len(beaten)
         return int(self._hold_steps[first_beaten - 1]) if first_beaten else 0
 
