@@ -145,12 +145,16 @@ class CheapRates:
     def _fold_presence(self, pending: list[Visit], changed: set[int]) -> None:
         for v in pending:
             self._window[v.cell].extend(zip(v.event_times_s.tolist(), v.event_irs.tolist(), strict=True))
+        windows, width = self._window, self.presence_window_s
         for j in changed:
-            since = self._last[j] - self.presence_window_s
-            kept = [e for e in self._window[j] if e[0] > since]
-            self._window[j] = kept
-            self.window_ir[j] = sum(ir for _, ir in kept)
-            self._window_rate[j] = self.window_ir[j] / self.presence_window_s
+            if not windows[j]:  # nothing seen there lately: its sums are already 0
+                continue
+            since = self._last[j] - width
+            kept = [e for e in windows[j] if e[0] > since]
+            windows[j] = kept
+            ir = sum(ir for _, ir in kept)
+            self.window_ir[j] = ir
+            self._window_rate[j] = ir / width
 
     def _rebase(self, now_s: float) -> None:
         if now_s - self._t0 > self._rebase_s:
