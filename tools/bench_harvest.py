@@ -6,7 +6,8 @@ each planner — CPU time, not wall time, so that waiting for a core that other 
 not counted —, their ratio, how often harvest planned, and both VoIs. The figure to quote
 is the ratio (both timed in the same minute, interleaved); the absolute time is also given
 scaled to a `freshness` run of `--freshness-s` seconds (1.8 s on an idle core). Best of
-`--repeats` each.
+`--repeats` each; each pair, timed back to back, also gives a ratio, and their range and
+median are printed beside.
 
 `--floor` also times the same flight with the planner replaced by a replay of harvest's
 decisions: what the simulator, the heads and the metrics cost on their own, which no
@@ -103,9 +104,13 @@ def main(argv: list[str]) -> int:
         h = min(harvest, key=lambda r: r[0])
         ratio = h[0] / f[0]
         ratios.append(ratio)
+        # each pair was timed back to back: their ratios' median shrugs off a slow minute
+        pairs = sorted(hr[0] / fr[0] for fr, hr in zip(fresh, harvest, strict=True))
+        median = pairs[len(pairs) // 2] if len(pairs) % 2 else sum(pairs[len(pairs) // 2 - 1:][:2]) / 2
         print(f"   {n}x{n}: freshness {f[0]:.3f} CPU s/run (VoI {f[1]:.0f}); harvest {h[0]:.3f} CPU s/run "
               f"(VoI {h[1]:.0f}, {h[2]:,} plans); ratio {ratio:.3f} -> "
-              f"{ratio * args.freshness_s:.3f} s at a {args.freshness_s:g}-s freshness run")
+              f"{ratio * args.freshness_s:.3f} s at a {args.freshness_s:g}-s freshness run; "
+              f"pairs {pairs[0]:.3f}-{pairs[-1]:.3f}, median {median:.3f}")
         if args.floor:
             replay = Replay(decisions_of(sc, "harvest"))
             floor = min(timed_run(sc, "replay", replay) for _ in range(args.repeats))

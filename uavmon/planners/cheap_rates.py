@@ -75,6 +75,7 @@ class CheapRates:
         self._at_visit = np.ones(n_cells)
         self._at_visit_presence = np.ones(n_cells)
         self._window_rate = np.zeros(n_cells)
+        self._pooled: tuple[int, tuple[float, float]] | None = None  # (folds, `pooled_prior`)
 
     # -- learning (the hot path) -----------------------------------------------------------
     def observe(self, visit: Visit) -> None:
@@ -216,8 +217,15 @@ class CheapRates:
 
     def pooled_prior(self) -> tuple[float, float]:
         """(rate per second, exposure seconds): a Gamma prior fitted by moments to the cells
-        seen so far, memory included (as `CellRates.pooled_prior`)."""
+        seen so far, memory included (as `CellRates.pooled_prior`). It changes only with a fold,
+        and the final sweep asks at every decision near the end: kept until the next fold."""
         self.fold()
+        if self._pooled is not None and self._pooled[0] == self.folds:
+            return self._pooled[1]
+        self._pooled = (self.folds, self._fit_pooled_prior())
+        return self._pooled[1]
+
+    def _fit_pooled_prior(self) -> tuple[float, float]:
         exposure_all = self.memory.exposure_s + self.last_visit_s
         seen = exposure_all > 0
         exposure = exposure_all[seen]
