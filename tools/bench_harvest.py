@@ -21,6 +21,7 @@ planner can go below.
 from __future__ import annotations
 
 import argparse
+import statistics
 import sys
 import time
 from pathlib import Path
@@ -106,7 +107,7 @@ def main(argv: list[str]) -> int:
         ratios.append(ratio)
         # each pair was timed back to back: their ratios' median shrugs off a slow minute
         pairs = sorted(hr[0] / fr[0] for fr, hr in zip(fresh, harvest, strict=True))
-        median = pairs[len(pairs) // 2] if len(pairs) % 2 else sum(pairs[len(pairs) // 2 - 1:][:2]) / 2
+        median = statistics.median(pairs)
         print(f"   {n}x{n}: freshness {f[0]:.3f} CPU s/run (VoI {f[1]:.0f}); harvest {h[0]:.3f} CPU s/run "
               f"(VoI {h[1]:.0f}, {h[2]:,} plans); ratio {ratio:.3f} -> "
               f"{ratio * args.freshness_s:.3f} s at a {args.freshness_s:g}-s freshness run; "

@@ -58,12 +58,12 @@ class CheapRates:
         self._w_ir = np.zeros(n_cells)
         self._pending: list[Visit] = []
         self._exposure_base = prior_exposure_s + self.memory.exposure_s
-        # Presence: the IR of the events in the window before each cell's last visit.
+        # Presence: the events in the window before each cell's last visit (IR per second of it in
+        # `_window_rate`, below).
         self.presence_window_s = presence_window_s
         self.presence_tau_s = presence_tau_s
         self._changed: set[int] = set()
         self._window: list[list[tuple[float, float]]] = [[] for _ in range(n_cells)]
-        self.window_ir = np.zeros(n_cells)
         # What `ir_rates` needs per cell, changed only where a fold brings visits: the long-run
         # IR rate times the recent prior's weight, e^((last − t0)/τ), e^((last − t0)/τ_presence)
         # and the presence window's IR rate. Time then enters as three scalars.
@@ -153,9 +153,7 @@ class CheapRates:
             since = self._last[j] - width
             kept = [e for e in windows[j] if e[0] > since]
             windows[j] = kept
-            ir = sum(ir for _, ir in kept)
-            self.window_ir[j] = ir
-            self._window_rate[j] = ir / width
+            self._window_rate[j] = sum(ir for _, ir in kept) / width
 
     def _rebase(self, now_s: float) -> None:
         if now_s - self._t0 > self._rebase_s:

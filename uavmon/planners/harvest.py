@@ -177,9 +177,7 @@ class HarvestPlanner:
         self._queue: list[int] = []  # legs of the current plan still to fly
         self._targets_key: tuple[float, int] | None = None  # `sweep_targets`'s last answer, and when
         self._hold = 0
-        steps = np.arange(1, max(s.hover_hold_max, 1) + 1)  # every round: one product checks them all
-        self._hold_steps = steps if s.hover_hold_max > 0 else steps[:0]
-        ahead = self._hold_steps * p.round_s
+        ahead = np.arange(1, max(s.hover_hold_max, 0) + 1) * p.round_s  # every round: one product
         self._ahead_s = ahead.tolist()
         # a plan's lead over (A) planned τ ahead: [1, τ, 1 − e^(−Bτ)] · `_lead_terms` (see `_hold_while_best`)
         self._hold_coeff = np.column_stack([np.ones(len(ahead)), ahead, -np.expm1(-self._b * ahead)])
@@ -302,7 +300,7 @@ class HarvestPlanner:
         age = np.subtract(now_s, self.rates.last_visit_s, out=table[4])
         window = self._window_left(now_s)
         terms = self._terms(c, window)
-        go, back, first, decayed = self._row(c, age, terms, table)
+        go, back, _, _ = self._row(c, age, terms, table)
         best, legs = 0.0, [c]  # (A); on ties the earlier plan: (A), (B), (C), (D)
         j = int(go.argmax())
         if go[j] > best:
@@ -311,12 +309,12 @@ class HarvestPlanner:
         if back[j] > best:
             best, legs = float(back[j]), [j, c]
         if self._breadth >= 2:
-            two = self._two_legs(c, window, go, first, age, decayed, terms)
+            two = self._two_legs(c, window, go, terms)
             if two is not None and two[0] > best:
                 best, legs = two
         self.planned_hold = 0
         if legs[0] == c and len(self._ahead_s):
-            self.planned_hold = self._hold_while_best(c, now_s, age, go, back, decayed, terms)
+            self.planned_hold = self._hold_while_best(c, now_s, age, go, back)
         return legs
 
     def _terms(self, cell: int, window: float) -> RowTerms:
@@ -337,8 +335,8 @@ class HarvestPlanner:
             return self._window_s
         return max(end - at_s, self.params.round_s)
 
-    def _two_legs(self, c: int, window: float, go: np.ndarray, first: np.ndarray, age: np.ndarray,
-                  decayed: np.ndarray, terms: RowTerms) -> tuple[float, list[int]] | None:
+    def _two_legs(self, c: int, window: float, go: np.ndarray, terms: RowTerms
+                  ) -> tuple[float, list[int]] | None:
         """(D): j then k, both among the `breadth` best (B) targets, hovering at k: (D − A, legs)."""
         # the best `breadth` by (B), with their columns of the table: go, first, c_rho, rho, age,
         # decayed. Ties (cells alike and as far away) fall as the partition leaves them; a
@@ -378,8 +376,8 @@ class HarvestPlanner:
                     best, pair = v, [i, j]
         return None if pair is None else (best, pair)
 
-    def _hold_while_best(self, c: int, now_s: float, age: np.ndarray, go: np.ndarray, back: np.ndarray,
-                         decayed: np.ndarray, terms: RowTerms) -> int:
+    def _hold_while_best(self, c: int, now_s: float, age: np.ndarray, go: np.ndarray, back: np.ndarray
+                         ) -> int:
         """How many rounds a hover stays the best of (A)-(C) when planned again 1 .. `hover_hold_max`
         rounds ahead, with the rates as now and this cell emptied every round."""
         ahead = self._ahead_s
@@ -391,17 +389,12 @@ class HarvestPlanner:
             terms3 = self._lead_terms
             np.maximum(go, back, out=terms3[0])
             beaten = (np.fmax.reduce(self._hold_coeff @ terms3, axis=1) > 0.0).tolist()
-        else:
-            beaten = []
-            for tau in ahead:
-                window = self._window_left(now_s + tau)
-                row_terms = self._terms(c, window)
-                go_t, back_t, _, _ = self._row(c, age + tau, row_terms)
-                beaten.append(float(go_t.max()) > 0.0 or float(back_t.max()) > 0.0)
-                if beaten[-1]:  # only the first row that beats the hover counts
-                    break
-        first_beaten = beaten.index(True) if True in beaten else len(beaten)
-        return int(self._hold_steps[first_beaten - 1]) if first_beaten else 0
+            return beaten.index(True) if True in beaten else len(beaten)  # rows are rounds 1, 2, ...
+        for held, tau in enumerate(ahead):  # near the end the window shrinks: row by row
+            go_t, back_t, _, _ = self._row(c, age + tau, self._terms(c, self._window_left(now_s + tau)))
+            if float(go_t.max()) > 0.0 or float(back_t.max()) > 0.0:
+                return held
+        return len(ahead)
 
     # -- the final sweep ----------------------------------------------------------------------
     def sweep_targets(self, now_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -88,17 +88,15 @@ def fly(scenario: Scenario, planner: Planner, rng: np.random.Generator) -> Fligh
             if len(visit.event_times_s):
                 learn(visit)
         learn(block[-1])
+        past = k_arrive + ahead > last_round  # still holding at the horizon: one more stay, landing past it
         stay_s = flight_s[cell][cell]
-        for r in range(k_arrive, last):
+        for r in range(k_arrive, last + past):
             cells += (cell, cell)
             times += (r * round_s + stay_s, (r + 1) * round_s)
-        decisions += last - k_arrive
-        k = last
-        if k_arrive + ahead > last_round:  # still holding at the horizon: the last stay lands past it
-            cells += (cell, cell)
-            times += (k * round_s + stay_s, (k + 1) * round_s)
-            decisions += 1
+        decisions += last + past - k_arrive
+        if past:
             break
+        k = last
 
     path_cells = np.array(cells, dtype=np.int64)
     centres = grid.centres[path_cells]

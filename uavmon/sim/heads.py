@@ -9,7 +9,6 @@ planner events that have not happened yet.
 
 from __future__ import annotations
 
-import math
 from bisect import bisect_right
 
 import numpy as np
@@ -41,29 +40,12 @@ class ClusterHeads:
         return Visit(cell, now_s, _sealed(times_np[lo:hi]), _sealed(irs_np[lo:hi]))
 
     def hover(self, cell: int, first_round: int, last_round: int, round_s: float) -> list[Visit]:
-        """The visits of `cell` at the end of each round `first_round` .. `last_round`: the same
-        as a `handover` per round, but a stretch with nothing buffered costs no search."""
-        times, times_np, irs_np = self._buffers[cell]
-        lo = self._taken[cell]
-        end = bisect_right(times, last_round * round_s, lo)
-        if end == lo:
+        """The visits of `cell` at the end of each round `first_round` .. `last_round`: a
+        `handover` per round, but a stretch with nothing buffered costs one search."""
+        times = self._buffers[cell][0]
+        if bisect_right(times, last_round * round_s, self._taken[cell]) == self._taken[cell]:
             return [Visit(cell, r * round_s, _NOTHING, _NOTHING) for r in range(first_round, last_round + 1)]
-        visits = []
-        r = first_round
-        while lo < end:  # the next round that gets an event, then everything up to its end
-            nxt = max(r, math.ceil(times[lo] / round_s))
-            while nxt > r and (nxt - 1) * round_s >= times[lo]:
-                nxt -= 1
-            while nxt * round_s < times[lo]:
-                nxt += 1
-            visits += [Visit(cell, q * round_s, _NOTHING, _NOTHING) for q in range(r, nxt)]
-            now = nxt * round_s
-            hi = bisect_right(times, now, lo)
-            visits.append(Visit(cell, now, _sealed(times_np[lo:hi]), _sealed(irs_np[lo:hi])))
-            lo, r = hi, nxt + 1
-        self._taken[cell] = end
-        visits += [Visit(cell, q * round_s, _NOTHING, _NOTHING) for q in range(r, last_round + 1)]
-        return visits
+        return [self.handover(cell, r * round_s) for r in range(first_round, last_round + 1)]
 
     def pending(self) -> int:
         """Events not yet handed over (including those that have not happened yet)."""
