@@ -43,6 +43,12 @@ def scenario(fixes: list[tuple[int, float, float, float]], hours: float, **param
     return prepare_scenario(tracks(fixes), params, hours)
 
 
+def row_of_three(fixes: list[tuple[int, float, float, float]], hours: float, **changes: float) -> Scenario:
+    """Three 1-km cells in a row (centres at x = −1000, 0, 1000): legs of 1 round, 2 end to end."""
+    params = ModelParams(area_w_m=3000.0, area_h_m=1000.0, rows=1, cols=3, **changes)
+    return prepare_scenario(tracks(fixes), params, hours)
+
+
 def visit(cell: int, t_s: float, n_events: int, ir: float = 10.0) -> Visit:
     return Visit(cell, t_s, np.full(n_events, max(t_s - 60.0, 0.0)), np.full(n_events, ir))
 
@@ -61,6 +67,14 @@ def random_walk_tracks(rng: np.random.Generator, n_animals: int, hours: float, s
             pos = np.clip(pos + rng.normal(0, step_m, size=2), -side_m / 2, side_m / 2)
             rows.append((a, float(t), float(pos[0]), float(pos[1])))
     return tracks(rows, n_animals)
+
+
+def walking_world(seed: int, n: int, hours: float, animals: int, dt_stay_s: float) -> Scenario:
+    """n x n cells of 2 km with `animals` random walkers (steps of 700 m): the property tests' world."""
+    params = small_params(side_km=2.0 * n, n=n, dt_stay_s=dt_stay_s)
+    walks = random_walk_tracks(np.random.default_rng(seed), n_animals=animals, hours=hours,
+                               side_m=2000.0 * n, step_m=700.0)
+    return prepare_scenario(walks, params, hours)
 
 
 def grid_of(params: ModelParams) -> Grid:

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from sim_kit import random_walk_tracks, small_params, tracks
+from sim_kit import random_walk_tracks, row_of_three, small_params, tracks, walking_world
 
 from uavmon.model.params import ModelParams
 from uavmon.planners import planner_names
@@ -18,12 +18,6 @@ from uavmon.sim.relaxation import relaxation_bound
 from uavmon.sim.scenario import Scenario, prepare_scenario
 
 B = 0.02  # VoI decay per minute (Table 1)
-
-
-def row_of_three(fixes: list[tuple[int, float, float, float]], hours: float, **changes: float) -> Scenario:
-    """Three 1-km cells in a row (centres at x = −1000, 0, 1000): legs of 1 round, 2 end to end."""
-    params = ModelParams(area_w_m=3000.0, area_h_m=1000.0, rows=1, cols=3, **changes)
-    return prepare_scenario(tracks(fixes), params, hours)
 
 
 def test_hovering_where_the_events_are_takes_each_one_as_early_as_any_flight_can():
@@ -136,10 +130,7 @@ def test_the_optimum_equals_an_exhaustive_search(rows, rounds):
 @given(seed=st.integers(0, 2**16), n=st.integers(1, 3), hours=st.sampled_from([1.5, 2.0, 3.0]),
        animals=st.integers(1, 4))
 def test_the_upper_bound_is_never_below_the_optimum_or_any_planner(seed, n, hours, animals):
-    params = small_params(side_km=2.0 * n, n=n, dt_stay_s=600.0)
-    walks = random_walk_tracks(np.random.default_rng(seed), n_animals=animals, hours=hours,
-                               side_m=2000.0 * n, step_m=700.0)
-    world = prepare_scenario(walks, params, hours)
+    world = walking_world(seed, n, hours, animals, dt_stay_s=600.0)
     optimum = solve_optimum(world).voi
     windows_only = relaxation_bound(world, iterations=20, per_round_max=0)
     bound = relaxation_bound(world, iterations=20).voi  # the lower of both relaxations

@@ -7,7 +7,9 @@ spans, seed 0), each exactly as `uavmon simulate … --planner mdp,freshness,har
     python tools/harvest_table.py --datasets buffalo --grids 4 --no-freshness
 
 Columns: VoI of each; harvest / clairvoyant (target ≥ 0.9); share of events harvest
-collects (target ≥ 99 %); its median delay against the MDP's (target lower).
+collects (target ≥ 99 %), and the clairvoyant's; the most any flight could collect
+(`uavmon.sim.collectable.unavoidable_misses`); harvest's median delay against the MDP's
+(target lower).
 """
 
 from __future__ import annotations
@@ -41,12 +43,14 @@ def row(name: str, n: int, freshness: bool) -> str:
     import numpy as np
 
     from uavmon.sim.batch import run_planner
+    from uavmon.sim.collectable import unavoidable_misses
     from uavmon.sim.references import clairvoyant_once
 
     sc = scenario_of(name, n)
     mdp = run_planner(sc, "mdp", RUNS, 0)
     harvest = run_planner(sc, "harvest", RUNS, 0)[0]
-    clair = clairvoyant_once(sc, 0, 0).voi_total
+    clairvoyant = clairvoyant_once(sc, 0, 0)
+    clair = clairvoyant.voi_total
     mdp_voi = float(np.mean([m.voi_total for m in mdp]))
     mdp_median = float(np.median(np.concatenate([m.delays_min for m in mdp])))
     median = float(np.median(harvest.delays_min)) if len(harvest.delays_min) else float("nan")
@@ -55,6 +59,8 @@ def row(name: str, n: int, freshness: bool) -> str:
     cells = [name, f"{n}×{n}", f"{mdp_voi:.0f}", f"{harvest.voi_total:.0f}", f"{clair:.0f}",
              f"{to_clair:.2f} {'✓' if to_clair >= 0.9 else '✗'}",
              f"{100 * share:.1f} % {'✓' if share >= 0.99 else '✗'}",
+             f"{100 * clairvoyant.events_collected / max(clairvoyant.events_generated, 1):.1f} %",
+             f"≤ {100 * (1 - unavoidable_misses(sc) / max(harvest.events_generated, 1)):.1f} %",
              f"{median:.0f} vs {mdp_median:.0f} {'✓' if median < mdp_median else '✗'}"]
     if freshness:
         fresh = run_planner(sc, "freshness", RUNS, 0)[0]
@@ -70,7 +76,8 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--no-freshness", action="store_true", help="leave out freshness's columns (faster)")
     args = ap.parse_args(argv)
     head = ["dataset", "grid", "MDP VoI", "harvest VoI", "clairvoyant VoI", "harvest / clairvoyant (≥ 0.9)",
-            "harvest collected (≥ 99 %)", "median delay vs MDP min (lower)"]
+            "harvest collected (≥ 99 %)", "clairvoyant collected", "any flight collects",
+            "median delay vs MDP min (lower)"]
     if not args.no_freshness:
         head += ["freshness / clairvoyant", "freshness collected"]
     print("| " + " | ".join(head) + " |")

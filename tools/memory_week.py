@@ -8,8 +8,14 @@ day d − 1 (`--knowledge`: the same `save_knowledge` / `load_knowledge` round t
 `uavmon simulate --knowledge`). Day 1 is the same either way, so the table shows days 2..7:
 VoI without and with memory, their ratio, and the share of events collected.
 
+With `--optimum`, each day's exact optimum (`uavmon.sim.optimum`: the best VoI any flight of
+that day could collect, knowing every event) is solved too, and the VoI with and without
+memory is given as a share of it: how far a day's mission stays from the best flight once
+the planner is no longer starting from nothing. A day too large to solve shows "—".
+
     python tools/memory_week.py                  # the table in docs/planning-memory.md
     python tools/memory_week.py --grids 4 --datasets zebra
+    python tools/memory_week.py --optimum        # the second table there
 """
 
 from __future__ import annotations
@@ -43,8 +49,9 @@ def day_tracks(tracks, start_s: float, length_s: float):
 
 
 def week(dataset: str, align: bool, n: int, start_h: float, mission_h: float, folder: Path, seed: int = 0,
-         settings=None) -> list[dict]:
-    """Per day: VoI and collected share without memory and with it."""
+         settings=None, optimum: bool = False) -> list[dict]:
+    """Per day: VoI and collected share without memory and with it (and, with `optimum`,
+    the day's exact optimum VoI, None where it is too large to solve)."""
     from tools.shared_data import DATASETS as DATA_DIR
     from uavmon.planners.harvest import HarvestPlanner
     from uavmon.planners.knowledge import NetworkId, load_knowledge, save_knowledge
@@ -73,7 +80,24 @@ def week(dataset: str, align: bool, n: int, start_h: float, mission_h: float, fo
         rows.append({"day": day, "events": fresh.events_generated, "without": fresh.voi_total,
                      "with": remembered.voi_total, "collected_without": fresh.events_collected / generated,
                      "collected_with": remembered.events_collected / generated})
+        if optimum:
+            rows[-1]["optimum"] = optimum_voi(scenario)
     return rows
+
+
+def optimum_voi(scenario) -> float | None:
+    """The scenario's exact optimum VoI (flown through the simulator), None past the solver's size."""
+    from uavmon.sim.optimum import TooLarge
+    from uavmon.sim.references import optimum_once
+
+    try:
+        return optimum_once(scenario)[0].voi_total
+    except TooLarge:
+        return None
+
+
+def share(voi: float, optimum: float | None) -> str:
+    return "—" if not optimum else f"{voi / optimum:.2f}"
 
 
 def main(argv: list[str]) -> int:
@@ -86,6 +110,8 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--set", default="{}", metavar="JSON", help="harvest settings to change, e.g. "
                     "'{\"memory_keep\": 0.25}'")
     ap.add_argument("--totals", action="store_true", help="print only each week's totals")
+    ap.add_argument("--optimum", action="store_true", help="also solve each day's exact optimum (slower: "
+                    "seconds a day at 8x8)")
     args = ap.parse_args(argv)
     import dataclasses
     import json
@@ -95,27 +121,42 @@ def main(argv: list[str]) -> int:
     settings = dataclasses.replace(HarvestSettings(), **json.loads(args.set))
     print(f"Daily {args.mission_h:g}-h harvest missions from hour {args.start_h:g} of each day, "
           f"days 2..{DAYS}, seed {args.seed} (`python tools/memory_week.py`)\n")
-    print("| dataset | grid | day | events | VoI without memory | VoI with memory | with / without "
-          "| collected without / with |")
-    print("|---|---|---:|---:|---:|---:|---:|---:|")
+    head = ("| dataset | grid | day | events | VoI without memory | VoI with memory | with / without "
+            "| collected without / with |")
+    rule = "|---|---|---:|---:|---:|---:|---:|---:|"
+    if args.optimum:
+        head, rule = head + " exact optimum | without / optimum | with / optimum |", rule + "---:|---:|---:|"
+    print(head)
+    print(rule)
     with tempfile.TemporaryDirectory() as tmp:
         for dataset in args.datasets.split(","):
             for n in (int(g) for g in args.grids.split(",")):
                 rows = week(dataset, DATASETS.get(dataset, False), n, args.start_h, args.mission_h, Path(tmp),
-                            args.seed, settings)
+                            args.seed, settings, args.optimum)
                 total_without = total_with = 0.0
+                optima = [r.get("optimum") for r in rows[1:]]
                 for r in rows[1:]:
                     total_without += r["without"]
                     total_with += r["with"]
                     if args.totals:
                         continue
                     ratio = r["with"] / r["without"] if r["without"] else float("nan")
-                    print(f"| {dataset.split(':')[0]} | {n}×{n} | {r['day']} | {r['events']} | "
-                          f"{r['without']:.0f} | {r['with']:.0f} | {ratio:.2f} | "
-                          f"{100 * r['collected_without']:.1f} % / {100 * r['collected_with']:.1f} % |")
+                    line = (f"| {dataset.split(':')[0]} | {n}×{n} | {r['day']} | {r['events']} | "
+                            f"{r['without']:.0f} | {r['with']:.0f} | {ratio:.2f} | "
+                            f"{100 * r['collected_without']:.1f} % / {100 * r['collected_with']:.1f} % |")
+                    if args.optimum:
+                        best = r["optimum"]
+                        line += (f" {'—' if best is None else f'{best:.0f}'} | {share(r['without'], best)} | "
+                                 f"{share(r['with'], best)} |")
+                    print(line)
                 ratio = total_with / total_without if total_without else float("nan")
-                print(f"| **{dataset.split(':')[0]}** | **{n}×{n}** | **2..{DAYS}** | | "
-                      f"**{total_without:.0f}** | **{total_with:.0f}** | **{ratio:.2f}** | |")
+                line = (f"| **{dataset.split(':')[0]}** | **{n}×{n}** | **2..{DAYS}** | | "
+                        f"**{total_without:.0f}** | **{total_with:.0f}** | **{ratio:.2f}** | |")
+                if args.optimum:  # the week's shares only when every day was solved
+                    best = None if None in optima else sum(optima)
+                    total = "" if best is None else f"**{best:.0f}**"
+                    line += f" {total} | **{share(total_without, best)}** | **{share(total_with, best)}** |"
+                print(line)
     return 0
 
 

@@ -2,7 +2,9 @@
 mission ends, per cell, with how long before the end the UAV was last there.
 
 On every dataset x grid of the README's tables (as `tools/harvest_table.py` builds them), one
-run of the planner; a missed event is one that happened after its cell's last visit.
+run of the planner; a missed event is one that happened after its cell's last visit. Beside
+it, the events no flight at all could collect (`uavmon.sim.collectable.unavoidable_misses`: a
+lower bound on anyone's misses), so the share collected is read against what is possible.
 
     python tools/missed_events.py                          # harvest, all twelve
     python tools/missed_events.py --planner freshness --datasets zebra --grids 8
@@ -53,14 +55,19 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--datasets", default=",".join(DATASETS))
     ap.add_argument("--grids", default=",".join(str(g) for g in GRIDS))
     args = ap.parse_args(argv)
+    from uavmon.sim.collectable import unavoidable_misses
+
     print(f"events {args.planner} leaves in the heads at the end: cell: missed (hours since its last visit)")
     for name in args.datasets.split(","):
         for n in (int(g) for g in args.grids.split(",")):
-            total, missed, late, per_cell = missed_by_cell(scenario_of(name, n), args.planner)
+            scenario = scenario_of(name, n)
+            total, missed, late, per_cell = missed_by_cell(scenario, args.planner)
+            floor = unavoidable_misses(scenario)
             cells = ", ".join(f"{c}: {k} ({'never' if h == float('inf') else f'{h:.1f} h'})"
                               for c, (k, h) in per_cell.items())
             print(f"{name:9s} {n}x{n}: collected {100 * (1 - missed / max(total, 1)):5.1f} %, missed "
-                  f"{missed}/{total}, {late} in the last 2 h; {cells}")
+                  f"{missed}/{total} (no flight misses fewer than {floor}: at most "
+                  f"{100 * (1 - floor / max(total, 1)):.1f} %), {late} in the last 2 h; {cells}")
     return 0
 
 
