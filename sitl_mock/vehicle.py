@@ -415,10 +415,12 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
             self._on_position_target(msg)
 
     def _reject_unsigned(self, peer: Peer, msg: mavlink.MAVLink_message) -> None:
-        """Drop it, and tell that sender why (at most once a second per sender)."""
+        """Drop it, and tell that sender why: at most once a second per sender and message type,
+        so a refused mission upload is explained even just after the refusal of something else
+        (connect's own requests), however quickly the upload gives up."""
         self.counters["rejected_unsigned"] += 1
         wall = self.clock.wall()
-        sender = (peer.link.index, peer.address, msg.get_srcSystem())
+        sender = (peer.link.index, peer.address, msg.get_srcSystem(), msg.get_msgId())
         if wall - self._reject_text_at.get(sender, -math.inf) < REJECT_TEXT_INTERVAL_S:
             return
         self._reject_text_at[sender] = wall

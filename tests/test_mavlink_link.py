@@ -78,8 +78,9 @@ def test_signed_link_works_and_the_key_stays_out_of_the_tlog(tmp_path):
         signed = [bytes(m.get_msgbuf())[0] == 0xFD and bytes(m.get_msgbuf())[2] & 0x01 for m in ours]
         assert ours and all(signed)  # MAVLink 2 frames with the SIGNED incompat flag
         # Without the key, the vehicle still talks but refuses the mission write, and says so
-        # (the mock says it at most once a second, hence a transfer of 3 s, six tries). Its boot
-        # is over first, so a late boot text ("EKF3 IMU0 is using GPS") is not its last word.
+        # (once a second per message type: the refusal of connect's own requests just before
+        # does not silence it, however fast the six tries on loopback give up). Its boot is over
+        # first, so a late boot text ("EKF3 IMU0 is using GPS") is not its last word.
         assert mock.wait_for(lambda v: v.sim_time > v.prearm_s + 1.0, 30)
         with Vehicle.connect(connect, timeout_s=10, transfer=TransferSettings(0.5, 5)) as stranger:
             with pytest.raises(MissionTransferFailed) as err:
@@ -87,6 +88,7 @@ def test_signed_link_works_and_the_key_stays_out_of_the_tlog(tmp_path):
             message = str(err.value)
             assert "no request for the first item after 6 MISSION_COUNT sends" in message
             assert "(the vehicle said: Rejected unsigned" in message
+            assert "Rejected unsigned MISSION_COUNT" in message
             assert message.endswith("the vehicle kept its previous mission (it never asked for an item)")
         assert len(mock.mission_items()) == 2
 

@@ -71,10 +71,10 @@ def test_a_wrong_or_missing_key_cannot_upload_a_mission_or_arm(flavour, caplog):
         # A ground station without the key sees the vehicle but is refused, and told why.
         quick = dict(transfer=TransferSettings(0.25), command_settings=CommandSettings(timeout_s=0.25))
         with Vehicle.connect(connect, timeout_s=10, **quick) as stranger:
-            time.sleep(1.0)  # (the refusal of connect's own requests was explained just now)
+            # (connect's own requests were refused just now: the upload's refusal is explained too)
             with pytest.raises(MissionTransferFailed, match="Rejected unsigned MISSION_COUNT"):
                 stranger.upload_mission(waypoints(mock.home, 5))
-            time.sleep(1.0)  # the vehicle explains a refusal at most once a second per sender
+            time.sleep(1.0)  # connect's own commands may have been refused within the second
             with pytest.raises((CommandRejected, LinkTimeout), match="Rejected unsigned COMMAND_LONG"):
                 stranger.arm(timeout_s=3)
         assert mock.mission_items() == before and not mock.armed
