@@ -399,6 +399,21 @@ def _same(a: Any, b: Any) -> bool:
     return a == b
 
 
+# ArduPilot's mission item 0 is home, its GPS fix, which wanders by a few 1e-7° between runs
+# (and ArduPlane re-saves it while disarmed): its position matches within this, 1e-6° (~0.1 m).
+HOME_SLACK = {"MISSION_ITEM_INT": 10, "MISSION_ITEM": 1e-6}
+
+
+def _home_moved_within_slack(recorded: dict, got: dict, key: str) -> bool:
+    slack = HOME_SLACK.get(recorded.get("type"))
+    if slack is None or key not in ("x", "y") or recorded.get("seq") != 0 or got.get("seq") != 0:
+        return False
+    if recorded.get("mission_type", 0) != 0 or got.get("type") != recorded.get("type"):
+        return False
+    a, b = recorded.get(key), got.get(key)
+    return isinstance(a, int | float) and isinstance(b, int | float) and abs(a - b) <= slack
+
+
 def differences(recorded: Any, got: Any, where: str = "answer") -> list[str]:
     """Every place `got` differs from `recorded`, e.g. `answer.messages[0].result: firmware
     'MAV_MISSION_ACCEPTED', here 'MAV_MISSION_ERROR'`."""
@@ -406,7 +421,8 @@ def differences(recorded: Any, got: Any, where: str = "answer") -> list[str]:
     if isinstance(recorded, dict) and isinstance(got, dict):
         out = []
         for key in list(recorded) + [k for k in got if k not in recorded]:
-            out += differences(recorded.get(key), got.get(key), f"{where}.{key}")
+            if not _home_moved_within_slack(recorded, got, key):
+                out += differences(recorded.get(key), got.get(key), f"{where}.{key}")
         return out
     if isinstance(recorded, list) and isinstance(got, list) and len(recorded) == len(got):
         return [d for i, (r, g) in enumerate(zip(recorded, got, strict=True))

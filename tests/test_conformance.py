@@ -14,7 +14,15 @@ from pathlib import Path
 
 import pytest
 
-from sitl_mock.conformance import Session, read_transcript, replay, replay_on_mock, start_mock, stop_mock
+from sitl_mock.conformance import (
+    Session,
+    differences,
+    read_transcript,
+    replay,
+    replay_on_mock,
+    start_mock,
+    stop_mock,
+)
 
 pytestmark = pytest.mark.timeout(240)
 FIXTURES = Path(__file__).resolve().parent / "fixtures" / "sitl"
@@ -150,3 +158,18 @@ def test_a_different_vehicle_is_told_apart(tmp_path):
     assert first.id == "loiter/upload/count", first
     assert first.differences[0] == ("answer.messages[0].type: firmware 'MISSION_REQUEST', "
                                     "here 'MISSION_REQUEST_INT'"), first.differences
+
+
+def test_home_may_wander_a_few_1e7_degrees_and_nothing_else_may():
+    """ArduPilot's item 0 is its GPS fix, which moves by a few 1e-7° between runs of the same
+    firmware; every other field, and every other item, must match exactly."""
+    home = {"type": "MISSION_ITEM_INT", "seq": 0, "x": 2900000, "y": 369000000, "z": 1800.09,
+            "mission_type": 0}
+    assert differences({"messages": [home]}, {"messages": [dict(home, x=2899998, y=369000001)]}) == []
+    assert differences({"messages": [home]}, {"messages": [dict(home, x=2899980)]}) == [
+        "answer.messages[0].x: firmware 2900000, here 2899980"]
+    assert differences({"messages": [home]}, {"messages": [dict(home, z=1801.0)]})
+    item = dict(home, seq=1)
+    assert differences({"messages": [item]}, {"messages": [dict(item, x=2900001)]})
+    fence = dict(home, mission_type=1)
+    assert differences({"messages": [fence]}, {"messages": [dict(fence, y=369000001)]})
