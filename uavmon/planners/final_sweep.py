@@ -37,21 +37,25 @@ def left_behind(route: list[int], rates: np.ndarray, legs_s: np.ndarray) -> floa
 
 
 def sweep_route(cells: list[int], rates: np.ndarray, legs_s: np.ndarray, start: int | None = None,
-                busy_share: float = 1.0, max_passes: int = 8) -> list[int]:
+                busy_share: float = 1.0, max_passes: int = 8,
+                rows: list[list[float]] | None = None) -> list[int]:
     """An order of `cells` that leaves few events behind (see the module docstring). The
     busiest cells that together get `busy_share` of the events are ordered busiest last;
     the others leave little behind whenever they are visited, so they come first, on a short
-    path from `start` (nearest first, then 2-opt)."""
+    path from `start` (nearest first, then 2-opt). `rows` is `legs_s.tolist()`, for a caller
+    that builds many routes over the same legs."""
     todo = np.array(sorted(set(int(c) for c in cells)), dtype=np.int64)
     if len(todo) <= 1:
         return todo.tolist()
+    rows = legs_s.tolist() if rows is None else rows
     rates = np.asarray(rates, dtype=float)
+    rate_list = rates.tolist()
     by_rate = todo[np.argsort(-rates[todo], kind="stable")]
     share = np.cumsum(rates[by_rate]) / max(float(rates[by_rate].sum()), 1e-300)
     n_busy = len(todo) if start is None else int(np.searchsorted(share, busy_share - 1e-12)) + 1
-    busy = _busiest_last(np.sort(by_rate[:n_busy]), rates, legs_s)
+    busy = _busiest_last(np.sort(by_rate[:n_busy]).tolist(), rate_list, rows)
     best = left_behind(busy, rates, legs_s)
-    swaps = _SwapCosts(busy, rates, legs_s)
+    swaps = _SwapCosts(busy, rate_list, rows)
     for _ in range(max_passes):
         improved = False
         for i in range(len(busy) - 1):
@@ -65,23 +69,23 @@ def sweep_route(cells: list[int], rates: np.ndarray, legs_s: np.ndarray, start: 
                 swaps.follow(busy)
         if not improved:
             break
-    return _short_path(start, np.sort(by_rate[n_busy:]), legs_s) + busy
+    return _short_path(start, np.sort(by_rate[n_busy:]).tolist(), rows) + busy
 
 
 class _SwapCosts:
     """What swapping neighbours i, i + 1 of a route changes in `left_behind`, in O(1) from the
-    route's prefix sums of rates and suffix sums of legs (plain Python over its cells)."""
+    route's prefix sums of rates and suffix sums of legs (plain Python over its cells; rates
+    and legs as arrays or, cheaper, as the lists `tolist` makes of them)."""
 
-    def __init__(self, route: list[int], rates: np.ndarray, legs_s: np.ndarray) -> None:
-        cells = sorted(route)
-        self._at = {c: k for k, c in enumerate(cells)}
-        self._rate = rates[cells].tolist()
-        self._legs = legs_s[np.ix_(cells, cells)].tolist()
+    def __init__(self, route: list[int], rates: np.ndarray | list[float],
+                 legs_s: np.ndarray | list[list[float]]) -> None:
+        self._rate = rates.tolist() if isinstance(rates, np.ndarray) else rates
+        self._legs = legs_s.tolist() if isinstance(legs_s, np.ndarray) else legs_s
         self.follow(route)
 
     def follow(self, route: list[int]) -> None:
         """Take `route` as the current one."""
-        q = [self._at[c] for c in route]
+        q = list(route)
         legs, rate = self._legs, self._rate
         to_end = [0.0] * len(q)  # flight time from each visit to the last
         for k in range(len(q) - 2, -1, -1):
@@ -106,39 +110,34 @@ class _SwapCosts:
                 + rate[a] * new_1 - rate[b] * old_1)
 
 
-def _busiest_last(cells: np.ndarray, rates: np.ndarray, legs_s: np.ndarray) -> list[int]:
+def _busiest_last(cells: list[int], rate: list[float], legs: list[list[float]]) -> list[int]:
     """Backwards from the busiest cell, by the highest rate per second of travel (plain
     Python over the few cells: a numpy call per step would cost more than the step)."""
-    if not len(cells):
+    if not cells:
         return []
-    todo = cells.tolist()
-    rate = rates[cells].tolist()
-    legs = legs_s[np.ix_(cells, cells)].tolist()
-    at = max(range(len(todo)), key=rate.__getitem__)  # the first of the busiest
+    at = max(cells, key=rate.__getitem__)  # the first of the busiest
     backwards = [at]
-    left = [k for k in range(len(todo)) if k != at]
+    left = [c for c in cells if c != at]
     while left:
         best, best_v = 0, -np.inf
-        for pos, k in enumerate(left):
-            v = rate[k] / max(legs[k][at], 1e-9)
+        for pos, c in enumerate(left):
+            v = rate[c] / max(legs[c][at], 1e-9)
             if v > best_v:
                 best, best_v = pos, v
         at = left.pop(best)
         backwards.append(at)
-    return [todo[k] for k in reversed(backwards)]
+    return backwards[::-1]
 
 
-def _short_path(start: int | None, cells: np.ndarray, legs_s: np.ndarray, max_passes: int = 4) -> list[int]:
+def _short_path(start: int | None, cells: list[int], legs: list[list[float]],
+                max_passes: int = 4) -> list[int]:
     """A short open path through `cells` from `start`: nearest neighbour, then 2-opt (plain
-    Python over the few cells, on their legs only)."""
-    if not len(cells):
+    Python over the few cells)."""
+    if not cells:
         return []
-    ids = cells.tolist() if start is None else [start, *cells.tolist()]
-    legs = legs_s[np.ix_(ids, ids)].tolist()
-    first = 0 if start is None else 1
-    todo = list(range(first, len(ids)))
+    todo = list(cells)
     out: list[int] = []
-    at = None if start is None else 0
+    at = start
     while todo:
         if at is None:
             k = 0
@@ -148,8 +147,8 @@ def _short_path(start: int | None, cells: np.ndarray, legs_s: np.ndarray, max_pa
         at = todo.pop(k)
         out.append(at)
     if start is None or len(out) < 3:
-        return [ids[k] for k in out]
-    path = [0, *out]
+        return out
+    path = [start, *out]
     last = len(path) - 1
     for _ in range(max_passes):
         improved = False
@@ -172,7 +171,7 @@ def _short_path(start: int | None, cells: np.ndarray, legs_s: np.ndarray, max_pa
                 improved = True
         if not improved:
             break
-    return [ids[k] for k in path[1:]]
+    return path[1:]
 
 
 # now -> (cells to sweep, every cell's event rate per second, events each would hold by the end)
@@ -196,6 +195,7 @@ class FinalSweep:
     def __init__(self, legs_s: np.ndarray, end_s: float, replan_s: float, slack_s: float = 0.0,
                  busy_share: float = 0.9, longest_s: float = np.inf, min_cover: float = 0.0) -> None:
         self.legs_s = legs_s
+        self._rows = legs_s.tolist()  # the same legs as lists: routes are built in plain Python
         self.min_cover = min_cover
         self.busy_share = busy_share
         self.longest_s = longest_s
@@ -215,8 +215,8 @@ class FinalSweep:
         route = [c for c in self.route if c != cell] if self.route[:1] == [cell] else self.route
         if not route:
             return None
-        after = now_s + float(self.legs_s[cell, step])
-        if not self.started and after + route_seconds(step, route, self.legs_s) <= self.end_s - self.slack_s:
+        after = now_s + self._rows[cell][step]
+        if not self.started and after + self._seconds(step, route) <= self.end_s - self.slack_s:
             return None
         self.started = True
         return route[0]
@@ -230,10 +230,19 @@ class FinalSweep:
         available = min(self.end_s - now_s, self.longest_s)
         wanted = float(waiting[chosen].sum())
         while True:
-            route = sweep_route(chosen, rates, self.legs_s, start=cell, busy_share=self.busy_share)
-            excess = route_seconds(cell, route, self.legs_s) - available
+            route = sweep_route(chosen, rates, self.legs_s, start=cell, busy_share=self.busy_share,
+                                rows=self._rows)
+            seconds = self._seconds(cell, route)
+            excess = seconds - available
             if not route or excess <= 0:
                 covered = float(waiting[route].sum()) if route else 0.0
                 return route if covered >= self.min_cover * wanted else []
-            mean_leg = route_seconds(cell, route, self.legs_s) / len(route)
-            chosen = chosen[max(1, int(excess / mean_leg)):]
+            chosen = chosen[max(1, int(excess / (seconds / len(route)))):]
+
+    def _seconds(self, start: int, route: list[int]) -> float:
+        """`route_seconds` in plain Python (legs are whole rounds: the sum is the same in any order)."""
+        rows, total, at = self._rows, 0.0, start
+        for c in route:
+            total += rows[at][c]
+            at = c
+        return total
