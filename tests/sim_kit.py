@@ -49,6 +49,17 @@ def row_of_three(fixes: list[tuple[int, float, float, float]], hours: float, **c
     return prepare_scenario(tracks(fixes), params, hours)
 
 
+TINY_CENTRES = [(-500.0, 500.0), (500.0, 500.0), (-500.0, -500.0), (500.0, -500.0)]
+
+
+def tiny_world(rows: list[tuple[int, int, int]], rounds: int) -> Scenario:
+    """2 x 2 cells of 1 km (legs of 1 round, 2 across the diagonal): rows are (animal, minute,
+    cell) fixes, one per animal and minute; small enough to try every flight."""
+    fixes = sorted({(a, float(t), *TINY_CENTRES[c]) for a, t, c in rows})
+    fixes = list({(a, t): (a, t, x, y) for a, t, x, y in fixes}.values())
+    return prepare_scenario(tracks(fixes), small_params(dt_stay_s=120.0), rounds / 60)
+
+
 def visit(cell: int, t_s: float, n_events: int, ir: float = 10.0) -> Visit:
     return Visit(cell, t_s, np.full(n_events, max(t_s - 60.0, 0.0)), np.full(n_events, ir))
 

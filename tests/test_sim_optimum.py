@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from sim_kit import random_walk_tracks, row_of_three, small_params, tracks, walking_world
+from sim_kit import random_walk_tracks, row_of_three, small_params, tiny_world, tracks, walking_world
 
 from uavmon.model.params import ModelParams
 from uavmon.planners import planner_names
@@ -110,13 +110,6 @@ def exhaustive_best(world: Scenario) -> float:
 # 2 x 2 cells of 1 km (legs of 1 round, 2 across the diagonal), up to 7 rounds, events anywhere.
 fix_rows = st.lists(st.tuples(st.integers(0, 3), st.integers(0, 7), st.integers(0, 3)), min_size=1,
                     max_size=10)
-CENTRES = [(-500.0, 500.0), (500.0, 500.0), (-500.0, -500.0), (500.0, -500.0)]
-
-
-def tiny_world(rows: list[tuple[int, int, int]], rounds: int) -> Scenario:
-    fixes = sorted({(a, float(t), *CENTRES[c]) for a, t, c in rows})
-    fixes = list({(a, t): (a, t, x, y) for a, t, x, y in fixes}.values())
-    return prepare_scenario(tracks(fixes), small_params(dt_stay_s=120.0), rounds / 60)
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])

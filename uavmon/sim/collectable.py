@@ -10,7 +10,9 @@ flight collects them together. The exact optimum (`sim.optimum`) and the relaxat
 
 from __future__ import annotations
 
+import heapq
 import math
+from bisect import bisect_right
 from dataclasses import dataclass
 
 import numpy as np
@@ -56,43 +58,83 @@ def event_groups(scenario: Scenario) -> EventGroups:
                        math.exp(-b_per_s * round_s), n_rounds)
 
 
-def unavoidable_misses(scenario: Scenario) -> int:
+MISS_SEARCH_NODES = 200_000  # nodes the search below may expand (seconds at 8×8; a bound either way)
+
+
+def unavoidable_misses(scenario: Scenario, max_nodes: int = MISS_SEARCH_NODES) -> int:
     """Events up to the horizon that no flight can collect: a lower bound on every planner's
     misses, the clairvoyant's and the optimum's included.
 
-    Order the cells by their last visit. Whatever the flight, some cell f is left last (at
-    round n, the horizon's whole rounds, at the latest) and some g just before it (by round
-    n − legs[g][f]); every other cell c is left before g, so by n − legs[g][f] − legs[c][g]
-    (leg rounds obey the triangle inequality: they round distances up). A cell's events first
-    collectable after the round it is left stay in its head. The bound is the least such
-    count over the pairs (f, g); it looks at the last two legs only, so it is loose where a
-    sweep must visit many cells near the end."""
+    Order the cells by their last visit (the last handover there). A cell left at round τ
+    keeps every event first collectable after τ (`first_rounds`). The last one is left at
+    round n at the latest; each earlier one at least its leg before the next (leg rounds obey
+    the triangle inequality, however the UAV flies in between). A best-first search builds
+    that order backwards from the end: a node is a suffix of it, each cell placed as late as
+    it can be, and bounds its flights' misses by the suffix's own plus, for every cell not yet
+    placed, what it would miss if left just one leg before the suffix's first. The bound only
+    grows down the tree, so the first node popped whose unplaced cells would miss nothing is
+    the least any flight misses, or less. Cells whose events ended well before (one longest
+    leg) are set aside as missing nothing, which keeps the search to the cells that matter; it
+    stops after `max_nodes` expansions with the least bound still open, a bound all the same.
+    """
     from uavmon.model.travel import leg_rounds
 
     params, ev = scenario.params, scenario.events
     n_cells, n = scenario.grid.n_cells, scenario.n_rounds
     happened = ev.t_s <= scenario.horizon_s
     rounds = first_rounds(ev.t_s[happened], params.round_s)
-    cells = ev.cell[happened].astype(np.int64)
+    cells = ev.cell[happened]
+    per_cell = [sorted(rounds[cells == c].tolist()) for c in range(n_cells)]
     legs = leg_rounds(scenario.grid, params).astype(np.int64)
     np.fill_diagonal(legs, 0)
-    per_cell = [np.sort(rounds[cells == c]) for c in range(n_cells)]
-    if n_cells == 1:
-        return int(np.count_nonzero(per_cell[0] > n))
+    search = _MissSearch(per_cell, legs.tolist(), int(legs.max()) if n_cells > 1 else 0)
+    for last in range(n_cells):
+        search.push(1 << last, 0, last, n, search.missed(last, n))
+    return search.run(max_nodes)
 
-    def after(c: int, left_at: np.ndarray) -> np.ndarray:
-        """Events of cell c first collectable after each round in `left_at`."""
-        return len(per_cell[c]) - np.searchsorted(per_cell[c], left_at, side="right")
 
-    own = np.array([np.count_nonzero(r > n) for r in per_cell])  # per f, left last: after round n
-    least = np.iinfo(np.int64).max
-    for g in range(n_cells):
-        g_left = n - legs[g]  # per f: the latest round g can be left, f still to come
-        missed = after(g, g_left) + own
-        for c in range(n_cells):
-            if c != g:  # every c but f: left before g (f's own count is `own`, taken off below)
-                missed += after(c, g_left - legs[c, g])
-        missed -= np.array([after(f, g_left[f:f + 1] - legs[f, g])[0] for f in range(n_cells)])
-        missed[g] = least  # f ≠ g
-        least = min(least, int(missed.min()))
-    return least
+class _MissSearch:
+    """The best-first search of `unavoidable_misses` (plain Python: a node is a few integers)."""
+
+    def __init__(self, per_cell: list[list[int]], legs: list[list[int]], margin: int) -> None:
+        self.per_cell, self.legs, self.margin = per_cell, legs, margin
+        self.heap: list[tuple] = []
+        self.seen: dict[tuple[int, int], list[tuple[int, int, int]]] = {}
+        self.pushed = 0
+
+    def missed(self, cell: int, left_at: int) -> int:
+        """Events of `cell` first collectable after round `left_at`."""
+        events = self.per_cell[cell]
+        return len(events) - bisect_right(events, left_at)
+
+    def push(self, placed: int, aside: int, first: int, at: int, cost: int) -> None:
+        """A suffix (`placed`, a bit mask) whose first cell is left at round `at`, missing `cost`."""
+        open_cells: list[tuple[int, int]] = []
+        for c, legs_c in enumerate(self.legs):
+            if ((placed | aside) >> c) & 1:
+                continue
+            latest = at - legs_c[first]
+            k = self.missed(c, latest)
+            if k or self.missed(c, latest - self.margin):
+                open_cells.append((c, k))
+            else:
+                aside |= 1 << c  # nothing to miss however it is placed: it cannot raise the bound
+        for seen_at, seen_cost, seen_aside in self.seen.get((placed, first), ()):
+            if seen_at >= at and seen_cost <= cost and seen_aside & aside == aside:
+                return  # the same suffix cells, ending with the same one, no later and no better
+        self.seen.setdefault((placed, first), []).append((at, cost, aside))
+        self.pushed += 1
+        bound = cost + sum(k for _, k in open_cells)
+        heapq.heappush(self.heap, (bound, self.pushed, placed, aside, first, at, cost, open_cells))
+
+    def run(self, max_nodes: int) -> int:
+        expanded = 0
+        while self.heap:
+            bound, _, placed, aside, first, at, cost, open_cells = heapq.heappop(self.heap)
+            if expanded >= max_nodes or not any(k for _, k in open_cells):
+                return bound
+            expanded += 1
+            for c, _ in open_cells:
+                left_at = at - self.legs[c][first]
+                self.push(placed | 1 << c, aside, c, left_at, cost + self.missed(c, left_at))
+        return 0
