@@ -21,3 +21,10 @@ def test_the_missed_events_are_the_ones_the_metrics_did_not_collect():
     assert missed == metrics.events_generated - metrics.events_collected > 0
     assert sum(k for k, _ in per_cell.values()) == missed and 0 <= late <= missed
     assert all(k > 0 and hours >= 0 for k, hours in per_cell.values())
+
+
+def test_the_most_any_flight_collects_is_rounded_up_and_marked_below_99_percent():
+    from tools.harvest_table import most_collectable
+
+    assert most_collectable(4, 382) == "≤ 98.96 % ✗"  # 98.953 %: an upper bound rounds up
+    assert most_collectable(20, 2000) == "≤ 99.00 %" and most_collectable(0, 375) == "≤ 100.00 %"

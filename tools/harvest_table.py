@@ -39,6 +39,14 @@ def scenario_of(name: str, n: int):
     return build_scenario(options)
 
 
+def most_collectable(unavoidable: int, events: int) -> str:
+    """"≤ x %" (rounded up: it is an upper bound), marked ✗ where 99 % is out of any flight's reach."""
+    import math
+
+    share = 1.0 - unavoidable / max(events, 1)
+    return f"≤ {math.ceil(10000 * share - 1e-9) / 100:.2f} %" + (" ✗" if share < 0.99 else "")
+
+
 def row(name: str, n: int, freshness: bool) -> str:
     import numpy as np
 
@@ -60,7 +68,7 @@ def row(name: str, n: int, freshness: bool) -> str:
              f"{to_clair:.2f} {'✓' if to_clair >= 0.9 else '✗'}",
              f"{100 * share:.1f} % {'✓' if share >= 0.99 else '✗'}",
              f"{100 * clairvoyant.events_collected / max(clairvoyant.events_generated, 1):.1f} %",
-             f"≤ {100 * (1 - unavoidable_misses(sc) / max(harvest.events_generated, 1)):.1f} %",
+             most_collectable(unavoidable_misses(sc), harvest.events_generated),
              f"{median:.0f} vs {mdp_median:.0f} {'✓' if median < mdp_median else '✗'}"]
     if freshness:
         fresh = run_planner(sc, "freshness", RUNS, 0)[0]

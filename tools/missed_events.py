@@ -48,7 +48,7 @@ def missed_by_cell(scenario, planner: str) -> tuple[int, int, int, dict[int, tup
 
 
 def main(argv: list[str]) -> int:
-    from tools.harvest_table import DATASETS, GRIDS, scenario_of
+    from tools.harvest_table import DATASETS, GRIDS, most_collectable, scenario_of
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--planner", default="harvest")
@@ -66,8 +66,8 @@ def main(argv: list[str]) -> int:
             cells = ", ".join(f"{c}: {k} ({'never' if h == float('inf') else f'{h:.1f} h'})"
                               for c, (k, h) in per_cell.items())
             print(f"{name:9s} {n}x{n}: collected {100 * (1 - missed / max(total, 1)):5.1f} %, missed "
-                  f"{missed}/{total} (no flight misses fewer than {floor}: at most "
-                  f"{100 * (1 - floor / max(total, 1)):.1f} %), {late} in the last 2 h; {cells}")
+                  f"{missed}/{total} (no flight misses fewer than {floor}: any flight collects "
+                  f"{most_collectable(floor, total)}), {late} in the last 2 h; {cells}")
     return 0
 
 
