@@ -78,3 +78,10 @@ def test_no_flight_misses_fewer(seed, n, hours, animals):
     runs += [clairvoyant_once(world, seed, 0), optimum_once(world)[0]]
     for m in runs:
         assert bound <= m.events_generated - m.events_collected
+
+
+def test_a_search_cut_short_still_gives_a_bound():
+    rows = [(a, m, a % 4) for a in range(8) for m in (3, 4, 5)]
+    world = tiny_world(rows, 5)
+    full = unavoidable_misses(world)
+    assert 0 < unavoidable_misses(world, max_nodes=1) < full  # the roots alone: the last leg only

@@ -58,7 +58,7 @@ def event_groups(scenario: Scenario) -> EventGroups:
                        math.exp(-b_per_s * round_s), n_rounds)
 
 
-MISS_SEARCH_NODES = 200_000  # nodes the search below may expand (seconds at 8×8; a bound either way)
+MISS_SEARCH_NODES = 500_000  # nodes the search below may weigh (about 10 s at 8×8; a bound either way)
 
 
 def unavoidable_misses(scenario: Scenario, max_nodes: int = MISS_SEARCH_NODES) -> int:
@@ -74,8 +74,9 @@ def unavoidable_misses(scenario: Scenario, max_nodes: int = MISS_SEARCH_NODES) -
     placed, what it would miss if left just one leg before the suffix's first. The bound only
     grows down the tree, so the first node popped whose unplaced cells would miss nothing is
     the least any flight misses, or less. Cells whose events ended well before (one longest
-    leg) are set aside as missing nothing, which keeps the search to the cells that matter; it
-    stops after `max_nodes` expansions with the least bound still open, a bound all the same.
+    leg) are set aside as missing nothing, which keeps the search to the cells that matter; once
+    it has weighed `max_nodes` nodes it stops with the least bound still open, a bound all the
+    same (tortoise 8×8, the largest table instance, needs 65,000).
     """
     from uavmon.model.travel import leg_rounds
 
@@ -128,12 +129,10 @@ class _MissSearch:
         heapq.heappush(self.heap, (bound, self.pushed, placed, aside, first, at, cost, open_cells))
 
     def run(self, max_nodes: int) -> int:
-        expanded = 0
         while self.heap:
             bound, _, placed, aside, first, at, cost, open_cells = heapq.heappop(self.heap)
-            if expanded >= max_nodes or not any(k for _, k in open_cells):
-                return bound
-            expanded += 1
+            if self.pushed >= max_nodes or not any(k for _, k in open_cells):
+                return bound  # the least bound of all still open
             for c, _ in open_cells:
                 left_at = at - self.legs[c][first]
                 self.push(placed | 1 << c, aside, c, left_at, cost + self.missed(c, left_at))
