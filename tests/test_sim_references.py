@@ -119,6 +119,9 @@ def test_simulate_prints_the_bound_and_adds_references_only_when_asked(tmp_path)
     assert clairvoyant["voi_total"]["mean"] <= optimum["voi_total"]["mean"] <= relaxation["voi_total"]["mean"]
     assert relaxation["voi_total"]["mean"] < bound["voi_total"]["mean"]
     assert optimum["solved"]["hours"] == 6 and relaxation["solved"]["method"] == "rounds"
+    most = relaxation["events_collected"]["mean"]  # no flight collects more
+    assert max(r["events_collected"]["mean"] for r in (*results[:2], clairvoyant, optimum)) <= most
+    assert most <= relaxation["events_generated"]
     assert bound["reference"] and clairvoyant["reference"] and "CHEATS" in clairvoyant["note"]
     assert not any(r.get("reference") for r in results[:2])
     assert bound["voi_total"]["mean"] == pytest.approx(10.0 * bound["events_generated"])

@@ -210,6 +210,8 @@ def print_table(results: list[dict[str, Any]], parameters: dict[str, Any],
         delay = "-" if d["median"] is None else f"{d['median']:.0f} [{d['q1']:.0f}, {d['q3']:.0f}]"
         got = r["events_collected"]
         collected = "-" if got is None else f"{got['mean']:.1f} / {r['events_generated']}"
+        if got is not None and r["planner"] == "relaxation":
+            collected = "≤ " + collected  # the most any flight collects
         label = REFERENCE_LABELS.get(r["planner"], r["planner"]) if r.get("reference") else r["planner"]
         cells = (label, _pm(r["voi_total"], 1), collected, delay,
                  _pm(r["encounters"], 1), _pm(r["encounter_episodes"], 1))

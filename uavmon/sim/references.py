@@ -36,7 +36,8 @@ REFERENCES: dict[str, str] = {
     "bound": "A × events: every event collected the instant it happens (no planner can do better)",
     "clairvoyant": "CHEATS: knows what every cluster head holds and will hold; a yardstick, not a planner",
     "relaxation": "upper bound: at most one cell hands over per window of the shortest leg, priced "
-                  "(Lagrangian relaxation); no flight can do better",
+                  "(Lagrangian relaxation); no flight can do better, nor collect more events than "
+                  "it counts (those that arrive where no flight can still fetch them left out)",
     "optimum": "exact: the best flight knowing every event (dynamic programme over decision epochs), "
                "replayed through the simulator; only where small enough to solve",
 }
@@ -96,14 +97,17 @@ def clairvoyant_summary(scenario: Scenario, runs: int, seed: int, parameters: di
 def relaxation_summary(scenario: Scenario, parameters: dict[str, Any],
                        lower: float | None = None) -> dict[str, Any]:
     """The relaxation bound as a result object (a VoI and nothing a flight would have)."""
+    from uavmon.sim.collectable import unavoidable_misses
     from uavmon.sim.relaxation import relaxation_bound
 
     found = relaxation_bound(scenario, lower=lower)
+    generated = int(np.count_nonzero(scenario.events.t_s <= scenario.horizon_s))
+    most = generated - unavoidable_misses(scenario)
     return {
         "planner": "relaxation", "reference": True, "note": REFERENCES["relaxation"], "runs": 1,
         "voi_total": {"mean": found.voi, "std": 0.0}, "voi_curve": None, "voi_curve_std": None,
-        "events_generated": int(np.count_nonzero(scenario.events.t_s <= scenario.horizon_s)),
-        "events_collected": None, "collected_fraction": None,
+        "events_generated": generated, "events_collected": mean_std([most]),
+        "collected_fraction": mean_std([most / generated if generated else 0.0]),
         "delay_minutes": delay_summary(np.zeros(0)),
         "encounters": None, "encounter_episodes": None, "visits": None, "per_run": [],
         "solved": {"method": found.method, "prices": found.prices, "iterations": found.iterations,
