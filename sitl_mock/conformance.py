@@ -405,10 +405,10 @@ HOME_SLACK = {"MISSION_ITEM_INT": 10, "MISSION_ITEM": 1e-6}
 
 
 def _home_moved_within_slack(recorded: dict, got: dict, key: str) -> bool:
-    slack = HOME_SLACK.get(recorded.get("type"))
-    if slack is None or key not in ("x", "y") or recorded.get("seq") != 0 or got.get("seq") != 0:
-        return False
-    if recorded.get("mission_type", 0) != 0 or got.get("type") != recorded.get("type"):
+    """Is `key` home's position, within the slack? (A different seq, type or mission type is a
+    difference of its own, found at that key.)"""
+    slack = HOME_SLACK.get(recorded.get("type")) if key in ("x", "y") else None
+    if slack is None or recorded.get("seq") != 0 or recorded.get("mission_type", 0) != 0:
         return False
     a, b = recorded.get(key), got.get(key)
     return isinstance(a, int | float) and isinstance(b, int | float) and abs(a - b) <= slack

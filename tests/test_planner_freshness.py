@@ -169,7 +169,7 @@ def test_a_neighbour_swap_changes_what_is_left_behind_by_what_the_sweep_reckons(
         legs = 60.0 + 60.0 * np.hypot(*(points[:, None] - points[None]).transpose(2, 0, 1))
         rates = rng.random(12) / HOUR
         route = rng.permutation(12)[:int(rng.integers(2, 12))].tolist()
-        swaps, before = _SwapCosts(route, rates, legs), left_behind(route, rates, legs)
+        swaps, before = _SwapCosts(route, rates.tolist(), legs.tolist()), left_behind(route, rates, legs)
         for i in range(len(route) - 1):
             swapped = [*route[:i], route[i + 1], route[i], *route[i + 2:]]
             assert swaps.change(i) == pytest.approx(left_behind(swapped, rates, legs) - before, abs=1e-12)

@@ -49,14 +49,13 @@ def missed_by_cell(scenario, planner: str) -> tuple[int, int, int, dict[int, tup
 
 def main(argv: list[str]) -> int:
     from tools.harvest_table import DATASETS, GRIDS, most_collectable, scenario_of
+    from uavmon.sim.collectable import unavoidable_misses
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--planner", default="harvest")
     ap.add_argument("--datasets", default=",".join(DATASETS))
     ap.add_argument("--grids", default=",".join(str(g) for g in GRIDS))
     args = ap.parse_args(argv)
-    from uavmon.sim.collectable import unavoidable_misses
-
     print(f"events {args.planner} leaves in the heads at the end: cell: missed (hours since its last visit)")
     for name in args.datasets.split(","):
         for n in (int(g) for g in args.grids.split(",")):

@@ -19,12 +19,14 @@ from collections.abc import Callable
 import numpy as np
 
 
-def route_seconds(start: int, route: list[int], legs_s: np.ndarray) -> float:
-    """Flight time from `start` along `route` (0 for an empty route)."""
-    if not route:
-        return 0.0
-    path = np.array([start, *route])
-    return float(legs_s[path[:-1], path[1:]].sum())
+def route_seconds(start: int, route: list[int], legs: np.ndarray | list[list[float]]) -> float:
+    """Flight time from `start` along `route` (0 for an empty route); `legs` as an array or,
+    cheaper, as its `tolist` (legs are whole rounds: the sum is the same in any order)."""
+    total, at = 0.0, start
+    for c in route:
+        total += legs[at][c]
+        at = c
+    return float(total)
 
 
 def left_behind(route: list[int], rates: np.ndarray, legs_s: np.ndarray) -> float:
@@ -74,13 +76,11 @@ def sweep_route(cells: list[int], rates: np.ndarray, legs_s: np.ndarray, start: 
 
 class _SwapCosts:
     """What swapping neighbours i, i + 1 of a route changes in `left_behind`, in O(1) from the
-    route's prefix sums of rates and suffix sums of legs (plain Python over its cells; rates
-    and legs as arrays or, cheaper, as the lists `tolist` makes of them)."""
+    route's prefix sums of rates and suffix sums of legs (plain Python over its cells: rates
+    and legs as the lists `tolist` makes of them)."""
 
-    def __init__(self, route: list[int], rates: np.ndarray | list[float],
-                 legs_s: np.ndarray | list[list[float]]) -> None:
-        self._rate = rates.tolist() if isinstance(rates, np.ndarray) else rates
-        self._legs = legs_s.tolist() if isinstance(legs_s, np.ndarray) else legs_s
+    def __init__(self, route: list[int], rates: list[float], legs: list[list[float]]) -> None:
+        self._rate, self._legs = rates, legs
         self.follow(route)
 
     def follow(self, route: list[int]) -> None:
@@ -216,7 +216,7 @@ class FinalSweep:
         if not route:
             return None
         after = now_s + self._rows[cell][step]
-        if not self.started and after + self._seconds(step, route) <= self.end_s - self.slack_s:
+        if not self.started and after + route_seconds(step, route, self._rows) <= self.end_s - self.slack_s:
             return None
         self.started = True
         return route[0]
@@ -232,17 +232,9 @@ class FinalSweep:
         while True:
             route = sweep_route(chosen, rates, self.legs_s, start=cell, busy_share=self.busy_share,
                                 rows=self._rows)
-            seconds = self._seconds(cell, route)
+            seconds = route_seconds(cell, route, self._rows)
             excess = seconds - available
             if not route or excess <= 0:
                 covered = float(waiting[route].sum()) if route else 0.0
                 return route if covered >= self.min_cover * wanted else []
             chosen = chosen[max(1, int(excess / (seconds / len(route)))):]
-
-    def _seconds(self, start: int, route: list[int]) -> float:
-        """`route_seconds` in plain Python (legs are whole rounds: the sum is the same in any order)."""
-        rows, total, at = self._rows, 0.0, start
-        for c in route:
-            total += rows[at][c]
-            at = c
-        return total

@@ -86,9 +86,8 @@ def unavoidable_misses(scenario: Scenario, max_nodes: int = MISS_SEARCH_NODES) -
     rounds = first_rounds(ev.t_s[happened], params.round_s)
     cells = ev.cell[happened]
     per_cell = [sorted(rounds[cells == c].tolist()) for c in range(n_cells)]
-    legs = leg_rounds(scenario.grid, params).astype(np.int64)
-    np.fill_diagonal(legs, 0)
-    search = _MissSearch(per_cell, legs.tolist(), int(legs.max()) if n_cells > 1 else 0)
+    legs = leg_rounds(scenario.grid, params)  # a cell's own leg is never read: it is placed
+    search = _MissSearch(per_cell, legs.tolist(), int(legs.max()))
     for last in range(n_cells):
         search.push(1 << last, 0, last, n, search.missed(last, n))
     return search.run(max_nodes)
