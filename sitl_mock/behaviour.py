@@ -32,6 +32,10 @@ from uavmon.mavlink.wire import mavlink
 from uavmon.mission.items import FRAME_GLOBAL, FRAME_GLOBAL_INT, MissionItem, MissionType
 
 ABSOLUTE_FRAMES = (FRAME_GLOBAL, FRAME_GLOBAL_INT)
+
+
+class PowerCut(Exception):
+    """The vehicle loses power (`--power-cut-after-write`): its loop ends where it is raised."""
 PREARM_DISPLAY_S = 30.0  # AP_Arming PREARM_DISPLAY_PERIOD
 
 
@@ -121,6 +125,9 @@ class AutopilotBehaviour:
 
     def mission_committed(self, mission_type: int, items: list[MissionItem], current: int | None,
                           changed: tuple[int, int] | None) -> None:
+        self.writes_stored += 1
+        if self.writes_stored == self.power_cut_after_write:
+            raise PowerCut  # stored (the store is written), not yet acknowledged
         if mission_type == MissionType.FENCE:
             self._rebuild_zones()
             return

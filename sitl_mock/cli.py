@@ -11,7 +11,7 @@ import math
 import signal
 import sys
 import threading
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 from sitl_mock.battery import parse_pack
 from sitl_mock.flavour import FLAVOURS
@@ -47,30 +47,31 @@ def parse_fence(text: str) -> list[tuple[float, float]]:
     return vertices
 
 
-def positive_float(option: str):
-    def parse(text: str) -> float:
+def _number_type(option: str, convert: Callable[[str], float], accept: Callable[[float], bool],
+                 expected: str, wanted: str):
+    """An argparse type: `convert`, then `accept` (a one-line error naming what is wanted)."""
+    def parse(text: str):
         try:
-            value = float(text)
+            value = convert(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-        if not (math.isfinite(value) and value > 0):
-            raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+            raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}") from None
+        if not accept(value):
+            raise argparse.ArgumentTypeError(f"expected {wanted}, got {text!r}")
         return value
     parse.__name__ = option
     return parse
+
+
+def positive_float(option: str):
+    return _number_type(option, float, lambda v: math.isfinite(v) and v > 0, "a number", "a positive number")
+
+
+def positive_int(option: str):
+    return _number_type(option, int, lambda v: v >= 1, "a whole number", "a whole number >= 1")
 
 
 def non_negative_float(option: str):
-    def parse(text: str) -> float:
-        try:
-            value = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-        if not (math.isfinite(value) and value >= 0):
-            raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}")
-        return value
-    parse.__name__ = option
-    return parse
+    return _number_type(option, float, lambda v: math.isfinite(v) and v >= 0, "a number", "a number >= 0")
 
 
 def sysid_type(text: str) -> int:
@@ -131,6 +132,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--battery", default=None, metavar="WH,CRUISE_W,HOLD_W",
                    help="simulate a pack of WH watt-hours drained at CRUISE_W flying and HOLD_W hovering "
                         "(SYS_STATUS, BATTERY_STATUS, the low-battery failsafe; default: it never drains)")
+    p.add_argument("--power-cut-after-write", type=positive_int("power-cut-after-write"), default=None,
+                   metavar="N", help="a fault for recovery tests: lose power (the process exits) right "
+                                     "after storing the N-th mission write, before its ACK goes out")
     p.add_argument("--verbose", action="store_true", help="print the vehicle's STATUSTEXT lines")
     return p
 
@@ -162,7 +166,8 @@ def run(args: argparse.Namespace) -> int:
                           gcs_failsafe=not args.no_gcs_failsafe, prearm_s=args.ready_s,
                           boot_s=args.boot_s, boot_on_connect=args.boot_on_connect,
                           timing=Timing(max_stream_hz=args.max_stream_hz),
-                          on_text=on_text if args.verbose else None, battery=pack)
+                          on_text=on_text if args.verbose else None, battery=pack,
+                          power_cut_after_write=args.power_cut_after_write)
     for companion in args.companion_link:
         vehicle.add_link(companion, max_stream_hz=args.companion_stream_hz)
     stop = threading.Event()
@@ -184,4 +189,8 @@ def run(args: argparse.Namespace) -> int:
             if vehicle.loop_error is not None:
                 print(f"{PROG}: error: vehicle loop stopped: {vehicle.loop_error}", file=sys.stderr)
                 return 1
+            if vehicle.powered_off:
+                print(f"{PROG}: power cut after storing mission write {vehicle.writes_stored}, "
+                      f"before its ACK", file=sys.stderr)
+                return 0
     return 0

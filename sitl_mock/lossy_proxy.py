@@ -13,7 +13,9 @@ vehicle that keeps one codec per peer sees the ground stations apart.
 Every datagram meets a seeded fate (`sitl_mock.link_faults`): dropped, duplicated, delayed
 with jitter, held back so that later ones overtake it. A datagram may carry several MAVLink
 frames, as a telemetry radio's air packet does; they share its fate. `cut()` drops everything
-until `mend()` (a link that dies), `retarget()` points the relay at a restarted vehicle.
+until `mend()` (a link that dies), `cut_at()` cuts at the first datagram a test picks (a
+radio that dies just as the vehicle answers), `retarget()` points the relay at a restarted
+vehicle.
 Counters per direction are in `stats()`; the CLI prints them when it stops.
 """
 
@@ -29,7 +31,7 @@ import socket
 import sys
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
 
 from sitl_mock.link_faults import FaultModel, Faults, parse_duration, parse_faults, parse_rate
@@ -99,6 +101,7 @@ class LossyProxy:
         self._stats = {FORWARD: DirectionStats(), REVERSE: DirectionStats()}
         self._lock = threading.Lock()
         self._cut = False
+        self._cut_when: dict[str, Callable[[bytes], bool]] = {}
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._queue: list[tuple[float, int, socket.socket, tuple[str, int], bytes]] = []
@@ -141,6 +144,17 @@ class LossyProxy:
         with self._lock:
             self._cut = True
             self._queue.clear()
+
+    def cut_at(self, direction: str, predicate: Callable[[bytes], bool]) -> None:
+        """`cut()` at the first datagram of `direction` for which `predicate` holds (that one
+        dropped too); `predicate` sees every datagram of it until then, in order."""
+        with self._lock:
+            self._cut_when[direction] = predicate
+
+    @property
+    def is_cut(self) -> bool:
+        with self._lock:
+            return self._cut
 
     def mend(self) -> None:
         with self._lock:
@@ -234,6 +248,11 @@ class LossyProxy:
             stats.received += 1
             stats.bytes += len(data)
             fate = self._models[direction].fate()  # drawn even when cut: fates stay aligned
+            when = self._cut_when.get(direction)
+            if when is not None and not self._cut and when(data):
+                del self._cut_when[direction]
+                self._cut = True
+                self._queue.clear()
             if self._cut:
                 stats.cut += 1
                 return

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from sitl_mock import commands, signing
 from sitl_mock import fence as geofence
 from sitl_mock.battery import Battery, Pack, battery_params
-from sitl_mock.behaviour import AutopilotBehaviour
+from sitl_mock.behaviour import AutopilotBehaviour, PowerCut
 from sitl_mock.clock import SimClock, Timer
 from sitl_mock.firmware import Firmware
 from sitl_mock.flavour import FLAVOURS
@@ -76,7 +76,8 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
                  truncating_upload: bool = False, gcs_failsafe: bool = True,
                  prearm_s: float | None = None, timing: Timing = Timing(),
                  on_text: Callable[[str], None] | None = None, boot_s: float | None = None,
-                 boot_on_connect: bool = False, battery: Pack | None = None) -> None:
+                 boot_on_connect: bool = False, battery: Pack | None = None,
+                 power_cut_after_write: int | None = None) -> None:
         if autopilot not in FLAVOURS:
             raise BadInput(f"--autopilot: expected one of {', '.join(FLAVOURS)}, got {autopilot!r}")
         if not 1 <= sysid <= 255:
@@ -93,6 +94,8 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
             raise BadInput(f"--fence: an inclusion polygon needs at least 3 vertices, got {len(fence)}")
         if not links:
             raise BadInput("--link: at least one link is needed")
+        if power_cut_after_write is not None and power_cut_after_write < 1:
+            raise BadInput(f"--power-cut-after-write: expected a number >= 1, got {power_cut_after_write}")
         self.flavour: Firmware = FLAVOURS[autopilot]
         self.sysid = sysid
         self.home = home
@@ -124,6 +127,11 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._loop_error: BaseException | None = None
+        # a fault for tests of a ground station's recovery: power lost right after the N-th
+        # stored mission write, before its ACK (`powered_off` then; the links are closed)
+        self.power_cut_after_write = power_cut_after_write
+        self.writes_stored = 0
+        self.powered_off = False
 
         self.params = ParamTable(self.flavour, sysid, battery_params(self.flavour.battery_family, battery))
         self.flight: Flight = self.flavour.make_flight(home[2])
@@ -283,6 +291,9 @@ class MockVehicle(AutopilotBehaviour, TelemetryOut, ParamServer):
                 self._wait_for_io()
                 with self._lock:
                     self._tick()
+        except PowerCut:
+            self.powered_off = True
+            self._close_links()  # as the kernel closes a dead process's sockets
         except BaseException as exc:
             self._loop_error = exc
             raise

@@ -14,8 +14,9 @@ from pathlib import Path
 import pytest
 
 from sitl_mock import free_tcp_port, free_udp_port
-from sitl_mock.lossy_proxy import LossyProxy
+from sitl_mock.lossy_proxy import REVERSE, LossyProxy
 from tests.processes import MockProcess, Process
+from uavmon.mavlink.wire import mavlink
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(120)]
 HOME = "0.2930,36.8990"  # the mock's default home is the network's centre
@@ -40,6 +41,30 @@ def completed_once_each(json_path: Path) -> dict:
     assert events["handed_over"] == result["events_collected"]["mean"] > 0
     assert [r["identical"] for r in flight["readback"]] == [True]
     return flight
+
+
+def restartable_vehicle(autopilot: str, link: str, store: Path) -> tuple[tuple[str, ...], str, int]:
+    """The mock's arguments on fixed ports (a restart comes back on them, with `store`), the
+    loop's connection string and the heads' port."""
+    gcs_port = free_udp_port() if link == "udp" else free_tcp_port()
+    heads_port = free_udp_port()
+    vehicle_args = ("--autopilot", autopilot, "--mission-store", str(store), "--link",
+                    f"{link}in:127.0.0.1:{gcs_port}", "--companion-link", f"udpin:127.0.0.1:{heads_port}")
+    connect = f"udpout:127.0.0.1:{gcs_port}" if link == "udp" else f"tcp:127.0.0.1:{gcs_port}"
+    return vehicle_args, connect, heads_port
+
+
+def fly_through(connect: str, heads_port: int, out: Path, *extra: str) -> Process:
+    return Process("uavmon.cli.fly", "--connect", connect, "--heads-connect",
+                   f"udpout:127.0.0.1:{heads_port}", *SCENARIO, *extra, "--json", str(out))
+
+
+def the_recovery(code: int, stderr: str, out: Path) -> tuple[dict, dict]:
+    """The flight of a run that completed once, and its one recovery."""
+    assert code == 0, (stderr, out.read_text() if out.exists() else "")
+    flight = completed_once_each(out)
+    [recovery] = flight["recoveries"]
+    return flight, recovery
 
 
 def test_through_the_lossy_proxy_at_10_percent_loss_signed(tmp_path):
@@ -67,8 +92,7 @@ def test_a_link_cut_past_the_failsafe_pauses_the_flight_which_then_resumes(tmp_p
     out = tmp_path / "fly.json"
     try:
         with LossyProxy(("127.0.0.1", gcs_port)) as radio:
-            fly = Process("uavmon.cli.fly", "--connect", f"udpout:127.0.0.1:{radio.port}", "--heads-connect",
-                          f"udpout:127.0.0.1:{heads_port}", *SCENARIO, "--json", str(out))
+            fly = fly_through(f"udpout:127.0.0.1:{radio.port}", heads_port, out)
             fly.wait_line("connected to ArduPilot")
             time.sleep(3.0)
             radio.cut()  # out of radio range for 5 s: the vehicle's GCS failsafe sends it home
@@ -78,10 +102,8 @@ def test_a_link_cut_past_the_failsafe_pauses_the_flight_which_then_resumes(tmp_p
             code, _, stderr = fly.finish()
     finally:
         mock.kill()
-    assert code == 0, (stderr, out.read_text() if out.exists() else "")
+    flight, recovery = the_recovery(code, stderr, out)
     assert fly.wait_line("vehicle heartbeat lost", 0) - cut_at <= 3.2
-    flight = completed_once_each(out)
-    [recovery] = flight["recoveries"]
     assert not recovery["rebooted"] and recovery["mission_on_board"] and not recovery["resumed_in_place"]
     assert flight["reseats"] == 1  # it had gone into RTL: put back on its way
 
@@ -95,17 +117,11 @@ def test_a_link_cut_past_the_failsafe_pauses_the_flight_which_then_resumes(tmp_p
 ])
 def test_a_vehicle_killed_mid_flight_and_restarted_with_its_store_is_rejoined(autopilot, link, down_s,
                                                                              noticed, tmp_path):
-    store, out = tmp_path / "vehicle.json", tmp_path / "fly.json"
-    gcs_port = free_udp_port() if link == "udp" else free_tcp_port()
-    heads_port = free_udp_port()
-    vehicle_args = ("--autopilot", autopilot, "--mission-store", str(store), "--link",
-                    f"{link}in:127.0.0.1:{gcs_port}", "--companion-link", f"udpin:127.0.0.1:{heads_port}")
+    out = tmp_path / "fly.json"
+    vehicle_args, connect, heads_port = restartable_vehicle(autopilot, link, tmp_path / "vehicle.json")
     mock, _ = start_mock(*vehicle_args)
-    connect = f"udpout:127.0.0.1:{gcs_port}" if link == "udp" else f"tcp:127.0.0.1:{gcs_port}"
     try:
-        fly = Process("uavmon.cli.fly", "--connect", connect, "--heads-connect",
-                      f"udpout:127.0.0.1:{heads_port}", *SCENARIO, "--reconnect-timeout", "30",
-                      "--json", str(out))
+        fly = fly_through(connect, heads_port, out, "--reconnect-timeout", "30")
         fly.wait_line("connected to")
         time.sleep(3.5)
         mock.kill(signal.SIGKILL)  # no goodbye: the process is gone mid-flight
@@ -115,9 +131,72 @@ def test_a_vehicle_killed_mid_flight_and_restarted_with_its_store_is_rejoined(au
         code, _, stderr = fly.finish()
     finally:
         mock.kill()
-    assert code == 0, (stderr, out.read_text() if out.exists() else "")
+    flight, recovery = the_recovery(code, stderr, out)
     assert fly.wait_line(noticed, 0) - killed_at <= 3.2
-    flight = completed_once_each(out)
-    [recovery] = flight["recoveries"]
+    # (the kill may fall between a write stored and its ACK: then the list on board is that write's)
     assert recovery["rebooted"] and recovery["mission_on_board"] and not recovery["resumed_in_place"]
     assert flight["reseats"] == 1 and flight["late_arrivals"] >= 1  # it took off again from home
+
+
+@pytest.mark.parametrize("autopilot, link", [("px4", "udp"), ("ardupilot", "tcp")])
+def test_a_vehicle_that_lost_power_after_storing_a_write_but_before_its_ack_is_found_holding_it(
+        autopilot, link, tmp_path):
+    # The firmware writes a list to storage, then acknowledges it: power lost in between
+    # leaves the loop without the ACK and the vehicle, rebooted, with the new list.
+    out = tmp_path / "fly.json"
+    vehicle_args, connect, heads_port = restartable_vehicle(autopilot, link, tmp_path / "vehicle.json")
+    mock, _ = start_mock(*vehicle_args, "--power-cut-after-write", "5")
+    try:
+        fly = fly_through(connect, heads_port, out, "--reconnect-timeout", "30")
+        assert mock.popen.wait(60) == 0
+        assert "power cut after storing mission write 5, before its ACK" in mock.stderr()
+        time.sleep(4.0)  # past the heartbeat timeout: the write is not simply tried again
+        mock, _ = start_mock(*vehicle_args)  # rebooted, its mission from the store
+        code, _, stderr = fly.finish()
+    finally:
+        mock.kill()
+    flight, recovery = the_recovery(code, stderr, out)
+    assert recovery["rebooted"] and not recovery["resumed_in_place"]
+    assert recovery["mission_on_board"] is True
+    # PX4's whole-list upload is found by the recovery; an ArduPilot partial write whose ACK
+    # was lost is settled by reading its items back once the vehicle answers again (None:
+    # no write was under way by then)
+    assert recovery["last_write_landed"] is (True if autopilot == "px4" else None)
+    assert flight["reseats"] == 1
+
+
+def nth_mission_ack(n: int):
+    """A predicate on the vehicle's datagrams: true at the one that carries its n-th MISSION_ACK."""
+    codec = mavlink.MAVLink(None)
+    seen = 0
+
+    def carries_it(data: bytes) -> bool:
+        nonlocal seen
+        seen += sum(m.get_type() == "MISSION_ACK" for m in codec.parse_buffer(data) or [])
+        return seen >= n
+    return carries_it
+
+
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+def test_a_write_whose_ack_the_radio_lost_is_found_on_board_and_the_flight_goes_on(autopilot, tmp_path):
+    mock, (gcs_port, heads_port) = start_mock("--autopilot", autopilot, "--no-gcs-failsafe", "--link",
+                                              "udpin:127.0.0.1:0", "--companion-link", "udpin:127.0.0.1:0")
+    out = tmp_path / "fly.json"
+    try:
+        with LossyProxy(("127.0.0.1", gcs_port)) as radio:
+            radio.cut_at(REVERSE, nth_mission_ack(6))  # the vehicle stored the write; its ACK is lost
+            fly = fly_through(f"udpout:127.0.0.1:{radio.port}", heads_port, out)
+            deadline = time.monotonic() + 60
+            while not radio.is_cut and time.monotonic() < deadline:
+                time.sleep(0.01)
+            assert radio.is_cut
+            time.sleep(5.0)  # past the heartbeat timeout: the write is not simply tried again
+            radio.mend()
+            code, _, stderr = fly.finish()
+    finally:
+        mock.kill()
+    flight, recovery = the_recovery(code, stderr, out)
+    assert not recovery["rebooted"] and recovery["mission_on_board"] and recovery["last_write_landed"]
+    assert recovery["resumed_in_place"] and flight["reseats"] == 0  # on its way already: not sent again
+    if autopilot == "ardupilot":  # [takeoff, speed, start] and one waypoint per decision, none twice
+        assert flight["readback"] == [{"items": 3 + flight["decisions"]["mean"], "identical": True}]

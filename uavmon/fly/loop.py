@@ -417,7 +417,12 @@ class FlightLoop:
             back = recovery.wait_back(trouble, flight_s)
             if back.lost_s == 0.0:
                 return True  # the vehicle never went: try the step again
-            if recovery.on_track(back, self.rolling.on_board if self.rolling else []):
+            rolling = self.rolling
+            resumed = recovery.on_track(back, rolling.on_board if rolling else [],
+                                        rolling.in_flight if rolling else None)
+            if back.last_write_landed and rolling is not None:
+                rolling.write_landed()  # its ACK was lost, not the write: tried again, it is not sent
+            if resumed:
                 return True
             if cell is not None:
                 self._reseat(cell)

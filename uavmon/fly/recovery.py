@@ -13,7 +13,8 @@ Once the vehicle is back, its mission is read again and compared with what the l
 board: the flight goes on where it was if the vehicle did not reboot, still flies that
 mission in mission mode and is armed; otherwise (it rebooted and sits on the ground, or its
 GCS-loss failsafe sent it home or made it land) the loop puts it back on track (`reseat`).
-Each recovery is recorded: when, for how long, whether it rebooted, what was on board.
+Each recovery is recorded: when, for how long, whether it rebooted, what was on board (and
+whether a write the trouble cut short had landed: the vehicle stores before it acknowledges).
 """
 
 from __future__ import annotations
@@ -43,6 +44,8 @@ class Recovery:
     mission_on_board: bool | None  # the vehicle still held the loop's mission (None: unread)
     resumed_in_place: bool
     cause: str
+    # a write the trouble cut short was found on board (None: no write was under way)
+    last_write_landed: bool | None = None
 
     def as_dict(self) -> dict[str, object]:
         return dict(self.__dict__)
@@ -118,12 +121,22 @@ class LinkRecovery:
         lost_s = max(time.monotonic() - started, 1e-3)  # > 0: it did go (a reboot may be that quick)
         return Recovery(flight_s, lost_s, self._rebooted, None, False, str(cause))
 
-    def on_track(self, recovery: Recovery, expected: Sequence) -> bool:
-        """Does the vehicle still fly the loop's mission, as it was? (Reads the mission.)"""
+    def on_track(self, recovery: Recovery, expected: Sequence, in_flight: Sequence | None = None) -> bool:
+        """Does the vehicle still fly the loop's mission, as it was? (Reads the mission.)
+
+        `in_flight` is the list a write the trouble cut short leaves if it landed: a vehicle
+        stores a list before it acknowledges it, so a cut between the two loses only the ACK.
+        Holding that list is holding the loop's mission too."""
         vehicle = self.vehicle
         try:
             on_board = vehicle.download_mission().items
-            recovery.mission_on_board = list_difference(list(expected), on_board, vehicle.flavour) is None
+
+            def holds(items: Sequence) -> bool:
+                return list_difference(list(items), on_board, vehicle.flavour) is None
+
+            if in_flight is not None:
+                recovery.last_write_landed = holds(in_flight)
+            recovery.mission_on_board = bool(recovery.last_write_landed or holds(expected))
         except MissionTransferFailed:
             recovery.mission_on_board = None
         state = vehicle.snapshot()
