@@ -36,6 +36,7 @@ from dataclasses import asdict, dataclass
 
 from sitl_mock.link_faults import FaultModel, Faults, parse_duration, parse_faults, parse_rate
 from uavmon.errors import BadInput, UavmonError
+from uavmon.mavlink.wire import mavlink
 from uavmon.oneline_parser import OneLineParser
 
 PROG = "sitl_mock.lossy_proxy"
@@ -80,6 +81,20 @@ def parse_address(text: str, option: str, *, allow_port_zero: bool) -> tuple[str
     except OSError:
         raise BadInput(f"{option}: unknown host {host!r} in {text!r}") from None
     return resolved, port
+
+
+def nth_message(message_type: str, n: int) -> Callable[[bytes], bool]:
+    """A `cut_at` predicate: true at the datagram that carries the n-th `message_type`
+    (e.g. the vehicle's 8th MISSION_ACK); what is not MAVLink is skipped."""
+    codec = mavlink.MAVLink(None)
+    codec.robust_parsing = True
+    seen = 0
+
+    def carries_it(data: bytes) -> bool:
+        nonlocal seen
+        seen += sum(m.get_type() == message_type for m in codec.parse_buffer(data) or [])
+        return seen >= n
+    return carries_it
 
 
 def _as_address(value: str | tuple[str, int], option: str, allow_port_zero: bool) -> tuple[str, int]:

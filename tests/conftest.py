@@ -7,14 +7,17 @@ from __future__ import annotations
 from collections.abc import Callable, Iterator
 
 import pytest
+from pymavlink import mavutil
 
+from sitl_mock import free_udp_port
 from sitl_mock.ardupilot_sitl import Sitl, SitlFailed, SitlUnavailable, binary_for, speedup_from_env
+from sitl_mock.lossy_proxy import LossyProxy
 from tests.processes import MockProcess
 
 
-def _sitl(kind: str) -> Iterator[str]:
+def _sitl(kind: str, *extra_args: str) -> Iterator[str]:
     try:
-        sitl = Sitl(kind, binary_for(kind), speedup=speedup_from_env())
+        sitl = Sitl(kind, binary_for(kind), speedup=speedup_from_env(), extra_args=extra_args)
         sitl.start()
     except SitlUnavailable as exc:
         pytest.skip(str(exc))
@@ -37,6 +40,20 @@ def sitl_copter() -> Iterator[str]:
 def sitl_plane() -> Iterator[str]:
     """`tcp:127.0.0.1:PORT` of an ArduPlane SITL (--model plane, -w) that has just started."""
     yield from _sitl("plane")
+
+
+@pytest.fixture
+def sitl_copter_over_radio() -> Iterator[tuple[LossyProxy, int]]:
+    """An ArduCopter SITL whose SERIAL1 talks UDP, through a `LossyProxy`, to a ground station's
+    `udpin` port: (the proxy, that port). SERIAL0 is held open: SITL boots once it is connected."""
+    gcs_port = free_udp_port()
+    with LossyProxy(("127.0.0.1", gcs_port)) as radio:
+        for connection in _sitl("copter", "--serial1", f"udpclient:127.0.0.1:{radio.port}"):
+            boot = mavutil.mavlink_connection(connection, source_system=250, retries=10)
+            try:
+                yield radio, gcs_port
+            finally:
+                boot.close()
 
 
 @pytest.fixture

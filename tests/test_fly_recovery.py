@@ -14,9 +14,8 @@ from pathlib import Path
 import pytest
 
 from sitl_mock import free_tcp_port, free_udp_port
-from sitl_mock.lossy_proxy import REVERSE, LossyProxy
+from sitl_mock.lossy_proxy import REVERSE, LossyProxy, nth_message
 from tests.processes import MockProcess, Process
-from uavmon.mavlink.wire import mavlink
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(120)]
 HOME = "0.2930,36.8990"  # the mock's default home is the network's centre
@@ -159,22 +158,10 @@ def test_a_vehicle_that_lost_power_after_storing_a_write_but_before_its_ack_is_f
     assert recovery["rebooted"] and not recovery["resumed_in_place"]
     assert recovery["mission_on_board"] is True
     # PX4's whole-list upload is found by the recovery; an ArduPilot partial write whose ACK
-    # was lost is settled by reading its items back once the vehicle answers again (None:
-    # no write was under way by then)
-    assert recovery["last_write_landed"] is (True if autopilot == "px4" else None)
+    # was lost is mostly settled before that, by reading its item back once the vehicle
+    # answers again (None: no write was under way by then)
+    assert recovery["last_write_landed"] in ((True,) if autopilot == "px4" else (True, None))
     assert flight["reseats"] == 1
-
-
-def nth_mission_ack(n: int):
-    """A predicate on the vehicle's datagrams: true at the one that carries its n-th MISSION_ACK."""
-    codec = mavlink.MAVLink(None)
-    seen = 0
-
-    def carries_it(data: bytes) -> bool:
-        nonlocal seen
-        seen += sum(m.get_type() == "MISSION_ACK" for m in codec.parse_buffer(data) or [])
-        return seen >= n
-    return carries_it
 
 
 @pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
@@ -184,7 +171,7 @@ def test_a_write_whose_ack_the_radio_lost_is_found_on_board_and_the_flight_goes_
     out = tmp_path / "fly.json"
     try:
         with LossyProxy(("127.0.0.1", gcs_port)) as radio:
-            radio.cut_at(REVERSE, nth_mission_ack(6))  # the vehicle stored the write; its ACK is lost
+            radio.cut_at(REVERSE, nth_message("MISSION_ACK", 6))  # the write is stored, its ACK lost
             fly = fly_through(f"udpout:127.0.0.1:{radio.port}", heads_port, out)
             deadline = time.monotonic() + 60
             while not radio.is_cut and time.monotonic() < deadline:

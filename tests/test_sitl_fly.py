@@ -16,9 +16,12 @@ import json
 import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
+
+from sitl_mock.lossy_proxy import FORWARD, nth_message
 
 pytestmark = [pytest.mark.sitl, pytest.mark.slow, pytest.mark.timeout(1500)]
 REPO = Path(__file__).resolve().parents[1]
@@ -111,3 +114,39 @@ def test_one_battery_swap_on_arducopter_in_mid_mission_resumes_it_and_loses_no_e
     assert events["counted_twice"] == events["lost"] == 0
     assert events["counted"] == got["events_collected"]["mean"]
     assert all(r["identical"] for r in flight["readback"]), flight["readback"]
+
+
+def test_a_write_whose_ack_the_radio_lost_is_found_on_board_arducopter_and_not_written_again(
+        sitl_copter_over_radio, tmp_path):
+    # ArduPilot stores each item as it comes and acknowledges the write after: a radio that
+    # dies just then loses only the ACK (MissionItemProtocol::transfer_is_complete)
+    radio, gcs_port = sitl_copter_over_radio
+    radio.cut_at(FORWARD, nth_message("MISSION_ACK", 8))  # a write of the rolling mission, in flight
+    flown = tmp_path / "fly.json"
+    args = ["--connect", f"udpin:127.0.0.1:{gcs_port}", "--origin", "0.29,36.90", "--area-km", "4",
+            "--grid", "4", "--hours", "0.5", "--speed", "10", "--planner", "mdp", "--json", str(flown),
+            "--quiet"]
+    fly = subprocess.Popen([sys.executable, "-m", "uavmon.cli.fly", *args], cwd=REPO, env=ENV,
+                           stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 600
+        while not radio.is_cut and fly.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert radio.is_cut, "no 8th MISSION_ACK"
+        time.sleep(5.0)  # past the heartbeat timeout (ArduCopter's GCS failsafe is off by default)
+        radio.mend()
+        _, stderr = fly.communicate(timeout=1400)
+    finally:
+        fly.kill()
+    assert fly.returncode == 0, stderr[-2000:]
+    (got,) = json.loads(flown.read_text())
+    flight = got["flight"]
+    [recovery] = flight["recoveries"]
+    assert not recovery["rebooted"] and recovery["mission_on_board"] and recovery["resumed_in_place"]
+    # found by the recovery (measured: true), or settled before it by reading the item back
+    assert recovery["last_write_landed"] in (True, None)
+    assert flight["reseats"] == 0
+    # [takeoff, speed, start] and one waypoint per decision: none was appended twice
+    assert flight["readback"] == [{"items": 3 + flight["decisions"]["mean"], "identical": True}]
+    events = flight["events"][0]
+    assert events["counted_twice"] == events["lost"] == 0
