@@ -3,6 +3,7 @@
     python -m sitl_mock.lossy_proxy --listen 127.0.0.1:14550 --to 127.0.0.1:14540 --loss 0.1
     python -m sitl_mock.lossy_proxy --listen 127.0.0.1:0 --to 127.0.0.1:5762 \
         --forward loss=0.2,delay=30ms,jitter=10ms --reverse loss=5%,duplicate=1% --seed 7
+    python -m sitl_mock.lossy_proxy --to 127.0.0.1:14540 --cut-at reverse:MISSION_ACK:8 --cut-for 5s
 
 It receives datagrams on `--listen` and relays them to `--to`; what `--to` answers goes back
 to the sender. *Forward* is the direction listen → to, *reverse* the way back: with a ground
@@ -312,6 +313,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="listen→to faults over the above, e.g. loss=0.2,delay=30ms,jitter=5ms,hold=30ms")
     p.add_argument("--reverse", default="", metavar="SPEC", help="to→listen faults, same form")
     p.add_argument("--seed", default="0", metavar="N", help="random seed (same seed, same fates)")
+    p.add_argument("--cut-at", default=None, metavar="DIRECTION:MESSAGE:N",
+                   help="cut the link at the datagram carrying the N-th MESSAGE of DIRECTION (forward or "
+                        "reverse), e.g. reverse:MISSION_ACK:8: a radio dying just as the vehicle answers")
+    p.add_argument("--cut-for", default=None, metavar="TIME",
+                   help="mend a --cut-at cut after TIME (5s, 500ms; default: cut until stopped)")
     p.add_argument("--stats-every", default="0", metavar="S",
                    help="print the counters every S seconds (default: only when stopping)")
     return p
@@ -322,6 +328,19 @@ def faults_from(args: argparse.Namespace) -> tuple[Faults, Faults]:
                   reorder=parse_rate(args.reorder, "--reorder"), delay=parse_duration(args.delay, "--delay"),
                   jitter=parse_duration(args.jitter, "--jitter"))
     return (parse_faults(args.forward, "--forward", both), parse_faults(args.reverse, "--reverse", both))
+
+
+def parse_cut_at(text: str) -> tuple[str, str, int]:
+    """`reverse:MISSION_ACK:8` -> (direction, message type, n)."""
+    parts = text.strip().split(":")
+    if len(parts) != 3:
+        raise BadInput(f"--cut-at: expected DIRECTION:MESSAGE:N such as reverse:MISSION_ACK:8, got {text!r}")
+    direction, message, count = parts[0].lower(), parts[1].upper(), parts[2]
+    if direction not in (FORWARD, REVERSE):
+        raise BadInput(f"--cut-at: direction must be forward or reverse, got {parts[0]!r} in {text!r}")
+    if not hasattr(mavlink, f"MAVLink_{message.lower()}_message"):
+        raise BadInput(f"--cut-at: {parts[1]!r} is not a MAVLink message name (e.g. MISSION_ACK) in {text!r}")
+    return direction, message, _whole(count, "--cut-at", 1, 1_000_000)
 
 
 def _whole(text: str, option: str, low: int, high: int) -> int:
@@ -339,12 +358,39 @@ def format_stats(stats: dict[str, dict[str, int]]) -> str:
                      for name, counts in stats.items())
 
 
+class _CutWatch:
+    """Says when a `--cut-at` cut happens, and mends it after `--cut-for`."""
+
+    def __init__(self, proxy: LossyProxy, cut_at: tuple[str, str, int] | None, cut_for: float | None) -> None:
+        self.proxy, self.cut_at, self.cut_for = proxy, cut_at, cut_for
+        self.cut_since: float | None = None
+        self.done = cut_at is None
+
+    def step(self) -> None:
+        if self.done or self.cut_at is None:
+            return
+        if self.cut_since is None and self.proxy.is_cut:
+            self.cut_since = time.monotonic()
+            direction, message, n = self.cut_at
+            print(f"{PROG}: cut at {message} number {n} ({direction})", flush=True)
+            self.done = self.cut_for is None
+        elif self.cut_since is not None and self.cut_for is not None \
+                and time.monotonic() - self.cut_since >= self.cut_for:
+            self.proxy.mend()
+            print(f"{PROG}: mended after {self.cut_for:g} s", flush=True)
+            self.done = True
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         forward, reverse = faults_from(args)
         seed = _whole(args.seed, "--seed", 0, 2**31 - 1)
         every = _whole(args.stats_every, "--stats-every", 0, 86400)
+        cut_at = None if args.cut_at is None else parse_cut_at(args.cut_at)
+        cut_for = None if args.cut_for is None else parse_duration(args.cut_for, "--cut-for")
+        if cut_for is not None and cut_at is None:
+            raise BadInput("--cut-for: only with --cut-at")
         proxy = LossyProxy(args.to, listen=args.listen, forward=forward, reverse=reverse, seed=seed)
     except UavmonError as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
@@ -356,8 +402,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         host, port = proxy.address
         print(f"{PROG}: relaying udp {host}:{port} <-> {proxy.target[0]}:{proxy.target[1]} "
               f"(forward: {forward.describe()}; reverse: {reverse.describe()}; seed {seed})", flush=True)
-        while not stop.wait(every or 0.5):
-            if every:
+        if cut_at is not None:
+            direction, message, n = cut_at
+            proxy.cut_at(direction, nth_message(message, n))
+        watch = _CutWatch(proxy, cut_at, cut_for)
+        last_stats = time.monotonic()
+        while not stop.wait(0.05 if cut_at else every or 0.5):
+            watch.step()
+            if every and time.monotonic() - last_stats >= every - 1e-3:
+                last_stats = time.monotonic()
                 print(f"{PROG}: {format_stats(proxy.stats())}", flush=True)
     print(f"{PROG}: {format_stats(proxy.stats())}", flush=True)
     return 0

@@ -14,8 +14,9 @@ from pathlib import Path
 import pytest
 
 from sitl_mock.link_faults import FaultModel, Faults, parse_faults
-from sitl_mock.lossy_proxy import LossyProxy
+from sitl_mock.lossy_proxy import REVERSE, LossyProxy, nth_message
 from uavmon.errors import BadInput
+from uavmon.mavlink.wire import mavlink
 
 pytestmark = pytest.mark.timeout(30)
 REPO_ROOT = Path(__file__).resolve().parents[1]
@@ -178,3 +179,70 @@ def test_cli_relays_and_prints_its_counters_on_sigterm():
     assert proc.returncode == 0, err
     sent_bytes = sum(len(b"%d" % i) for i in range(40))
     assert f"forward: received 40, bytes {sent_bytes}, dropped {40 - len(got)}" in out
+
+
+def mission_ack_frame(codec) -> bytes:
+    return codec.mission_ack_encode(255, 190, 0, 0).pack(codec)
+
+
+def test_cut_at_the_nth_message_drops_it_and_everything_after_until_mended():
+    vehicle, gcs = Endpoint(), Endpoint()
+    codec = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+    heartbeat = codec.heartbeat_encode(2, 12, 0, 0, 0).pack(codec)
+    with LossyProxy(vehicle.address) as proxy:
+        proxy.cut_at(REVERSE, nth_message("MISSION_ACK", 2))
+        gcs.sock.sendto(b"hello", proxy.address)  # the vehicle learns where to answer
+        _, upstream = vehicle.sock.recvfrom(100)
+        sent = [heartbeat, b"not mavlink", mission_ack_frame(codec), heartbeat, mission_ack_frame(codec),
+                heartbeat]
+        for data in sent:
+            vehicle.sock.sendto(data, upstream)
+            time.sleep(0.01)
+        got = gcs.collect(0.3)
+        assert got == sent[:4] and proxy.is_cut  # the second ACK and what follows are lost
+        proxy.mend()
+        vehicle.sock.sendto(heartbeat, upstream)
+        assert gcs.collect(0.3) == [heartbeat] and not proxy.is_cut  # a cut_at fires once
+        assert proxy.stats()["reverse"]["cut"] == 2
+    for end in (vehicle, gcs):
+        end.close()
+
+
+@pytest.mark.slow
+def test_cli_cuts_at_a_message_and_mends_after_cut_for():
+    vehicle, gcs = Endpoint(), Endpoint()
+    env = {**os.environ, "PYTHONPATH": str(REPO_ROOT)}
+    proc = subprocess.Popen([sys.executable, "-m", "sitl_mock.lossy_proxy", "--listen", "127.0.0.1:0",
+                             "--to", f"127.0.0.1:{vehicle.address[1]}", "--cut-at", "reverse:mission_ack:1",
+                             "--cut-for", "300ms"], cwd=REPO_ROOT, env=env, text=True,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    codec = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+    try:
+        port = int(proc.stdout.readline().split("relaying udp 127.0.0.1:")[1].split()[0])
+        gcs.sock.sendto(b"hello", ("127.0.0.1", port))
+        _, upstream = vehicle.sock.recvfrom(100)
+        vehicle.sock.sendto(mission_ack_frame(codec), upstream)
+        assert proc.stdout.readline().strip().endswith(": cut at MISSION_ACK number 1 (reverse)")
+        assert proc.stdout.readline().strip().endswith(": mended after 0.3 s")
+        vehicle.sock.sendto(b"after", upstream)
+        assert gcs.collect(0.3) == [b"after"]
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        proc.communicate(timeout=10)
+        vehicle.close()
+        gcs.close()
+    assert proc.returncode == 0
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--cut-at", "sideways:MISSION_ACK:1"], "direction must be forward or reverse"),
+    (["--cut-at", "reverse:NO_SUCH_THING:1"], "is not a MAVLink message name"),
+    (["--cut-at", "reverse:MISSION_ACK:0"], "outside 1..1000000"),
+    (["--cut-at", "reverse:MISSION_ACK"], "expected DIRECTION:MESSAGE:N"),
+    (["--cut-for", "5s"], "--cut-for: only with --cut-at"),
+])
+def test_cli_cut_errors_are_one_line_and_exit_2(args, message, capsys):
+    from sitl_mock.lossy_proxy import main
+    assert main(["--listen", "127.0.0.1:0", "--to", "127.0.0.1:9", *args]) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and len(err.splitlines()) == 1
