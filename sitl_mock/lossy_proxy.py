@@ -116,7 +116,7 @@ class LossyProxy:
                         REVERSE: FaultModel(reverse or Faults(), seed, 1)}
         self._stats = {FORWARD: DirectionStats(), REVERSE: DirectionStats()}
         self._lock = threading.Lock()
-        self._cut = False
+        self._cut = threading.Event()  # set: every datagram is dropped
         self._cut_when: dict[str, Callable[[bytes], bool]] = {}
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
@@ -158,7 +158,7 @@ class LossyProxy:
     def cut(self) -> None:
         """Drop every datagram both ways, and those in flight, until `mend()`."""
         with self._lock:
-            self._cut = True
+            self._cut.set()
             self._queue.clear()
 
     def cut_at(self, direction: str, predicate: Callable[[bytes], bool]) -> None:
@@ -169,12 +169,15 @@ class LossyProxy:
 
     @property
     def is_cut(self) -> bool:
-        with self._lock:
-            return self._cut
+        return self._cut.is_set()
+
+    def wait_cut(self, timeout_s: float) -> bool:
+        """Wait until the link is cut (by `cut()` or a `cut_at` datagram); False on the timeout."""
+        return self._cut.wait(timeout_s)
 
     def mend(self) -> None:
         with self._lock:
-            self._cut = False
+            self._cut.clear()
 
     def retarget(self, to: str | tuple[str, int]) -> None:
         """Relay to another vehicle address from now on (a vehicle restarted elsewhere)."""
@@ -265,11 +268,11 @@ class LossyProxy:
             stats.bytes += len(data)
             fate = self._models[direction].fate()  # drawn even when cut: fates stay aligned
             when = self._cut_when.get(direction)
-            if when is not None and not self._cut and when(data):
+            if when is not None and not self._cut.is_set() and when(data):
                 del self._cut_when[direction]
-                self._cut = True
+                self._cut.set()
                 self._queue.clear()
-            if self._cut:
+            if self._cut.is_set():
                 stats.cut += 1
                 return
             if fate.dropped:
@@ -358,27 +361,16 @@ def format_stats(stats: dict[str, dict[str, int]]) -> str:
                      for name, counts in stats.items())
 
 
-class _CutWatch:
-    """Says when a `--cut-at` cut happens, and mends it after `--cut-for`."""
-
-    def __init__(self, proxy: LossyProxy, cut_at: tuple[str, str, int] | None, cut_for: float | None) -> None:
-        self.proxy, self.cut_at, self.cut_for = proxy, cut_at, cut_for
-        self.cut_since: float | None = None
-        self.done = cut_at is None
-
-    def step(self) -> None:
-        if self.done or self.cut_at is None:
+def _cut_then_mend(proxy: LossyProxy, what: str, cut_for: float | None, stop: threading.Event) -> None:
+    """Say when a `--cut-at` cut happens, and mend it after `--cut-for` (a thread of the CLI)."""
+    while not proxy.wait_cut(0.5):
+        if stop.is_set():
             return
-        if self.cut_since is None and self.proxy.is_cut:
-            self.cut_since = time.monotonic()
-            direction, message, n = self.cut_at
-            print(f"{PROG}: cut at {message} number {n} ({direction})", flush=True)
-            self.done = self.cut_for is None
-        elif self.cut_since is not None and self.cut_for is not None \
-                and time.monotonic() - self.cut_since >= self.cut_for:
-            self.proxy.mend()
-            print(f"{PROG}: mended after {self.cut_for:g} s", flush=True)
-            self.done = True
+    print(f"{PROG}: cut at {what}", flush=True)
+    if cut_for is None or stop.wait(cut_for):
+        return
+    proxy.mend()
+    print(f"{PROG}: mended after {cut_for:g} s", flush=True)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -405,12 +397,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         if cut_at is not None:
             direction, message, n = cut_at
             proxy.cut_at(direction, nth_message(message, n))
-        watch = _CutWatch(proxy, cut_at, cut_for)
-        last_stats = time.monotonic()
-        while not stop.wait(0.05 if cut_at else every or 0.5):
-            watch.step()
-            if every and time.monotonic() - last_stats >= every - 1e-3:
-                last_stats = time.monotonic()
+            threading.Thread(target=_cut_then_mend, args=(proxy, f"{message} number {n} ({direction})",
+                                                          cut_for, stop), daemon=True).start()
+        while not stop.wait(every or 0.5):
+            if every:
                 print(f"{PROG}: {format_stats(proxy.stats())}", flush=True)
     print(f"{PROG}: {format_stats(proxy.stats())}", flush=True)
     return 0

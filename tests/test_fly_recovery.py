@@ -173,10 +173,7 @@ def test_a_write_whose_ack_the_radio_lost_is_found_on_board_and_the_flight_goes_
         with LossyProxy(("127.0.0.1", gcs_port)) as radio:
             radio.cut_at(REVERSE, nth_message("MISSION_ACK", 6))  # the write is stored, its ACK lost
             fly = fly_through(f"udpout:127.0.0.1:{radio.port}", heads_port, out)
-            deadline = time.monotonic() + 60
-            while not radio.is_cut and time.monotonic() < deadline:
-                time.sleep(0.01)
-            assert radio.is_cut
+            assert radio.wait_cut(60)
             time.sleep(5.0)  # past the heartbeat timeout: the write is not simply tried again
             radio.mend()
             code, _, stderr = fly.finish()

@@ -199,7 +199,7 @@ def test_cut_at_the_nth_message_drops_it_and_everything_after_until_mended():
             vehicle.sock.sendto(data, upstream)
             time.sleep(0.01)
         got = gcs.collect(0.3)
-        assert got == sent[:4] and proxy.is_cut  # the second ACK and what follows are lost
+        assert got == sent[:4] and proxy.wait_cut(0)  # the second ACK and what follows are lost
         proxy.mend()
         vehicle.sock.sendto(heartbeat, upstream)
         assert gcs.collect(0.3) == [heartbeat] and not proxy.is_cut  # a cut_at fires once

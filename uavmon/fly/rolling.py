@@ -81,7 +81,7 @@ class RollingMission:
         self.writes = 0
         self.compactions = 0
         self._in_flight: _Write | None = None  # the write under way, or one the link cut short
-        self._landed: _Write | None = None  # an append that landed before its ACK was lost
+        self._landed_visit: list[MissionItem] | None = None  # a visit found on board, its ACK lost
 
     @property
     def in_flight(self) -> list[MissionItem] | None:
@@ -96,7 +96,7 @@ class RollingMission:
             return  # a compaction is tried again: its jump to the first item may be missing
         self._in_flight = None
         self._take(write)
-        self._landed = write if write.visit is not None else None
+        self._landed_visit = write.visit
 
     def _take(self, write: _Write) -> None:
         self.on_board = list(write.items)
@@ -105,7 +105,7 @@ class RollingMission:
 
     def _write(self, write: _Write, send: Callable[[], object]) -> None:
         """`send` the write, keeping it as in flight until it returns (confirmed)."""
-        self._landed = None
+        self._landed_visit = None
         self._in_flight = write
         send()
         self._in_flight = None
@@ -132,9 +132,9 @@ class RollingMission:
         rewrites the current item in the same write, for a vehicle that restarts it.
         """
         items = [visit] if isinstance(visit, MissionItem) else list(visit)
-        landed = self._landed
-        if landed is not None and list_difference(items, landed.visit or []) is None:
-            self._landed = None  # the same visit again, after a recovery found it on board
+        landed = self._landed_visit
+        if landed is not None and list_difference(items, landed) is None:
+            self._landed_visit = None  # the same visit again, after a recovery found it on board
             self.writes += 1
         elif self.appends and len(self.on_board) + len(items) <= self.max_items:
             kept = self.on_board if rest_of_hold is None or not self.on_board else [
