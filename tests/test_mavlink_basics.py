@@ -77,6 +77,17 @@ def test_vehicle_clock_is_monotonic_and_counts_reboots():
     assert clock.time_boot_ms == 1300
 
 
+def test_at_a_high_speedup_a_few_milliseconds_out_of_order_is_no_reboot():
+    clock = VehicleClock()
+    clock.update(1_000)
+    time.sleep(0.4)
+    clock.update(1_000 + 200_000)  # 200 vehicle seconds in 0.4 s or a little more: about 500x
+    clock.update(1_000 + 200_000 - 3_400)  # 3.4 s back: 7 ms of wall time at 500x, reordering
+    assert clock.reboots == 0
+    clock.update(800)  # back to the start: a reboot
+    assert clock.reboots == 1
+
+
 def test_vehicle_time_deadline_needs_the_wall_floor_and_falls_back_to_wall_time():
     clock = VehicleClock()
     clock.update(0)

@@ -15,7 +15,9 @@ there are two clocks and two kinds of timeout:
 
 `VehicleClock` turns the stream of ``time_boot_ms`` values into a monotonic vehicle time:
 small backwards steps (messages from different streams arriving out of order) are
-ignored; a large one is a reboot, counted in `reboots`, and vehicle time keeps counting on
+ignored (at a high speedup a few milliseconds of wall time are seconds of vehicle time, so
+"small" is 2 s or 50 ms of wall time at the measured speedup, whichever is more); a large one
+is a reboot, counted in `reboots`, and vehicle time keeps counting on
 from where it was. `continuous_ms` gives the same for a message's own time_boot_ms: the
 vehicle's clock as if it had never rebooted (the silence across the reboot counted at the
 speed measured before it), so anything scheduled on the vehicle's clock survives a reboot.
@@ -30,7 +32,8 @@ import threading
 import time
 
 WALL_FLOOR_S = 0.2  # the least wall time any vehicle-time deadline takes
-REBOOT_STEP_MS = 2000  # time_boot_ms going back by more than this is a reboot
+REBOOT_STEP_MS = 2000  # time_boot_ms going back by more than this is a reboot ...
+REORDER_WALL_S = 0.05  # ... or by more than this much wall time at the measured speedup
 RATE_MIN_SPAN_S = 0.3  # wall time needed before the vehicle's speedup counts as measured
 
 
@@ -80,7 +83,8 @@ class VehicleClock:
             self._last_update_wall = now
 
     def _rebooted(self, last: int, time_boot_ms: int, now: float) -> bool:
-        if last - time_boot_ms > REBOOT_STEP_MS:
+        step_ms = max(REBOOT_STEP_MS, (self._rate_locked() or 1.0) * REORDER_WALL_S * 1000.0)
+        if last - time_boot_ms > step_ms:
             return True
         if not self._after_loss:
             return False
