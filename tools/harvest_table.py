@@ -5,6 +5,7 @@ spans, seed 0), each exactly as `uavmon simulate … --planner mdp,freshness,har
 
     python tools/harvest_table.py                    # the table in docs/planning-harvest.md
     python tools/harvest_table.py --datasets buffalo --grids 4 --no-freshness
+    python tools/harvest_table.py --planner rendezvous --no-freshness   # docs/planning-rendezvous.md
 
 Columns: VoI of each; harvest / clairvoyant (target ≥ 0.9); share of events harvest
 collects (target ≥ 99 %), and the clairvoyant's; the most any flight could collect
@@ -47,7 +48,7 @@ def most_collectable(unavoidable: int, events: int) -> str:
     return f"≤ {math.ceil(10000 * share - 1e-9) / 100:.2f} %" + (" ✗" if share < 0.99 else "")
 
 
-def row(name: str, n: int, freshness: bool) -> str:
+def row(name: str, n: int, freshness: bool, planner: str = "harvest") -> str:
     import numpy as np
 
     from uavmon.sim.batch import run_planner
@@ -56,7 +57,7 @@ def row(name: str, n: int, freshness: bool) -> str:
 
     sc = scenario_of(name, n)
     mdp = run_planner(sc, "mdp", RUNS, 0)
-    harvest = run_planner(sc, "harvest", RUNS, 0)[0]
+    harvest = run_planner(sc, planner, RUNS, 0)[0]
     clairvoyant = clairvoyant_once(sc, 0, 0)
     clair = clairvoyant.voi_total
     mdp_voi = float(np.mean([m.voi_total for m in mdp]))
@@ -82,9 +83,13 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--datasets", default=",".join(DATASETS))
     ap.add_argument("--grids", default=",".join(map(str, GRIDS)))
     ap.add_argument("--no-freshness", action="store_true", help="leave out freshness's columns (faster)")
+    ap.add_argument("--planner", default="harvest", help="the planner measured (e.g. rendezvous)")
     args = ap.parse_args(argv)
-    head = ["dataset", "grid", "MDP VoI", "harvest VoI", "clairvoyant VoI", "harvest / clairvoyant (≥ 0.9)",
-            "harvest collected (≥ 99 %)", "clairvoyant collected", "any flight collects",
+    from uavmon.planners import parse_planner_list
+
+    (p,) = parse_planner_list(args.planner)
+    head = ["dataset", "grid", "MDP VoI", f"{p} VoI", "clairvoyant VoI", f"{p} / clairvoyant (≥ 0.9)",
+            f"{p} collected (≥ 99 %)", "clairvoyant collected", "any flight collects",
             "median delay vs MDP min (lower)"]
     if not args.no_freshness:
         head += ["freshness / clairvoyant", "freshness collected"]
@@ -92,7 +97,7 @@ def main(argv: list[str]) -> int:
     print("|---|---|" + "---:|" * (len(head) - 2))
     for name in args.datasets.split(","):
         for n in (int(g) for g in args.grids.split(",")):
-            print(row(name, n, not args.no_freshness), flush=True)
+            print(row(name, n, not args.no_freshness, p), flush=True)
     return 0
 
 

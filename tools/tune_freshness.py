@@ -1,4 +1,4 @@
-"""Choose the `freshness` (or `harvest`, `--planner harvest`) planner's numbers on data it is
+"""Choose the `freshness` (or `harvest`, `rendezvous`: `--planner NAME`) planner's numbers on data it is
 NOT reported on.
 
 The tuning set is the synthetic generators drawn with other seeds than the reported runs
@@ -72,6 +72,10 @@ def clairvoyant_baseline(scenario: Any) -> float:
 
 def planner_kind(name: str) -> tuple[Any, Any]:
     """(planner class, settings class) of a tunable planner."""
+    if name == "rendezvous":
+        from uavmon.planners.rendezvous import RendezvousPlanner, RendezvousSettings
+
+        return RendezvousPlanner, RendezvousSettings
     if name == "harvest":
         from uavmon.planners.harvest import HarvestPlanner, HarvestSettings
 
@@ -122,7 +126,7 @@ def main(argv: list[str]) -> int:
                     help="a setting as JSON overrides of the defaults (repeatable)")
     ap.add_argument("--around", metavar="JSON", help="vary one number at a time around the defaults")
     ap.add_argument("--rows", action="store_true", help="print every scenario, not only the summary")
-    ap.add_argument("--planner", default="freshness", choices=("freshness", "harvest"))
+    ap.add_argument("--planner", default="freshness", choices=("freshness", "harvest", "rendezvous"))
     ap.add_argument("--clairvoyant", action="store_true", help="also VoI / the clairvoyant reference's")
     args = ap.parse_args(argv)
     _, settings_class = planner_kind(args.planner)

@@ -20,6 +20,7 @@ _REGISTRY: dict[str, str] = {
     "random": "uavmon.planners.random_planner:RandomPlanner",
     "freshness": "uavmon.planners.freshness:FreshnessPlanner",
     "harvest": "uavmon.planners.harvest:HarvestPlanner",
+    "rendezvous": "uavmon.planners.rendezvous:RendezvousPlanner",
 }
 
 PAPER_PLANNERS: tuple[str, ...] = ("mdp", "greedy", "tsp", "random")

@@ -1,0 +1,129 @@
+"""`rendezvous`: `harvest`, and be at a cell when its next sighting is due.
+
+`harvest` values cells by event *rates*: a herd's cell is worth hovering over, a quiet one
+coming back to now and then. But the paper's stay events are not a Poisson stream: an animal
+that stays makes one sighting per Δt (`stay_phases`), so after one visit the planner knows
+when the next is due, cell by cell. `rendezvous` plans as `harvest` does, and overrides it
+whenever flying to a cell where sightings are due (or about to be: it then hovers until the
+latest has surely come) collects VoI faster than the cell `harvest` picked is expected to
+(its IR rate there, × `lead`). Between two of an animal's sightings the UAV is free to fetch
+another's, and back in time.
+
+It reads only visits, the grid and the model's Δt, draws no random numbers, sweeps the
+buffers at the end as `harvest` does (no overrides once the sweep is near), and remembers
+across missions what `harvest` remembers (`--knowledge`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from uavmon.model.grid import Grid
+from uavmon.model.params import ModelParams
+from uavmon.planners.base import Visit
+from uavmon.planners.harvest import HarvestPlanner, HarvestSettings
+from uavmon.planners.knowledge import CellKnowledge
+from uavmon.planners.stay_phases import EARLY_S, StayPhases
+
+
+@dataclass(frozen=True)
+class RendezvousSettings:
+    """The rendezvous' own numbers (`harvest`'s are its defaults)."""
+
+    lead: float = 2.0  # a rendezvous overrides harvest at a VoI rate this × the IR rate harvest flies to
+    wait_max_min: float = 30.0  # the longest hover for a sighting not yet due
+    lateness_min: float = 10.0  # a sighting may come this late (until enough are seen to learn it)
+    stay_prior: float = 0.8  # the share of predicted sightings that come, before any is seen
+    end_on_sighting: bool = False  # stop waiting once the sighting awaited came (not at its window's end)
+    pair_firsts: int = 0  # plan two rendezvous in a row from this many best first ones (0: one at a time)
+
+    def to_dict(self) -> dict[str, float]:
+        return asdict(self)
+
+
+class RendezvousPlanner:
+    """`harvest`'s plans, overridden by rendezvous with predicted sightings."""
+
+    name = "rendezvous"
+    deterministic = True
+
+    def __init__(self, params: ModelParams, settings: RendezvousSettings | None = None,
+                 harvest: HarvestSettings | None = None) -> None:
+        self.params = params
+        self.settings = settings or RendezvousSettings()
+        self.harvest = HarvestPlanner(params, harvest)
+        self.overrides = 0
+
+    # -- memory across missions: what harvest keeps ------------------------------------------
+    def remember(self, knowledge: CellKnowledge) -> None:
+        self.harvest.remember(knowledge)
+
+    def knowledge(self) -> CellKnowledge:
+        return self.harvest.knowledge()
+
+    def prior(self) -> tuple[float, float]:
+        return self.harvest.prior()
+
+    # -- the planner seam ---------------------------------------------------------------------
+    def reset(self, grid: Grid, start: int, rng: np.random.Generator) -> None:
+        s, p = self.settings, self.params
+        self.harvest.reset(grid, start, rng)
+        self.phases = StayPhases(grid.n_cells, p.dt_stay_s, p.voi_b_per_min / 60.0,
+                                 lateness_s=s.lateness_min * 60.0, stay_prior=s.stay_prior)
+        self._legs = self.harvest.legs_s.tolist()
+        self._wait_max_s = s.wait_max_min * 60.0
+        self._target, self._until, self._awaits = start, -math.inf, -math.inf
+        self._own_hover = False
+        self.overrides = 0
+
+    def set_mission_end(self, end_s: float) -> None:
+        self.harvest.set_mission_end(end_s)
+
+    def learn(self, visit: Visit) -> None:
+        self.harvest.learn(visit)
+        times = visit.event_times_s
+        if len(times) or self.phases.due[visit.cell]:
+            self.phases.observe(visit)
+        if (self.settings.end_on_sighting and visit.cell == self._target and len(times)
+                and float(times.max()) >= self._awaits - EARLY_S):
+            self._until = -math.inf  # the sighting awaited has come: no need to hover on
+
+    def decide(self, cell: int, now_s: float) -> int:
+        self._own_hover = False
+        if cell == self._target and now_s < self._until:
+            self._own_hover = True  # waiting for a sighting due here
+            return cell
+        choice = self.harvest.decide(cell, now_s)
+        h = self.harvest
+        if h._sweep is not None and h._sweep.end_s - now_s <= h._near_bound_s:
+            return choice  # the final sweep is harvest's
+        meet = self.phases.best(cell, now_s, self._legs, self.params.round_s, self._wait_max_s,
+                                self.settings.pair_firsts)
+        if meet is None:
+            return choice
+        expected = float(h._rho[choice]) if h._rho is not None else 0.0
+        if meet.cell != choice and meet.rate > self.settings.lead * expected:
+            self.overrides += 1
+            h._queue, h._hold = [], 0  # harvest plans afresh after the rendezvous
+            self._target, self._until, self._awaits = meet.cell, meet.end_s, meet.awaits_s
+            return meet.cell
+        if meet.cell == choice:
+            self._target, self._until, self._awaits = meet.cell, meet.end_s, meet.awaits_s
+        self._cap_hold(cell, now_s)
+        return choice
+
+    def _cap_hold(self, cell: int, now_s: float) -> None:
+        """Let harvest's held hover end in time to leave for the next predicted sighting."""
+        h = self.harvest
+        if h._hold <= 0:
+            return
+        first = self.phases.first_due_s()
+        if math.isfinite(first):
+            nearest = max(1.0, (first - now_s - max(self._legs[cell])) // self.params.round_s)
+            h._hold = min(h._hold, int(nearest))
+
+    def take_hover(self) -> int:
+        return 0 if self._own_hover else self.harvest.take_hover()
