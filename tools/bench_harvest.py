@@ -16,6 +16,7 @@ planner can go below.
     python tools/bench_harvest.py
     python tools/bench_harvest.py --grids 4 --repeats 1
     python tools/bench_harvest.py --floor
+    python tools/bench_harvest.py --planner rendezvous   # another planner in harvest's place
 """
 
 from __future__ import annotations
@@ -85,10 +86,14 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--grids", default="4,5,8")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--floor", action="store_true", help="also time a replay of harvest's flight")
+    ap.add_argument("--planner", default="harvest", help="the planner timed (e.g. rendezvous)")
     ap.add_argument("--freshness-s", type=float, default=1.8,
                     help="a freshness run's seconds on an idle core, to scale harvest's by the ratio")
     args = ap.parse_args(argv)
-    print(f"== harvest beside freshness on buffalo.csv, aligned starts, 700 h, 100 km ({pin_to_one_core()})")
+    from uavmon.planners import parse_planner_list
+
+    (name,) = parse_planner_list(args.planner)
+    print(f"== {name} beside freshness on buffalo.csv, aligned starts, 700 h, 100 km ({pin_to_one_core()})")
     base = ModelParams()
     tracks = load_tracks(DATASETS / "buffalo.csv", area_w_m=base.area_w_m, area_h_m=base.area_h_m,
                          align_starts=True)
@@ -100,7 +105,7 @@ def main(argv: list[str]) -> int:
         fresh, harvest = [], []
         for _ in range(args.repeats):  # interleaved, so both meet the same load
             fresh.append(timed_run(sc, "freshness"))
-            harvest.append(timed_run(sc, "harvest"))
+            harvest.append(timed_run(sc, name))
         f = min(fresh, key=lambda r: r[0])
         h = min(harvest, key=lambda r: r[0])
         ratio = h[0] / f[0]
@@ -108,16 +113,16 @@ def main(argv: list[str]) -> int:
         # each pair was timed back to back: their ratios' median shrugs off a slow minute
         pairs = sorted(hr[0] / fr[0] for fr, hr in zip(fresh, harvest, strict=True))
         median = statistics.median(pairs)
-        print(f"   {n}x{n}: freshness {f[0]:.3f} CPU s/run (VoI {f[1]:.0f}); harvest {h[0]:.3f} CPU s/run "
+        print(f"   {n}x{n}: freshness {f[0]:.3f} CPU s/run (VoI {f[1]:.0f}); {name} {h[0]:.3f} CPU s/run "
               f"(VoI {h[1]:.0f}, {h[2]:,} plans); ratio {ratio:.3f} -> "
               f"{ratio * args.freshness_s:.3f} s at a {args.freshness_s:g}-s freshness run; "
               f"pairs {pairs[0]:.3f}-{pairs[-1]:.3f}, median {median:.3f}")
         if args.floor:
-            replay = Replay(decisions_of(sc, "harvest"))
+            replay = Replay(decisions_of(sc, name))
             floor = min(timed_run(sc, "replay", replay) for _ in range(args.repeats))
-            assert abs(floor[1] - h[1]) <= 1e-9 * max(1.0, h[1]), "the replay must fly harvest's flight"
+            assert abs(floor[1] - h[1]) <= 1e-9 * max(1.0, h[1]), "the replay must fly the planner's flight"
             print(f"         the same flight replayed without planning: {floor[0]:.3f} CPU s "
-                  f"(ratio {floor[0] / f[0]:.3f}); harvest's own share {h[0] - floor[0]:.3f} s")
+                  f"(ratio {floor[0] / f[0]:.3f}); {name}'s own share {h[0] - floor[0]:.3f} s")
     print(f"   worst ratio {max(ratios):.3f}")
     return 0
 

@@ -49,6 +49,8 @@ def most_collectable(unavoidable: int, events: int) -> str:
 
 
 def row(name: str, n: int, freshness: bool, planner: str = "harvest") -> str:
+    import math
+
     import numpy as np
 
     from uavmon.sim.batch import run_planner
@@ -66,7 +68,7 @@ def row(name: str, n: int, freshness: bool, planner: str = "harvest") -> str:
     share = harvest.events_collected / max(harvest.events_generated, 1)
     to_clair = harvest.voi_total / clair
     cells = [name, f"{n}×{n}", f"{mdp_voi:.0f}", f"{harvest.voi_total:.0f}", f"{clair:.0f}",
-             f"{to_clair:.2f} {'✓' if to_clair >= 0.9 else '✗'}",
+             f"{math.floor(100 * to_clair) / 100:.2f} {'✓' if to_clair >= 0.9 else '✗'}",  # 0.895: 0.89 ✗
              f"{100 * share:.1f} % {'✓' if share >= 0.99 else '✗'}",
              f"{100 * clairvoyant.events_collected / max(clairvoyant.events_generated, 1):.1f} %",
              most_collectable(unavoidable_misses(sc), harvest.events_generated),

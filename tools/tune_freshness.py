@@ -38,12 +38,12 @@ GRIDS = (4, 5, 8)
 MDP_RUNS = 10
 
 
-def tuning_scenarios() -> list[tuple[str, Any]]:
+def tuning_scenarios(seeds: tuple[int, ...] = SEEDS) -> list[tuple[str, Any]]:
     from uavmon.sim.scenario_options import ScenarioOptions, build_scenario
 
     out = []
     for dataset in DATASETS:
-        for seed in SEEDS:
+        for seed in seeds:
             for n in GRIDS:
                 label = f"{dataset} seed {seed} {n}x{n}"
                 options = ScenarioOptions(dataset=dataset, rows=n, cols=n, seed=seed)
@@ -128,16 +128,24 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--rows", action="store_true", help="print every scenario, not only the summary")
     ap.add_argument("--planner", default="freshness", choices=("freshness", "harvest", "rendezvous"))
     ap.add_argument("--clairvoyant", action="store_true", help="also VoI / the clairvoyant reference's")
+    ap.add_argument("--seeds", default=",".join(map(str, SEEDS)),
+                    help="the generators' seeds (never 0: the reported one); e.g. 1-6 as 1,2,3,4,5,6")
     args = ap.parse_args(argv)
+    try:
+        seeds = tuple(int(x) for x in args.seeds.split(","))
+    except ValueError:
+        ap.error(f"--seeds: not a list of integers: {args.seeds!r}")
+    if 0 in seeds:
+        ap.error("--seeds: seed 0 is the reported one, not a tuning seed")
     _, settings_class = planner_kind(args.planner)
 
     variants: list[dict[str, Any]] = [json.loads(s) for s in args.set] or [{}]
     if args.around:
         variants = [{}] + [{k: v} for k, values in json.loads(args.around).items() for v in values]
-    scenarios = tuning_scenarios()
+    scenarios = tuning_scenarios(seeds)
     baselines = {label: mdp_baseline(label, sc) for label, sc in scenarios}
     clair = {label: clairvoyant_baseline(sc) for label, sc in scenarios} if args.clairvoyant else None
-    print(f"{len(scenarios)} tuning scenarios: {', '.join(DATASETS)} x seeds {SEEDS} x grids {GRIDS}")
+    print(f"{len(scenarios)} tuning scenarios: {', '.join(DATASETS)} x seeds {seeds} x grids {GRIDS}")
     print(f"{'setting':48s} {'VoI/MDP geo':>11s} {'worst':>6s} {'collected':>9s} {'worst':>6s} "
           f"{'delay<MDP':>9s} {'s':>5s}" + ("  VoI/clairvoyant geo, worst" if clair else ""))
     for overrides in variants:

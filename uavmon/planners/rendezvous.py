@@ -26,18 +26,21 @@ from uavmon.model.params import ModelParams
 from uavmon.planners.base import Visit
 from uavmon.planners.harvest import HarvestPlanner, HarvestSettings
 from uavmon.planners.knowledge import CellKnowledge
-from uavmon.planners.stay_phases import EARLY_S, StayPhases
+from uavmon.planners.stay_phases import EARLY_S, Rendezvous, StayPhases
 
 
 @dataclass(frozen=True)
 class RendezvousSettings:
     """The rendezvous' own numbers (`harvest`'s are its defaults)."""
 
-    lead: float = 2.0  # a rendezvous overrides harvest at a VoI rate this × the IR rate harvest flies to
+    lead: float = 1.0  # a rendezvous overrides harvest at a VoI rate this × the IR rate harvest flies to
     wait_max_min: float = 30.0  # the longest hover for a sighting not yet due
     lateness_min: float = 10.0  # a sighting may come this late (until enough are seen to learn it)
     stay_prior: float = 0.8  # the share of predicted sightings that come, before any is seen
     end_on_sighting: bool = False  # stop waiting once the sighting awaited came (not at its window's end)
+    buffer_weight: float = 1.5  # harvest's choice is also worth this × what it expects buffered there, per s
+    roll: bool = True  # a sighting not fetched in time is due again Δt later (the animal stayed)
+    recheck_rounds: int = 6  # while sightings are due, harvest's hovers are held at most this many rounds
     pair_firsts: int = 0  # plan two rendezvous in a row from this many best first ones (0: one at a time)
 
     def to_dict(self) -> dict[str, float]:
@@ -72,7 +75,7 @@ class RendezvousPlanner:
         s, p = self.settings, self.params
         self.harvest.reset(grid, start, rng)
         self.phases = StayPhases(grid.n_cells, p.dt_stay_s, p.voi_b_per_min / 60.0,
-                                 lateness_s=s.lateness_min * 60.0, stay_prior=s.stay_prior)
+                                 lateness_s=s.lateness_min * 60.0, stay_prior=s.stay_prior, roll=s.roll)
         self._legs = self.harvest.legs_s.tolist()
         self._wait_max_s = s.wait_max_min * 60.0
         self._target, self._until, self._awaits = start, -math.inf, -math.inf
@@ -92,38 +95,62 @@ class RendezvousPlanner:
             self._until = -math.inf  # the sighting awaited has come: no need to hover on
 
     def decide(self, cell: int, now_s: float) -> int:
-        self._own_hover = False
         if cell == self._target and now_s < self._until:
-            self._own_hover = True  # waiting for a sighting due here
+            self._own_hover = True  # waiting for a sighting due here: no hold, each round decided
             return cell
-        choice = self.harvest.decide(cell, now_s)
+        self._own_hover = False
         h = self.harvest
+        choice = h.decide(cell, now_s)
         if h._sweep is not None and h._sweep.end_s - now_s <= h._near_bound_s:
             return choice  # the final sweep is harvest's
         meet = self.phases.best(cell, now_s, self._legs, self.params.round_s, self._wait_max_s,
                                 self.settings.pair_firsts)
         if meet is None:
             return choice
-        expected = float(h._rho[choice]) if h._rho is not None else 0.0
-        if meet.cell != choice and meet.rate > self.settings.lead * expected:
-            self.overrides += 1
+        if self._beats(meet, choice, cell, now_s):
             h._queue, h._hold = [], 0  # harvest plans afresh after the rendezvous
-            self._target, self._until, self._awaits = meet.cell, meet.end_s, meet.awaits_s
-            return meet.cell
-        if meet.cell == choice:
-            self._target, self._until, self._awaits = meet.cell, meet.end_s, meet.awaits_s
+            return self._go(meet)
         self._cap_hold(cell, now_s)
         return choice
 
-    def _cap_hold(self, cell: int, now_s: float) -> None:
-        """Let harvest's held hover end in time to leave for the next predicted sighting."""
+    def _beats(self, meet: Rendezvous, choice: int, cell: int, now_s: float) -> bool:
+        """Does `meet` beat flying to harvest's `choice`? One at `choice` itself is taken up
+        as harvest's own: its hover lasts until the sighting."""
+        if meet.cell == choice:
+            self._target, self._until, self._awaits = meet.cell, meet.end_s, meet.awaits_s
+            return False
         h = self.harvest
-        if h._hold <= 0:
+        expected = float(h._rho[choice]) if h._rho is not None else 0.0
+        if self.settings.buffer_weight > 0 and choice != cell and h._rho is not None:
+            # what harvest expects to find buffered where it goes, per second of the leg there
+            age = now_s - float(h.rates.last_visit_s[choice])
+            held = float(h._c_rho[choice]) * -math.expm1(-h._b * age) + h._f * expected * age
+            expected = max(expected, self.settings.buffer_weight * held / self._legs[cell][choice])
+        return meet.rate > self.settings.lead * expected
+
+    def _go(self, meet: Rendezvous) -> int:
+        self.overrides += 1
+        self._target, self._until, self._awaits = meet.cell, meet.end_s, meet.awaits_s
+        return meet.cell
+
+    def _cap_hold(self, cell: int, now_s: float) -> None:
+        """While sightings are due, harvest's held hover ends after `recheck_rounds` and in time
+        to leave for the next one; harvest then plans again. (Flying the rest of its hold
+        without planning, only checking for a rendezvous, costs half the CPU and flies worse
+        on the tuning set: 1.856 × MDP against 1.900.)"""
+        h = self.harvest
+        if h._hold <= 0 or not self.phases.cells_due:
             return
-        first = self.phases.first_due_s()
-        if math.isfinite(first):
-            nearest = max(1.0, (first - now_s - max(self._legs[cell])) // self.params.round_s)
-            h._hold = min(h._hold, int(nearest))
+        rounds = self.settings.recheck_rounds - 1
+        leave = self.phases.next_departure_s(cell, now_s, self._legs)
+        if math.isfinite(leave):
+            rounds = min(rounds, int((leave - now_s) // self.params.round_s) - 1)
+        h._hold = min(h._hold, max(0, rounds))
+
+    @property
+    def plans(self) -> int:
+        """How often harvest planned (for benchmarks)."""
+        return self.harvest.plans
 
     def take_hover(self) -> int:
         return 0 if self._own_hover else self.harvest.take_hover()

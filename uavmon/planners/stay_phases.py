@@ -44,8 +44,9 @@ class StayPhases:
     """Predicted next sightings per cell (time, initial reward), learned from visits."""
 
     def __init__(self, n_cells: int, dt_stay_s: float, b_per_s: float, lateness_s: float = 600.0,
-                 stay_prior: float = 0.8, prior_weight: float = 4.0) -> None:
+                 stay_prior: float = 0.8, prior_weight: float = 4.0, roll: bool = False) -> None:
         self.dt_stay_s = dt_stay_s
+        self.roll = roll  # a prediction not fetched in time goes on: if the animal stayed, due again Δt later
         self.b = b_per_s
         self.lateness_s = lateness_s
         self.due: list[list[tuple[float, float]]] = [[] for _ in range(n_cells)]
@@ -76,6 +77,7 @@ class StayPhases:
                 del due[i]
                 self._kept += 1.0
                 self._made += 1.0
+
                 self._late.append(t - t_due)
                 return
 
@@ -100,13 +102,28 @@ class StayPhases:
         """The earliest predicted sighting anywhere (inf if none)."""
         return min((t for c in self.cells_due for t, _ in self.due[c]), default=math.inf)
 
+    def next_departure_s(self, cell: int, now_s: float, legs_s: list[list[float]]) -> float:
+        """The latest time to leave `cell` and still be on time for the earliest sighting not
+        yet due (inf if none). Those already due only lose worth as time passes: a rendezvous
+        that does not pay now for them will not pay later either (the rates being the same)."""
+        out = math.inf
+        row = legs_s[cell]
+        for j in self.cells_due:
+            leg = row[j]
+            for t, _ in self.due[j]:
+                if self.roll and t <= now_s:
+                    t += (1 + (now_s - t) // self.dt_stay_s) * self.dt_stay_s
+                if t > now_s and t - leg < out:
+                    out = t - leg
+        return out
+
     def options(self, cell: int, now_s: float, legs_s: list[list[float]], round_s: float,
                 wait_max_s: float, skip: tuple[int, float] | None = None) -> list[Rendezvous]:
         """Every rendezvous from `cell` at `now_s`: fly to a cell and collect what is due there
         by the arrival (decayed by how late it is), or hover on after it until a predicted
         sighting up to `wait_max_s` later has surely come. `skip` = (cell, t): that cell's
         sightings due by t are taken already (by an earlier rendezvous of the same plan)."""
-        q, b, late = self.stay_share, self.b, self.lateness_s
+        q, b, late, dt = self.stay_share, self.b, self.lateness_s, self.dt_stay_s
         out: list[Rendezvous] = []
         for j in self.cells_due:
             arrive = now_s + (legs_s[cell][j] if j != cell else round_s)
@@ -116,7 +133,14 @@ class StayPhases:
             for t_due, ir in self.due[j]:
                 if t_due <= taken:
                     continue
-                if t_due <= arrive:
+                if t_due <= arrive and self.roll:
+                    k = int((arrive - t_due) // dt)
+                    for i in range(max(0, k - 2), k + 1):
+                        lag = max(0.0, arrive - t_due - i * dt - late / 2)
+                        collected += q ** (i + 1) * ir * math.exp(-b * lag)
+                    if t_due + (k + 1) * dt <= arrive + wait_max_s:
+                        later.append((t_due + (k + 1) * dt, ir * q ** (k + 1)))
+                elif t_due <= arrive:
                     collected += q * ir * math.exp(-b * max(0.0, arrive - t_due - late / 2))
                 elif t_due <= arrive + wait_max_s:
                     later.append((t_due, ir))
