@@ -1,4 +1,5 @@
-"""Memory across missions, measured: a week of daily 8-h `harvest` missions, with and without it.
+"""Memory across missions, measured: a week of daily 8-h `harvest` (or `--planner rendezvous`)
+missions, with and without it.
 
 Day d's mission flies hours 24·(d − 1) + `--start-h` to that + `--mission-h` of the tracks
 (buffalo with aligned starts; the synthetic zebra drawn over 8 days, seed 0), each on a fresh
@@ -16,6 +17,7 @@ the planner is no longer starting from nothing. A day too large to solve shows "
     python tools/memory_week.py                  # the table in docs/planning-memory.md
     python tools/memory_week.py --grids 4 --datasets zebra
     python tools/memory_week.py --optimum        # the second table there
+    python tools/memory_week.py --planner rendezvous --optimum --totals
 """
 
 from __future__ import annotations
@@ -48,12 +50,21 @@ def day_tracks(tracks, start_s: float, length_s: float):
                   list(tracks.names), tracks.source)
 
 
+def remembering_planner(name: str, params, settings=None):
+    """A fresh `harvest` (with `settings`) or `rendezvous` (on harvest with `settings`)."""
+    from uavmon.planners.harvest import HarvestPlanner
+    from uavmon.planners.rendezvous import RendezvousPlanner
+
+    if name == "rendezvous":
+        return RendezvousPlanner(params, harvest=settings)
+    return HarvestPlanner(params, settings)
+
+
 def week(dataset: str, align: bool, n: int, start_h: float, mission_h: float, folder: Path, seed: int = 0,
-         settings=None, optimum: bool = False) -> list[dict]:
+         settings=None, optimum: bool = False, planner_name: str = "harvest") -> list[dict]:
     """Per day: VoI and collected share without memory and with it (and, with `optimum`,
     the day's exact optimum VoI, None where it is too large to solve)."""
     from tools.shared_data import DATASETS as DATA_DIR
-    from uavmon.planners.harvest import HarvestPlanner
     from uavmon.planners.knowledge import NetworkId, load_knowledge, save_knowledge
     from uavmon.sim.batch import fly_planner
     from uavmon.sim.scenario import prepare_scenario
@@ -69,13 +80,13 @@ def week(dataset: str, align: bool, n: int, start_h: float, mission_h: float, fo
         tr = day_tracks(tracks, ((day - 1) * 24 + start_h) * 3600.0, mission_h * 3600.0)
         scenario = prepare_scenario(tr, params, mission_h, label=f"{dataset} day {day}")
         network = NetworkId.of(scenario.grid)
-        fresh = fly_planner(scenario, HarvestPlanner(params, settings), 0, 0)
-        planner = HarvestPlanner(params, settings)
+        fresh = fly_planner(scenario, remembering_planner(planner_name, params, settings), 0, 0)
+        planner = remembering_planner(planner_name, params, settings)
         memory = load_knowledge(file, network)
         if memory is not None:
             planner.remember(memory)
         remembered = fly_planner(scenario, planner, 0, 0)
-        save_knowledge(file, planner.knowledge(), network, "harvest", planner.prior())
+        save_knowledge(file, planner.knowledge(), network, planner_name, planner.prior())
         generated = max(fresh.events_generated, 1)
         rows.append({"day": day, "events": fresh.events_generated, "without": fresh.voi_total,
                      "with": remembered.voi_total, "collected_without": fresh.events_collected / generated,
@@ -110,6 +121,7 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--set", default="{}", metavar="JSON", help="harvest settings to change, e.g. "
                     "'{\"memory_keep\": 0.25}'")
     ap.add_argument("--totals", action="store_true", help="print only each week's totals")
+    ap.add_argument("--planner", default="harvest", choices=("harvest", "rendezvous"))
     ap.add_argument("--optimum", action="store_true", help="also solve each day's exact optimum (slower: "
                     "seconds a day at 8x8)")
     args = ap.parse_args(argv)
@@ -119,7 +131,7 @@ def main(argv: list[str]) -> int:
     from uavmon.planners.harvest import HarvestSettings
 
     settings = dataclasses.replace(HarvestSettings(), **json.loads(args.set))
-    print(f"Daily {args.mission_h:g}-h harvest missions from hour {args.start_h:g} of each day, "
+    print(f"Daily {args.mission_h:g}-h {args.planner} missions from hour {args.start_h:g} of each day, "
           f"days 2..{DAYS}, seed {args.seed} (`python tools/memory_week.py`)\n")
     head = ("| dataset | grid | day | events | VoI without memory | VoI with memory | with / without "
             "| collected without / with |")
@@ -132,7 +144,7 @@ def main(argv: list[str]) -> int:
         for dataset in args.datasets.split(","):
             for n in (int(g) for g in args.grids.split(",")):
                 rows = week(dataset, DATASETS.get(dataset, False), n, args.start_h, args.mission_h, Path(tmp),
-                            args.seed, settings, args.optimum)
+                            args.seed, settings, args.optimum, args.planner)
                 total_without = total_with = 0.0
                 optima = [r.get("optimum") for r in rows[1:]]
                 for r in rows[1:]:

@@ -184,6 +184,7 @@ class HarvestPlanner:
         self._lead_terms = np.zeros((3, n))  # max(B, C) − A; fρ(1 − rw); ρC·e^(−B·age)·decay_kept
         self.planned_hold = 0
         self.plans = 0  # how often it planned (for benchmarks)
+        self.sweeping = False  # was the last decision the final sweep's?
         self._rho: np.ndarray | None = None
         self._rho_at = 0.0
         self._breadth = min(s.breadth, n - 1)
@@ -215,6 +216,7 @@ class HarvestPlanner:
             self._hold -= 1
             return cell
         sweep = self._sweep
+        self.sweeping = False
         if sweep is not None and sweep.end_s - now_s <= self._near_bound_s and self._sweep_is_near(now_s):
             if self._queue:
                 step, rest = self._queue[0], self._queue[1:]
@@ -225,6 +227,7 @@ class HarvestPlanner:
             instead = sweep.override(cell, now_s, step, self.sweep_targets)
             if instead is not None:
                 self._queue = []
+                self.sweeping = True
                 return instead
             self._queue = rest
             if step == cell:

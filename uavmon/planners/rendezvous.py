@@ -101,7 +101,7 @@ class RendezvousPlanner:
         self._own_hover = False
         h = self.harvest
         choice = h.decide(cell, now_s)
-        if h._sweep is not None and h._sweep.end_s - now_s <= h._near_bound_s:
+        if h.sweeping:
             return choice  # the final sweep is harvest's
         meet = self.phases.best(cell, now_s, self._legs, self.params.round_s, self._wait_max_s,
                                 self.settings.pair_firsts)
