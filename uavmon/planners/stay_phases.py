@@ -77,7 +77,6 @@ class StayPhases:
                 del due[i]
                 self._kept += 1.0
                 self._made += 1.0
-
                 self._late.append(t - t_due)
                 return
 
