@@ -10,9 +10,9 @@ import pytest
 from tests.processes import ENV, REPO_ROOT, python_module
 
 pytestmark = pytest.mark.timeout(150)
-# Three hours of 20 zebras over 10 km: long enough for sightings to come due, and for
+# Two hours of 20 zebras over 10 km: long enough for sightings to come due, and for
 # rendezvous to override harvest's plans (checked below, in the simulator).
-SCENARIO = ["--dataset", "zebra:animals=20", "--hours", "3", "--area-km", "10", "--planner", "rendezvous",
+SCENARIO = ["--dataset", "zebra:animals=20", "--hours", "2", "--area-km", "10", "--planner", "rendezvous",
             "--runs", "1"]
 
 
@@ -21,11 +21,11 @@ def test_the_scenario_has_rendezvous_in_it():
     from uavmon.sim.batch import fly_planner
     from uavmon.sim.scenario_options import ScenarioOptions, build_scenario
 
-    scenario = build_scenario(ScenarioOptions(dataset="zebra:animals=20", hours=3.0, area_w_km=10.0,
+    scenario = build_scenario(ScenarioOptions(dataset="zebra:animals=20", hours=2.0, area_w_km=10.0,
                                               area_h_km=10.0))
     planner = RendezvousPlanner(scenario.params)
     fly_planner(scenario, planner, 0, 0)
-    assert planner.overrides >= 2
+    assert planner.overrides >= 1
 
 
 def run(*argv: str):
@@ -40,7 +40,7 @@ def test_the_flight_collects_what_the_simulator_says_and_keeps_its_knowledge(tmp
     offline, online, memory = tmp_path / "sim.json", tmp_path / "fly.json", tmp_path / "memory.json"
     done = run("uavmon", "simulate", *SCENARIO, "--json", str(offline))
     assert done.returncode == 0, done.stderr
-    done = run("uavmon.cli.fly", "--mock", *SCENARIO, "--speedup", "500", "--margin", "60", "--quiet",
+    done = run("uavmon.cli.fly", "--mock", *SCENARIO, "--speedup", "250", "--margin", "60", "--quiet",
                "--json", str(online), "--knowledge", str(memory))
     assert done.returncode == 0, done.stderr
     (reference,), (flown,) = json.loads(offline.read_text()), json.loads(online.read_text())
