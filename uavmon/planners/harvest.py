@@ -246,6 +246,33 @@ class HarvestPlanner:
                 self._hold = max(0, min(self._hold, int((watch_from - now_s) // self.params.round_s)))
         return step
 
+    # -- for planners built on harvest's plans (`rendezvous`) --------------------------------
+    def drop_plan(self) -> None:
+        """Forget the rest of the plan and any held hover: the next decision plans afresh."""
+        self._queue, self._hold = [], 0
+
+    def cap_hold(self, rounds: int) -> None:
+        """Hold the hover just decided for at most `rounds` more rounds."""
+        self._hold = min(self._hold, max(0, rounds))
+
+    @property
+    def holding(self) -> int:
+        """Rounds of the hover just decided that would be held without planning."""
+        return self._hold
+
+    def ir_rate(self, cell: int) -> float:
+        """The IR per second the last plan expected at `cell` (0 before any plan)."""
+        return float(self._rho[cell]) if self._rho is not None else 0.0
+
+    def buffered(self, cell: int, now_s: float) -> float:
+        """The VoI the last plan's rates expect in `cell`'s buffer at `now_s`:
+        ρ·(C·(1 − e^(−B·age)) + f·age) for a head emptied `age` s ago."""
+        if self._rho is None:
+            return 0.0
+        age = now_s - float(self.rates.last_visit_s[cell])
+        fresh = float(self._c_rho[cell]) * -math.expm1(self._minus_b * age)
+        return fresh + self._f * float(self._rho[cell]) * age
+
     def take_hover(self) -> int:
         """The rounds of the hover just decided that are held without planning (`HoversAhead`):
         the simulator flies them in one step."""

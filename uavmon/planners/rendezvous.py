@@ -108,7 +108,7 @@ class RendezvousPlanner:
         if meet is None:
             return choice
         if self._beats(meet, choice, cell, now_s):
-            h._queue, h._hold = [], 0  # harvest plans afresh after the rendezvous
+            h.drop_plan()  # harvest plans afresh after the rendezvous
             return self._go(meet)
         self._cap_hold(cell, now_s)
         return choice
@@ -120,11 +120,10 @@ class RendezvousPlanner:
             self._target, self._until, self._awaits = meet.cell, meet.end_s, meet.awaits_s
             return False
         h = self.harvest
-        expected = float(h._rho[choice]) if h._rho is not None else 0.0
-        if self.settings.buffer_weight > 0 and choice != cell and h._rho is not None:
+        expected = h.ir_rate(choice)
+        if self.settings.buffer_weight > 0 and choice != cell:
             # what harvest expects to find buffered where it goes, per second of the leg there
-            age = now_s - float(h.rates.last_visit_s[choice])
-            held = float(h._c_rho[choice]) * -math.expm1(-h._b * age) + h._f * expected * age
+            held = h.buffered(choice, now_s)
             expected = max(expected, self.settings.buffer_weight * held / self._legs[cell][choice])
         return meet.rate > self.settings.lead * expected
 
@@ -139,13 +138,13 @@ class RendezvousPlanner:
         without planning, only checking for a rendezvous, costs half the CPU and flies worse
         on the tuning set: 1.856 × MDP against 1.900.)"""
         h = self.harvest
-        if h._hold <= 0 or not self.phases.cells_due:
+        if h.holding <= 0 or not self.phases.cells_due:
             return
         rounds = self.settings.recheck_rounds - 1
         leave = self.phases.next_departure_s(cell, now_s, self._legs)
         if math.isfinite(leave):
             rounds = min(rounds, int((leave - now_s) // self.params.round_s) - 1)
-        h._hold = min(h._hold, max(0, rounds))
+        h.cap_hold(rounds)
 
     @property
     def plans(self) -> int:
