@@ -45,7 +45,7 @@ def test_a_prediction_that_did_not_come_is_dropped_and_lowers_the_stay_share():
     p.observe(seen(2, 100.0 + HOUR + 600.0 + 61.0))  # past its window, nothing handed over
     assert p.due[2] == [] and p.cells_due == set()
     assert p.stay_share < share
-    assert math.isinf(p.first_due_s())
+    assert math.isinf(p.next_departure_s(0, 2 * HOUR, [[60.0] * 3] * 3))  # nothing left to leave for
 
 
 def test_the_best_rendezvous_meets_the_sighting_on_time_and_waits_only_when_it_pays():
@@ -103,3 +103,18 @@ def test_the_same_flight_whatever_the_seed_and_it_remembers_what_harvest_does(tw
     again.remember(day1)
     fly(two_stayers, again, run_seed(0, 0))
     assert again.knowledge().missions == 2
+
+
+def test_a_rolled_prediction_waits_for_the_animals_next_sighting():
+    legs = [[60.0, 600.0, 1200.0], [600.0, 60.0, 600.0], [1200.0, 600.0, 60.0]]
+    now = 2 * HOUR - 1500.0  # arrives at cell 2 five minutes before the second window's sighting
+    plain, rolled = phases(), StayPhases(3, HOUR, 0.02 / 60.0, lateness_s=600.0, stay_prior=0.8, roll=True)
+    for p in (plain, rolled):
+        p.observe(seen(2, 50.0, 0.0))  # due at 1 h, not fetched
+    stale = plain.best(0, now, legs, 60.0, wait_max_s=1800.0)
+    assert stale is not None and math.isinf(stale.awaits_s)  # only the stale sighting, 55 min late
+    meet = rolled.best(0, now, legs, 60.0, wait_max_s=1800.0)
+    q = rolled.stay_share
+    assert meet is not None and meet.awaits_s == pytest.approx(2 * HOUR)  # the next one, if it stayed
+    assert meet.value == pytest.approx(stale.value + q * q * 10.0)
+    assert math.isfinite(rolled.next_departure_s(0, now, legs))

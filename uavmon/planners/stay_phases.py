@@ -13,7 +13,9 @@ gap or come back at random.
 - a prediction whose window has passed at a visit that did not bring it is dropped (the
   animal left, or stopped reporting);
 - the share of predictions fulfilled (`stay_share`) and the lateness of the fulfilled ones
-  (`lateness_s`, an upper quantile) are learned as it goes.
+  (`lateness_s`, an upper quantile) are learned as it goes;
+- with `roll`, a prediction not fetched in time goes on: if the animal stayed, its sighting
+  waits in the buffer and the next is due Δt later, each window believed `stay_share` less.
 """
 
 from __future__ import annotations
@@ -97,10 +99,6 @@ class StayPhases:
             q = ordered[int(LATENESS_QUANTILE * (len(ordered) - 1))]
             self.lateness_s = min(LATENESS_MAX_S, max(LATENESS_MIN_S, q + EARLY_S))
 
-    def first_due_s(self) -> float:
-        """The earliest predicted sighting anywhere (inf if none)."""
-        return min((t for c in self.cells_due for t, _ in self.due[c]), default=math.inf)
-
     def next_departure_s(self, cell: int, now_s: float, legs_s: list[list[float]]) -> float:
         """The latest time to leave `cell` and still be on time for the earliest sighting not
         yet due (inf if none). Those already due only lose worth as time passes: a rendezvous
@@ -157,9 +155,10 @@ class StayPhases:
         best single ones tried first): one at a time, a UAV that is late by a leg at one cell
         stays late at every cell after it, where two in a row see that waiting once puts it
         on time for good. Its `rate` is the pair's."""
-        firsts = sorted(self.options(cell, now_s, legs_s, round_s, wait_max_s), key=lambda r: -r.rate)
+        options = self.options(cell, now_s, legs_s, round_s, wait_max_s)
         if first_of <= 0:
-            return firsts[0] if firsts else None
+            return max(options, key=lambda r: r.rate, default=None)
+        firsts = sorted(options, key=lambda r: -r.rate)
         best: Rendezvous | None = None
         for r in firsts[:first_of]:
             taken = r.awaits_s if r.awaits_s > -math.inf else r.end_s
