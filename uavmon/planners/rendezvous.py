@@ -117,7 +117,7 @@ class RendezvousPlanner:
         """Does `meet` beat flying to harvest's `choice`? One at `choice` itself is taken up
         as harvest's own: its hover lasts until the sighting."""
         if meet.cell == choice:
-            self._target, self._until, self._awaits = meet.cell, meet.end_s, meet.awaits_s
+            self._keep(meet)
             return False
         h = self.harvest
         expected = h.ir_rate(choice)
@@ -129,8 +129,12 @@ class RendezvousPlanner:
 
     def _go(self, meet: Rendezvous) -> int:
         self.overrides += 1
-        self._target, self._until, self._awaits = meet.cell, meet.end_s, meet.awaits_s
+        self._keep(meet)
         return meet.cell
+
+    def _keep(self, meet: Rendezvous) -> None:
+        """Hover at `meet`'s cell until its end (or the sighting it awaits, `end_on_sighting`)."""
+        self._target, self._until, self._awaits = meet.cell, meet.end_s, meet.awaits_s
 
     def _cap_hold(self, cell: int, now_s: float) -> None:
         """While sightings are due, harvest's held hover ends after `recheck_rounds` and in time
