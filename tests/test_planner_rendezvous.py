@@ -65,6 +65,17 @@ def test_the_best_rendezvous_meets_the_sighting_on_time_and_waits_only_when_it_p
     assert p.best(0, HOUR - 4000.0, legs, 60.0, wait_max_s=1800.0) is None  # too early to wait for
 
 
+def test_the_departure_to_wait_for_is_the_next_one_still_on_time():
+    """A sighting that can no longer be met on time sets no departure in the past (which held
+    the UAV to a decision every round): the next one that can be met does."""
+    p = phases()
+    legs = [[60.0, 600.0, 1200.0], [600.0, 60.0, 600.0], [1200.0, 600.0, 60.0]]
+    p.observe(seen(1, 50.0, 0.0))  # due at cell 1 at 1 h, a 10-min leg from cell 0
+    p.observe(seen(2, 50.0, 1800.0))  # due at cell 2 at 1.5 h, a 20-min leg from cell 0
+    assert p.next_departure_s(0, HOUR - 900.0, legs) == pytest.approx(HOUR - 600.0)
+    assert p.next_departure_s(0, HOUR - 300.0, legs) == pytest.approx(1.5 * HOUR - 1200.0)
+
+
 def animals_that_stay(offset_min: float) -> list[tuple[int, float, float, float]]:
     """Two animals that never move, at the two ends of a row of three 15-km cells (15-min legs),
     fixed every 5 min: each makes a sighting an hour, the second `offset_min` after the first."""

@@ -88,13 +88,18 @@ def test_harvest_flies_the_same_flight_held_or_round_by_round(hours):
     assert_same_flight(held, fly(sc, RoundByRound(make_planner("harvest", params)), run_seed(0, 0)))
 
 
-def test_on_real_tracks_the_held_flight_is_the_same():
+@pytest.mark.parametrize("name", ["harvest", "rendezvous"])
+def test_on_real_tracks_the_held_flight_is_the_same(name):
+    """`rendezvous` holds its own hovers too (waiting for a sighting due): the same flight."""
     params = ModelParams().with_(rows=4, cols=4)
     tracks = load_tracks(DATASETS / "buffalo.csv", area_w_m=params.area_w_m, area_h_m=params.area_h_m,
                          align_starts=True)
     sc = prepare_scenario(tracks, params, hours=120.0)
-    held = fly(sc, make_planner("harvest", params), run_seed(0, 0))
-    assert_same_flight(held, fly(sc, RoundByRound(make_planner("harvest", params)), run_seed(0, 0)))
+    planner = make_planner(name, params)
+    held = fly(sc, planner, run_seed(0, 0))
+    if name == "rendezvous":
+        assert planner.overrides > 0 and planner.own_hovers_held > 0  # it did hold a wait of its own
+    assert_same_flight(held, fly(sc, RoundByRound(make_planner(name, params)), run_seed(0, 0)))
 
 
 class Camper:

@@ -11,7 +11,9 @@ another's, and back in time.
 
 It reads only visits, the grid and the model's Δt, draws no random numbers, sweeps the
 buffers at the end as `harvest` does (no overrides once the sweep is near), and remembers
-across missions what `harvest` remembers (`--knowledge`).
+across missions what `harvest` remembers (`--knowledge`). A hover it waits in, like one
+`harvest` holds, is flown whatever the rounds bring: the simulator flies it in one step
+(`HoversAhead`), and a flight that asks every round (`uavmon-fly`) flies the same.
 """
 
 from __future__ import annotations
@@ -40,7 +42,7 @@ class RendezvousSettings:
     end_on_sighting: bool = False  # stop waiting once the sighting awaited came (not at its window's end)
     buffer_weight: float = 1.5  # harvest's choice is also worth this × what it expects buffered there, per s
     roll: bool = True  # a sighting not fetched in time is due again Δt later (the animal stayed)
-    recheck_rounds: int = 6  # while sightings are due, harvest's hovers are held at most this many rounds
+    recheck_rounds: int = 10  # while sightings are due, harvest's hovers are held at most this many rounds
     pair_firsts: int = 0  # plan two rendezvous in a row from this many best first ones (0: one at a time)
 
     def to_dict(self) -> dict[str, float]:
@@ -80,6 +82,8 @@ class RendezvousPlanner:
         self._wait_max_s = s.wait_max_min * 60.0
         self._target, self._until, self._awaits = start, -math.inf, -math.inf
         self._own_hover = False
+        self._own_ahead = 0
+        self.own_hovers_held = 0  # waits of its own flown in one step by the simulator (for tests)
         self.overrides = 0
 
     def set_mission_end(self, end_s: float) -> None:
@@ -95,11 +99,15 @@ class RendezvousPlanner:
             self._until = -math.inf  # the sighting awaited has come: no need to hover on
 
     def decide(self, cell: int, now_s: float) -> int:
-        if cell == self._target and now_s < self._until:
-            self._own_hover = True  # waiting for a sighting due here: no hold, each round decided
-            return cell
-        self._own_hover = False
         h = self.harvest
+        if h.holding > 0:
+            # a round of harvest's held hover: flown as decided, whether the simulator flies
+            # the hold in one step or a flight asks every round (the same flight either way)
+            self._own_hover = False
+            return h.decide(cell, now_s)
+        if cell == self._target and now_s < self._until:
+            return self._hover_own(now_s)  # waiting for a sighting due here
+        self._own_hover = False
         choice = h.decide(cell, now_s)
         if h.sweeping:
             return choice  # the final sweep is harvest's
@@ -107,18 +115,27 @@ class RendezvousPlanner:
                                 self.settings.pair_firsts)
         if meet is None:
             return choice
+        if meet.cell == choice:
+            # taken up as harvest's own choice: there, its hover lasts until the sighting
+            self._keep(meet)
+            if choice == cell and now_s < self._until:
+                h.drop_plan()
+                return self._hover_own(now_s)
+            return choice
         if self._beats(meet, choice, cell, now_s):
             h.drop_plan()  # harvest plans afresh after the rendezvous
             return self._go(meet)
         self._cap_hold(cell, now_s)
         return choice
 
+    def _hover_own(self, now_s: float) -> int:
+        """Hover here until `_until`, whatever comes (each round decided with `end_on_sighting`)."""
+        self._own_hover = True
+        self._own_ahead = 0 if self.settings.end_on_sighting else self._rounds_before(now_s, self._until)
+        return self._target
+
     def _beats(self, meet: Rendezvous, choice: int, cell: int, now_s: float) -> bool:
-        """Does `meet` beat flying to harvest's `choice`? One at `choice` itself is taken up
-        as harvest's own: its hover lasts until the sighting."""
-        if meet.cell == choice:
-            self._keep(meet)
-            return False
+        """Does `meet` (at another cell) beat flying to harvest's `choice`?"""
         h = self.harvest
         expected = h.ir_rate(choice)
         if self.settings.buffer_weight > 0 and choice != cell:
@@ -155,5 +172,19 @@ class RendezvousPlanner:
         """How often harvest planned (for benchmarks)."""
         return self.harvest.plans
 
+    def _rounds_before(self, now_s: float, end_s: float) -> int:
+        """The decisions after the one at `now_s` that come before `end_s` (on the simulator's
+        clock, k·round): a hover until `end_s` holds them whatever they bring."""
+        round_s = self.params.round_s
+        k = round(now_s / round_s)
+        ahead = 0
+        while (k + ahead + 1) * round_s < end_s:
+            ahead += 1
+        return ahead
+
     def take_hover(self) -> int:
-        return 0 if self._own_hover else self.harvest.take_hover()
+        if self._own_hover:
+            ahead, self._own_ahead = self._own_ahead, 0
+            self.own_hovers_held += ahead > 0
+            return ahead
+        return self.harvest.take_hover()

@@ -100,9 +100,10 @@ class StayPhases:
             self.lateness_s = min(LATENESS_MAX_S, max(LATENESS_MIN_S, q + EARLY_S))
 
     def next_departure_s(self, cell: int, now_s: float, legs_s: list[list[float]]) -> float:
-        """The latest time to leave `cell` and still be on time for the earliest sighting not
-        yet due (inf if none). Those already due only lose worth as time passes: a rendezvous
-        that does not pay now for them will not pay later either (the rates being the same)."""
+        """The latest time to leave `cell` and still be on time for the next sighting not yet
+        due that can still be met on time (inf if none). A rendezvous is worth most per second
+        at its departure; those already due, or too near to reach on time, only lose worth as
+        time passes: one that does not pay now will not pay later either (the rates the same)."""
         out = math.inf
         row = legs_s[cell]
         for j in self.cells_due:
@@ -110,7 +111,7 @@ class StayPhases:
             for t, _ in self.due[j]:
                 if self.roll and t <= now_s:
                     t += (1 + (now_s - t) // self.dt_stay_s) * self.dt_stay_s
-                if t > now_s and t - leg < out:
+                if now_s <= t - leg < out:
                     out = t - leg
         return out
 
