@@ -198,6 +198,10 @@ def main(argv: list[str] | None = None) -> int:
     for name in args.datasets.split(","):
         for grid in (int(g) for g in args.grids.split(",")):
             path = out / f"{name}_{grid}x{grid}.json"
+            if (args.readme or args.add or args.bounds or args.render) and not path.exists():
+                print(f"planning_table: no kept cell {path} (run without --add/--bounds/--render/--readme "
+                      f"first)", file=sys.stderr)
+                return 2
             if args.readme:
                 pass
             elif args.add:
@@ -216,6 +220,13 @@ def main(argv: list[str] | None = None) -> int:
     if args.readme:
         print(render_readme(cells, args.readme), end="")
         return 0
+    for cell in cells:
+        absent = [p for p in planners if p not in cell["full"] or p not in cell["window"]]
+        if absent:
+            where = f"{cell['dataset']} {cell['grid']}x{cell['grid']}"
+            print(f"planning_table: {where} has no {', '.join(absent)} "
+                  f"(fly it in with --add, or name the flown ones with --planners)", file=sys.stderr)
+            return 2
     table = render(cells, planners)
     write_text(out / "table.md", table)
     print(table)
