@@ -40,7 +40,8 @@ def collection_times(visits, horizon_s: float) -> dict[tuple[int, float], float]
     return out
 
 
-def sighting_classes(events, horizon_s: float, collected: dict[tuple[int, float], float]) -> list[tuple[int, str]]:
+def sighting_classes(events, horizon_s: float, collected: dict[tuple[int, float], float]
+                     ) -> list[tuple[int, str]]:
     """(event index, class) of every event up to the horizon, for the flight that `collected`."""
     import numpy as np
 
@@ -80,7 +81,8 @@ def losses(scenario, planner: str) -> dict[str, tuple[int, float, float]]:
     from uavmon.sim.references import BufferOracle
 
     horizon, b = scenario.horizon_s, scenario.params.voi_b_per_min
-    mine = collection_times(fly(scenario, make_planner(planner, scenario.params), run_seed(0, 0)).visits, horizon)
+    flown = fly(scenario, make_planner(planner, scenario.params), run_seed(0, 0))
+    mine = collection_times(flown.visits, horizon)
     settings = FreshnessSettings()
     oracle = ClairvoyantPlanner(scenario.params, BufferOracle(scenario, settings.late_worth), settings)
     best = collection_times(fly(scenario, oracle, run_seed(0, 0)).visits, horizon)
