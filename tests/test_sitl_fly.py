@@ -34,14 +34,18 @@ def _run(module: str, *args: str, timeout: float) -> subprocess.CompletedProcess
                           text=True, timeout=timeout)
 
 
-@pytest.mark.parametrize("planner", ["mdp", "freshness"])
-def test_a_fresh_arducopter_flies_an_hour_as_simulated(planner, sitl_copter, tmp_path):
+# rendezvous with stay events every 20 min: in an hour of the default 60 its predictions never
+# come due and it flies harvest's flight; at 20 it meets sightings (simulated: VoI 121 against
+# harvest's 102), so the firmware flies its own decisions
+@pytest.mark.parametrize("planner, model",
+                         [("mdp", []), ("freshness", []), ("rendezvous", ["--dt-stay", "20"])])
+def test_a_fresh_arducopter_flies_an_hour_as_simulated(planner, model, sitl_copter, tmp_path):
     flown, offline = tmp_path / "fly.json", tmp_path / "sim.json"
-    fly = _run("uavmon.cli.fly", "--connect", sitl_copter, "--origin", "0.29,36.90", *SCENARIO,
+    fly = _run("uavmon.cli.fly", "--connect", sitl_copter, "--origin", "0.29,36.90", *SCENARIO, *model,
                "--planner", planner, "--json", str(flown), "--quiet", timeout=1400)
     assert fly.returncode == 0, fly.stderr[-2000:]
-    sim = _run("uavmon", "simulate", *SCENARIO, "--planner", planner, "--runs", "1", "--json", str(offline),
-               timeout=120)
+    sim = _run("uavmon", "simulate", *SCENARIO, *model, "--planner", planner, "--runs", "1", "--json",
+               str(offline), timeout=120)
     assert sim.returncode == 0, sim.stderr
     (got,), (want,) = json.loads(flown.read_text()), json.loads(offline.read_text())
     flight = got["flight"]
