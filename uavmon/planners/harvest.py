@@ -273,6 +273,13 @@ class HarvestPlanner:
         fresh = float(self._c_rho[cell]) * -math.expm1(self._minus_b * age)
         return fresh + self._f * float(self._rho[cell]) * age
 
+    def buffered_all(self, now_s: float) -> np.ndarray:
+        """`buffered` of every cell at once."""
+        if self._rho is None:
+            return np.zeros(len(self.legs_s))
+        age = now_s - self.rates.last_visit_s
+        return self._c_rho * -np.expm1(self._minus_b * age) + self._f * self._rho * age
+
     def take_hover(self) -> int:
         """The rounds of the hover just decided that are held without planning (`HoversAhead`):
         the simulator flies them in one step."""

@@ -28,6 +28,7 @@ from uavmon.model.params import ModelParams
 from uavmon.planners.base import Visit
 from uavmon.planners.harvest import HarvestPlanner, HarvestSettings
 from uavmon.planners.knowledge import CellKnowledge
+from uavmon.planners.on_the_way import StopsOnTheWay
 from uavmon.planners.stay_phases import EARLY_S, Rendezvous, StayPhases
 
 
@@ -44,6 +45,7 @@ class RendezvousSettings:
     roll: bool = True  # a sighting not fetched in time is due again Δt later (the animal stayed)
     recheck_rounds: int = 10  # while sightings are due, harvest's hovers are held at most this many rounds
     pair_firsts: int = 0  # plan two rendezvous in a row from this many best first ones (0: one at a time)
+    via_rounds: int = 1  # a move stops on the way where that costs this many rounds more at most (-1: never)
 
     def to_dict(self) -> dict[str, float]:
         return asdict(self)
@@ -79,9 +81,12 @@ class RendezvousPlanner:
         self.phases = StayPhases(grid.n_cells, p.dt_stay_s, p.voi_b_per_min / 60.0,
                                  lateness_s=s.lateness_min * 60.0, stay_prior=s.stay_prior, roll=s.roll)
         self._legs = self.harvest.legs_s.tolist()
+        self._on_way = StopsOnTheWay(self.harvest.legs_s)
+        self._via_s = s.via_rounds * p.round_s if s.via_rounds >= 0 else -1.0
         self._wait_max_s = s.wait_max_min * 60.0
         self._target, self._until, self._awaits = start, -math.inf, -math.inf
         self._own_hover = False
+        self._path: list[int] = []  # the rest of a move through cells on the way
         self._own_ahead = 0
         self.own_hovers_held = 0  # waits of its own flown in one step by the simulator (for tests)
         self.overrides = 0
@@ -105,6 +110,8 @@ class RendezvousPlanner:
             # the hold in one step or a flight asks every round (the same flight either way)
             self._own_hover = False
             return h.decide(cell, now_s)
+        if self._path:
+            return self._path.pop(0)  # on the way: the stop is made, on to the next
         if cell == self._target and now_s < self._until:
             return self._hover_own(now_s)  # waiting for a sighting due here
         self._own_hover = False
@@ -113,20 +120,22 @@ class RendezvousPlanner:
             return choice  # the final sweep is harvest's
         meet = self.phases.best(cell, now_s, self._legs, self.params.round_s, self._wait_max_s,
                                 self.settings.pair_firsts)
-        if meet is None:
-            return choice
-        if meet.cell == choice:
+        spare = self._via_s
+        if meet is not None and meet.cell == choice:
             # taken up as harvest's own choice: there, its hover lasts until the sighting
             self._keep(meet)
-            if choice == cell and now_s < self._until:
+            if choice == cell:
                 h.drop_plan()
                 return self._hover_own(now_s)
-            return choice
-        if self._beats(meet, choice, cell, now_s):
+            spare = self._spare(meet, cell, now_s)
+        elif meet is not None and self._beats(meet, choice, cell, now_s):
             h.drop_plan()  # harvest plans afresh after the rendezvous
-            return self._go(meet)
-        self._cap_hold(cell, now_s)
-        return choice
+            self.overrides += 1
+            self._keep(meet)
+            return self._on_the_way(cell, meet.cell, now_s, self._spare(meet, cell, now_s))
+        elif meet is not None:
+            self._cap_hold(cell, now_s)
+        return choice if choice == cell else self._on_the_way(cell, choice, now_s, spare)
 
     def _hover_own(self, now_s: float) -> int:
         """Hover here until `_until`, whatever comes (each round decided with `end_on_sighting`)."""
@@ -144,10 +153,22 @@ class RendezvousPlanner:
             expected = max(expected, self.settings.buffer_weight * held / self._legs[cell][choice])
         return meet.rate > self.settings.lead * expected
 
-    def _go(self, meet: Rendezvous) -> int:
-        self.overrides += 1
-        self._keep(meet)
-        return meet.cell
+    def _spare(self, meet: Rendezvous, cell: int, now_s: float) -> float:
+        """The time a move to `meet` may spend on stops on the way: `via_rounds`, or for a wait
+        all the time before the sighting it waits for."""
+        spare = self._via_s
+        if meet.awaits_s > -math.inf and spare >= 0:
+            spare = max(spare, meet.awaits_s - (now_s + self._legs[cell][meet.cell]))
+        return spare
+
+    def _on_the_way(self, cell: int, goal: int, now_s: float, spare_s: float) -> int:
+        """The first leg of the move to `goal`, through the cells on the way (`on_the_way`);
+        the rest is flown without deciding (`harvest` plans again at the goal)."""
+        stops = self._on_way.stops(cell, goal, spare_s, lambda: self.harvest.buffered_all(now_s))
+        if not stops:
+            return goal
+        self._path = [*stops[1:], goal]
+        return stops[0]
 
     def _keep(self, meet: Rendezvous) -> None:
         """Hover at `meet`'s cell until its end (or the sighting it awaits, `end_on_sighting`)."""
