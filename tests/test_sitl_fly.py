@@ -35,7 +35,7 @@ def _run(module: str, *args: str, timeout: float) -> subprocess.CompletedProcess
 
 
 # rendezvous with stay events every 20 min: in an hour of the default 60 its predictions never
-# come due and it flies harvest's flight; at 20 it meets sightings (simulated: VoI 121 against
+# come due and it flies harvest's flight; at 20 it meets sightings (simulated: VoI 122 against
 # harvest's 102), so the firmware flies its own decisions
 @pytest.mark.parametrize("planner, model",
                          [("mdp", []), ("freshness", []), ("rendezvous", ["--dt-stay", "20"])])
