@@ -7,7 +7,9 @@ when the next is due, cell by cell. `rendezvous` plans as `harvest` does, and ov
 whenever flying to a cell where sightings are due (or about to be: it then hovers until the
 latest has surely come) collects VoI faster than the cell `harvest` picked is expected to
 (its IR rate there, × `lead`). Between two of an animal's sightings the UAV is free to fetch
-another's, and back in time.
+another's, and back in time. Every move, harvest's and its own, stops on the way at the
+cells that cost at most a round more (`on_the_way`): their heads are emptied, and the stays
+there found, for the time the leg takes anyway.
 
 It reads only visits, the grid and the model's Δt, draws no random numbers, sweeps the
 buffers at the end as `harvest` does (no overrides once the sweep is near), and remembers
