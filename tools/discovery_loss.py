@@ -96,31 +96,21 @@ def losses(scenario, planner: str) -> dict[str, tuple[int, float, float]]:
 
 
 def main(argv: list[str]) -> int:
-    from tools.harvest_table import DATASETS, GRIDS, scenario_of
-    from uavmon.errors import BadInput
-    from uavmon.planners import parse_planner_list
+    from tools.harvest_table import add_cell_arguments, chosen_cells, scenario_of
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--planner", default="rendezvous")
-    ap.add_argument("--datasets", default=",".join(DATASETS))
-    ap.add_argument("--grids", default=",".join(str(g) for g in GRIDS))
-    args = ap.parse_args(argv)
-    try:
-        (planner,) = parse_planner_list(args.planner)
-        grids = [int(g) for g in args.grids.split(",")]
-    except (BadInput, ValueError) as exc:
-        ap.error(str(exc))
+    add_cell_arguments(ap, "rendezvous")
+    planner, cells = chosen_cells(ap, ap.parse_args(argv))
     head = " | ".join(f"{k}: n, {planner} / clairvoyant VoI" for k in CLASSES)
     print(f"| dataset | grid | {head} | gap found late (first + unfound) |")
     print("|---|---|" + "---:|" * (len(CLASSES) + 1))
-    for name in args.datasets.split(","):
-        for n in grids:
-            found = losses(scenario_of(name, n), planner)
-            gap = sum(found[k][2] - found[k][1] for k in CLASSES)
-            late = sum(found[k][2] - found[k][1] for k in ("first", "unfound"))
-            cells = " | ".join(f"{found[k][0]}, {found[k][1]:.0f} / {found[k][2]:.0f}" for k in CLASSES)
-            share = f"{late / gap:.0%} of the gap" if gap > 0 else "no gap"
-            print(f"| {name} | {n}×{n} | {cells} | {late:.0f} ({share}) |", flush=True)
+    for name, n in cells:
+        found = losses(scenario_of(name, n), planner)
+        gap = sum(found[k][2] - found[k][1] for k in CLASSES)
+        late = sum(found[k][2] - found[k][1] for k in ("first", "unfound"))
+        row = " | ".join(f"{found[k][0]}, {found[k][1]:.0f} / {found[k][2]:.0f}" for k in CLASSES)
+        share = f"{late / gap:.0%} of the gap" if gap > 0 else "no gap"
+        print(f"| {name} | {n}×{n} | {row} | {late:.0f} ({share}) |", flush=True)
     return 0
 
 

@@ -28,6 +28,27 @@ GRIDS = (4, 5, 8)
 RUNS = 10
 
 
+def add_cell_arguments(ap: argparse.ArgumentParser, planner: str) -> None:
+    """--planner, --datasets, --grids: which planner, over which of the twelve cells."""
+    ap.add_argument("--planner", default=planner, help=f"the planner measured (default: {planner})")
+    ap.add_argument("--datasets", default=",".join(DATASETS))
+    ap.add_argument("--grids", default=",".join(map(str, GRIDS)))
+
+
+def chosen_cells(ap: argparse.ArgumentParser, args: argparse.Namespace) -> tuple[str, list[tuple[str, int]]]:
+    """(the planner, [(dataset, grid), ...]) of `add_cell_arguments`' options; a bad one is
+    one line and status 2 (`ap.error`)."""
+    from uavmon.errors import BadInput
+    from uavmon.planners import parse_planner_list
+
+    try:
+        (planner,) = parse_planner_list(args.planner)
+        grids = [int(g) for g in args.grids.split(",")]
+    except (BadInput, ValueError) as exc:
+        ap.error(str(exc))
+    return planner, [(name, n) for name in args.datasets.split(",") for n in grids]
+
+
 def scenario_of(name: str, n: int):
     from tools.shared_data import DATASETS as DATA_DIR
     from uavmon.sim.scenario_options import ScenarioOptions, build_scenario
@@ -82,14 +103,10 @@ def row(name: str, n: int, freshness: bool, planner: str = "harvest") -> str:
 
 def main(argv: list[str]) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--datasets", default=",".join(DATASETS))
-    ap.add_argument("--grids", default=",".join(map(str, GRIDS)))
+    add_cell_arguments(ap, "harvest")
     ap.add_argument("--no-freshness", action="store_true", help="leave out freshness's columns (faster)")
-    ap.add_argument("--planner", default="harvest", help="the planner measured (e.g. rendezvous)")
     args = ap.parse_args(argv)
-    from uavmon.planners import parse_planner_list
-
-    (p,) = parse_planner_list(args.planner)
+    p, cells = chosen_cells(ap, args)
     head = ["dataset", "grid", "MDP VoI", f"{p} VoI", "clairvoyant VoI", f"{p} / clairvoyant (≥ 0.9)",
             f"{p} collected (≥ 99 %)", "clairvoyant collected", "any flight collects",
             "median delay vs MDP min (lower)"]
@@ -97,9 +114,8 @@ def main(argv: list[str]) -> int:
         head += ["freshness / clairvoyant", "freshness collected"]
     print("| " + " | ".join(head) + " |")
     print("|---|---|" + "---:|" * (len(head) - 2))
-    for name in args.datasets.split(","):
-        for n in (int(g) for g in args.grids.split(",")):
-            print(row(name, n, not args.no_freshness, p), flush=True)
+    for name, n in cells:
+        print(row(name, n, not args.no_freshness, p), flush=True)
     return 0
 
 

@@ -48,25 +48,22 @@ def missed_by_cell(scenario, planner: str) -> tuple[int, int, int, dict[int, tup
 
 
 def main(argv: list[str]) -> int:
-    from tools.harvest_table import DATASETS, GRIDS, most_collectable, scenario_of
+    from tools.harvest_table import add_cell_arguments, chosen_cells, most_collectable, scenario_of
     from uavmon.sim.collectable import unavoidable_misses
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--planner", default="harvest")
-    ap.add_argument("--datasets", default=",".join(DATASETS))
-    ap.add_argument("--grids", default=",".join(str(g) for g in GRIDS))
-    args = ap.parse_args(argv)
-    print(f"events {args.planner} leaves in the heads at the end: cell: missed (hours since its last visit)")
-    for name in args.datasets.split(","):
-        for n in (int(g) for g in args.grids.split(",")):
-            scenario = scenario_of(name, n)
-            total, missed, late, per_cell = missed_by_cell(scenario, args.planner)
-            floor = unavoidable_misses(scenario)
-            cells = ", ".join(f"{c}: {k} ({'never' if h == float('inf') else f'{h:.1f} h'})"
-                              for c, (k, h) in per_cell.items())
-            print(f"{name:9s} {n}x{n}: collected {100 * (1 - missed / max(total, 1)):5.1f} %, missed "
-                  f"{missed}/{total} (no flight misses fewer than {floor}: any flight collects "
-                  f"{most_collectable(floor, total)}), {late} in the last 2 h; {cells}")
+    add_cell_arguments(ap, "harvest")
+    planner, chosen = chosen_cells(ap, ap.parse_args(argv))
+    print(f"events {planner} leaves in the heads at the end: cell: missed (hours since its last visit)")
+    for name, n in chosen:
+        scenario = scenario_of(name, n)
+        total, missed, late, per_cell = missed_by_cell(scenario, planner)
+        floor = unavoidable_misses(scenario)
+        cells = ", ".join(f"{c}: {k} ({'never' if h == float('inf') else f'{h:.1f} h'})"
+                          for c, (k, h) in per_cell.items())
+        print(f"{name:9s} {n}x{n}: collected {100 * (1 - missed / max(total, 1)):5.1f} %, missed "
+              f"{missed}/{total} (no flight misses fewer than {floor}: any flight collects "
+              f"{most_collectable(floor, total)}), {late} in the last 2 h; {cells}")
     return 0
 
 
