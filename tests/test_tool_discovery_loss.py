@@ -44,3 +44,13 @@ def test_the_classes_add_up_to_each_flights_voi_and_events(small_world):
     assert sum(v for _, v, _ in found.values()) == pytest.approx(planner.voi_total, rel=1e-9)
     assert sum(c for _, _, c in found.values()) == pytest.approx(best.voi_total, rel=1e-9)
     assert found["known"][0] > 0 and found["first"][0] > 0
+
+
+@pytest.mark.parametrize("args", [["--planner", "nope"], ["--grids", "4,x"]])
+def test_a_bad_planner_or_grid_is_refused_with_status_2(args, capsys):
+    from tools.discovery_loss import main
+
+    with pytest.raises(SystemExit) as stop:
+        main(args)
+    assert stop.value.code == 2
+    assert "Traceback" not in capsys.readouterr().err
