@@ -74,3 +74,19 @@ def test_stops_never_make_the_path_longer_than_spared(spare):
         path = [a, *stops, b]
         assert len(set(path)) == len(path)
         assert sum(legs[x, y] for x, y in pairwise(path)) <= legs[a, b] + spare + 1e-9
+
+
+def test_the_cheapest_stop_known_in_advance_is_the_one_the_search_finds():
+    from uavmon.planners.on_the_way import StopsOnTheWay
+
+    legs = legs_of(4, 4)
+    known = StopsOnTheWay(legs)
+    for a in range(16):
+        for b in range(16):
+            if a == b:
+                continue
+            extra = [legs[a, c] + legs[c, b] - legs[a, b] for c in range(16) if c not in (a, b)]
+            assert known.cheapest(a)[b] == pytest.approx(min(extra))
+            for spare in (0.0, 60.0, 600.0):
+                want = stops_on_the_way(legs, a, b, spare, np.ones(16))
+                assert known.stops(a, b, spare, lambda: np.ones(16)) == want

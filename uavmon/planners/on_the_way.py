@@ -42,21 +42,28 @@ def stops_on_the_way(legs_s: np.ndarray, start: int, goal: int, spare_s: float,
 
 
 class StopsOnTheWay:
-    """`stops_on_the_way` over one grid's legs, with each move's cheapest stop known in
-    advance: most moves have no cell on their way that fits, and are answered at once."""
+    """`stops_on_the_way` over one grid's legs, with each move's cheapest stop known (per
+    start cell, worked out the first time a move leaves it): most moves have no cell on their
+    way that fits, and are answered at once."""
 
     def __init__(self, legs_s: np.ndarray) -> None:
         self.legs_s = legs_s
-        n = len(legs_s)
-        # cheapest[a, b]: the least any one stop adds to the leg a -> b (a and b excluded)
-        extra = legs_s[:, :, None] + legs_s.T[None, :, :] - legs_s[:, None, :]  # [a, c, b]
-        idx = np.arange(n)
-        extra[idx, idx, :] = np.inf
-        extra[:, idx, idx] = np.inf
-        self.cheapest = extra.min(axis=1)
+        self._cheapest: dict[int, np.ndarray] = {}
+
+    def cheapest(self, start: int) -> np.ndarray:
+        """The least any one stop adds to the leg from `start` to each cell (start and goal
+        themselves excluded; inf where no cell can be between)."""
+        row = self._cheapest.get(start)
+        if row is None:
+            legs = self.legs_s
+            extra = legs[start][:, None] + legs - legs[start][None, :]  # [c, goal]
+            extra[start, :] = np.inf
+            np.fill_diagonal(extra, np.inf)
+            row = self._cheapest[start] = extra.min(axis=0)
+        return row
 
     def stops(self, start: int, goal: int, spare_s: float, worth: Callable[[], np.ndarray]) -> list[int]:
         """The stops from `start` to `goal` in `spare_s`; `worth` is asked only if one fits."""
-        if spare_s < 0 or start == goal or self.cheapest[start, goal] > spare_s + 1e-9:
+        if spare_s < 0 or start == goal or self.cheapest(start)[goal] > spare_s + 1e-9:
             return []
         return stops_on_the_way(self.legs_s, start, goal, spare_s, worth())
