@@ -267,18 +267,15 @@ class HarvestPlanner:
     def buffered(self, cell: int, now_s: float) -> float:
         """The VoI the last plan's rates expect in `cell`'s buffer at `now_s`:
         ρ·(C·(1 − e^(−B·age)) + f·age) for a head emptied `age` s ago."""
-        if self._rho is None:
-            return 0.0
-        age = now_s - float(self.rates.last_visit_s[cell])
-        fresh = float(self._c_rho[cell]) * -math.expm1(self._minus_b * age)
-        return fresh + self._f * float(self._rho[cell]) * age
+        return float(self._buffered(cell, now_s)) if self._rho is not None else 0.0
 
     def buffered_all(self, now_s: float) -> np.ndarray:
         """`buffered` of every cell at once."""
-        if self._rho is None:
-            return np.zeros(len(self.legs_s))
-        age = now_s - self.rates.last_visit_s
-        return self._c_rho * -np.expm1(self._minus_b * age) + self._f * self._rho * age
+        return self._buffered(slice(None), now_s) if self._rho is not None else np.zeros(len(self.legs_s))
+
+    def _buffered(self, cells: int | slice, now_s: float) -> np.ndarray:
+        age = now_s - self.rates.last_visit_s[cells]
+        return self._c_rho[cells] * -np.expm1(self._minus_b * age) + self._f * self._rho[cells] * age
 
     def take_hover(self) -> int:
         """The rounds of the hover just decided that are held without planning (`HoversAhead`):

@@ -15,6 +15,11 @@ from collections.abc import Callable
 import numpy as np
 
 
+def insertion_costs(legs_s: np.ndarray, a: list[int], b: list[int]) -> np.ndarray:
+    """cost[i, c]: what flying a[i] -> c -> b[i] adds to the leg a[i] -> b[i]."""
+    return legs_s[a] + legs_s[:, b].T - legs_s[a, b][:, None]
+
+
 def stops_on_the_way(legs_s: np.ndarray, start: int, goal: int, spare_s: float,
                      worth: np.ndarray) -> list[int]:
     """The cells to stop at, in order, on the way from `start` to `goal` (neither included).
@@ -27,9 +32,7 @@ def stops_on_the_way(legs_s: np.ndarray, start: int, goal: int, spare_s: float,
     free[[start, goal]] = False
     left = spare_s
     while free.any():
-        a, b = path[:-1], path[1:]
-        # cost[i, c]: what putting c between path[i] and path[i + 1] adds to the path
-        cost = legs_s[a] + legs_s[:, b].T - legs_s[a, b][:, None]
+        cost = insertion_costs(legs_s, path[:-1], path[1:])  # c between path[i] and path[i + 1]
         where, added = cost.argmin(axis=0), cost.min(axis=0)
         fits = free & (added <= left + 1e-9)
         if not fits.any():
@@ -55,11 +58,11 @@ class StopsOnTheWay:
         themselves excluded; inf where no cell can be between)."""
         row = self._cheapest.get(start)
         if row is None:
-            legs = self.legs_s
-            extra = legs[start][:, None] + legs - legs[start][None, :]  # [c, goal]
-            extra[start, :] = np.inf
+            n = len(self.legs_s)
+            extra = insertion_costs(self.legs_s, [start] * n, list(range(n)))  # [goal, c]
+            extra[:, start] = np.inf
             np.fill_diagonal(extra, np.inf)
-            row = self._cheapest[start] = extra.min(axis=0)
+            row = self._cheapest[start] = extra.min(axis=1)
         return row
 
     def stops(self, start: int, goal: int, spare_s: float, worth: Callable[[], np.ndarray]) -> list[int]:
