@@ -120,8 +120,8 @@ class Commands:
         answered = False  # the first ACK of any kind times the round trip (once, Karn)
         with link.subscribe(("COMMAND_ACK",), ours) as sub:
             for attempt in range(retries + 1):
+                exchange.sent()  # before the send: the clock starts before the datagram leaves
                 link.send(build(attempt))
-                exchange.sent()
                 deadline = Deadline(self._wait_s(timeout_s))
                 while not deadline.expired():
                     ack = sub.get(deadline.wall_remaining())

@@ -201,9 +201,11 @@ class MissionProtocol:
                                          retries=retries)
 
         with self._subscribe((*_REQUESTS, "MISSION_ACK"), mission_type) as sub:
-            open_transfer()
-            exchange = Exchange(self.timer)  # our last message and the vehicle's next step
+            # our last message and the vehicle's next step, timed from before each send: the
+            # reply can only come after the datagram left, never before the clock started
+            exchange = Exchange(self.timer)
             exchange.sent()
+            open_transfer()
             deadline = self._reply_deadline()
             retries = 0
             newest = first - 1  # the newest seq the vehicle asked for (and we answered)
@@ -225,8 +227,8 @@ class MissionProtocol:
                                        result=mavlink.MAV_MISSION_DENIED, retries=retries)
                         # It answers, so the link works: ask again without spending the budget.
                         self._timed_out(deadline)
-                        open_transfer()
                         exchange.sent()
+                        open_transfer()
                         deadline = self._reply_deadline()
                         continue
                     if pending_nack not in (None, *AMBIGUOUS_NACKS):
@@ -244,12 +246,12 @@ class MissionProtocol:
                                                   pending_nack)
                     retries += 1
                     self.resends += 1
+                    exchange.sent()
                     if started:
                         again = newest if pushed is None else pushed  # a push: the NACK said it has newest
                         self._send_item(items[again - first], again, mission_type)
                     else:
                         open_transfer()
-                    exchange.sent()
                     deadline = self._reply_deadline()
                     continue
                 if msg.get_type() in _REQUESTS:
@@ -273,9 +275,9 @@ class MissionProtocol:
                     elif seq == newest:
                         pending_nack = None  # asked again after a NACK: the transfer goes on
                     # An older seq is a late duplicate; answering it costs one frame.
-                    self._send_item(items[seq - first], seq, mission_type)
                     if seq == newest:
                         exchange.sent()  # a second send of the step voids its sample (Karn)
+                    self._send_item(items[seq - first], seq, mission_type)
                     continue
                 # MISSION_ACK
                 if msg.type == ACCEPTED:
@@ -309,8 +311,8 @@ class MissionProtocol:
                     # the next was lost): ArduPilot takes the item it expects unasked, so send
                     # it now rather than wait out the vehicle's re-request (a second of its clock).
                     pushed = newest + 1
-                    self._send_item(items[pushed - first], pushed, mission_type)
                     exchange.sent()
+                    self._send_item(items[pushed - first], pushed, mission_type)
                     deadline = self._reply_deadline()
                     pending_nack = msg.type
                     continue
@@ -359,8 +361,8 @@ class MissionProtocol:
         attempt = 0
         exchange = Exchange(self.timer)
         while True:
-            send()
             exchange.sent()
+            send()
             deadline = self._reply_deadline()
             while not deadline.expired():
                 msg = sub.get(deadline.wall_remaining())

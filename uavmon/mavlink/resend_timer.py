@@ -112,7 +112,8 @@ class Exchange:
         self._first_sent: float | None = None
 
     def sent(self) -> None:
-        """The request went out (again)."""
+        """The request goes out (again): called just before it is sent, so no round trip
+        measured is shorter than the link's."""
         self.sends += 1
         if self._first_sent is None:
             self._first_sent = wall_now()
