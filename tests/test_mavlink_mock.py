@@ -3,6 +3,7 @@ calls and the same item numbering whatever the autopilot (ArduPilot's home stays
 
 from __future__ import annotations
 
+import time
 from dataclasses import replace
 
 import pytest
@@ -11,6 +12,7 @@ from sitl_mock import MockVehicle
 from sitl_mock.raw_gcs import RawGcs
 from uavmon.mavlink import CommandRejected, FlightMode, Vehicle
 from uavmon.mavlink.mission_transfers import list_difference
+from uavmon.mavlink.telemetry import REFUSAL_LEAD_S
 from uavmon.mavlink.wire import mavutil
 from uavmon.mission.items import (
     CMD_DO_CHANGE_SPEED,
@@ -124,6 +126,20 @@ def test_arm_refusal_is_retried_and_reported_with_the_vehicles_reason(fly):
         vehicle.arm(timeout_s=3)
     assert err.value.attempts >= 2 and "AUTO mode not armable" in str(err.value)
     assert not mock.armed
+
+
+def test_a_refusal_is_explained_only_by_the_text_sent_beside_it(fly):
+    """A text heard earlier in the exchange is not a refusal's reason: when the vehicle's own
+    explanation is lost, no reason beats a misleading one."""
+    mock, vehicle = fly("ardupilot", speedup=20.0)
+    telemetry = vehicle.telemetry
+    mock.statustext("EKF3 IMU0 is using GPS")
+    telemetry.wait_until(lambda _: any(t.text == "EKF3 IMU0 is using GPS" for t in telemetry.statustexts),
+                         5.0, "the first text")
+    time.sleep(REFUSAL_LEAD_S + 0.2)
+    assert telemetry.reason_for_refusal(0.1) is None
+    mock.statustext("Only 650 items are supported", mavutil.mavlink.MAV_SEVERITY_WARNING)
+    assert telemetry.reason_for_refusal(2.0) == "Only 650 items are supported"
 
 
 @pytest.mark.parametrize("flavour", FLAVOURS)

@@ -136,7 +136,7 @@ class Commands:
                     if ack.result == ACCEPTED:
                         return ack
                     raise CommandRejected(name, result_name(ack.result),
-                                          self.telemetry.reason_since(started, REASON_GRACE_S))
+                                          self.telemetry.reason_for_refusal(REASON_GRACE_S))
                 if not answered:
                     link.resend_timer.back_off()
         said = self.telemetry.reason_since(started)

@@ -229,8 +229,10 @@ class MissionTransfers:
                 return  # the ACK was lost, the mission arrived
             if failure.stage == "item":
                 self.protocol.cancel(mission_type)  # the vehicle may still wait for items: end it
-            # A refusal's STATUSTEXT ("Only 650 items are supported") may trail its NACK.
-            said = self.telemetry.reason_since(started, REASON_GRACE_S if failure.result else 0.0)
+            # A refusal's STATUSTEXT ("Only 650 items are supported") comes beside its NACK,
+            # and may trail it; a transfer that timed out cites all it heard meanwhile.
+            said = (self.telemetry.reason_for_refusal(REASON_GRACE_S) if failure.result
+                    else self.telemetry.reason_since(started))
             raise self._after_failure(failure, mission_type, in_place, previous, home, said) from None
         except KeyboardInterrupt:
             # Ctrl-C half-way: end the vehicle's side of the transfer, put back what was

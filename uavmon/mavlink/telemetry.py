@@ -26,6 +26,9 @@ from uavmon.mission.items import MissionType
 PREARM_BIT = mavlink.MAV_SYS_STATUS_PREARM_CHECK
 EKF_POS_HORIZ_ABS = mavlink.EKF_POS_HORIZ_ABS
 STATUSTEXT_KEEP = 500
+# A refusal's STATUSTEXT is sent in the same tick as the refusal ("Only 650 items are
+# supported", then the NACK); a text that reached us longer before it is not its explanation.
+REFUSAL_LEAD_S = 0.5
 
 
 @dataclass(frozen=True)
@@ -64,6 +67,7 @@ class StatusText:
     severity: int
     text: str
     vehicle_time_s: float
+    wall_s: float = 0.0  # when it reached us: a refusal's explanation is the text beside it
 
 
 @dataclass(frozen=True)
@@ -165,9 +169,25 @@ class Telemetry:
         while not texts and not deadline.expired():
             time.sleep(0.02)
             texts = self.statustexts_since(vehicle_time_s)
-        warnings = [t.text for t in texts if t.severity <= mavlink.MAV_SEVERITY_NOTICE] or \
-            [t.text for t in texts]
-        return "; ".join(dict.fromkeys(warnings)) or None
+        return _reason(texts)
+
+    def reason_for_refusal(self, wait_s: float) -> str | None:
+        """Why the vehicle refused what it just refused: the texts that reached us within
+        `REFUSAL_LEAD_S` before the refusal (now) or up to `wait_s` after it. A text from
+        earlier in the exchange ("EKF3 IMU0 is using GPS") is no explanation, and citing
+        it when the real one was lost would mislead: then no reason is given."""
+        refused = wall_now()
+        deadline = Deadline(wait_s)
+
+        def beside() -> list[StatusText]:
+            with self._cond:
+                return [s for s in self.statustexts if s.wall_s >= refused - REFUSAL_LEAD_S]
+
+        texts = beside()
+        while not texts and not deadline.expired():
+            time.sleep(0.02)
+            texts = beside()
+        return _reason(texts)
 
     def wait_until(self, predicate: Callable[[TelemetryState], bool], timeout_s: float,
                    what: str, *, fail_on_loss: bool = True) -> TelemetryState:
@@ -282,7 +302,14 @@ class Telemetry:
             if len(text) == 50:
                 return
             text = "".join(self._chunks.pop(chunk_id))
-        entry = StatusText(msg.severity, text, self.link.clock.now_s())
+        entry = StatusText(msg.severity, text, self.link.clock.now_s(), wall_now())
         self.statustexts.append(entry)
         for callback in self._statustext_callbacks:
             callback(entry)
+
+
+def _reason(texts: list[StatusText]) -> str | None:
+    """The vehicle's warnings among `texts` (or, if none, all of them), each once."""
+    warnings = [t.text for t in texts if t.severity <= mavlink.MAV_SEVERITY_NOTICE] or \
+        [t.text for t in texts]
+    return "; ".join(dict.fromkeys(warnings)) or None
