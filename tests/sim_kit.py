@@ -90,3 +90,11 @@ def walking_world(seed: int, n: int, hours: float, animals: int, dt_stay_s: floa
 
 def grid_of(params: ModelParams) -> Grid:
     return Grid(params.rows, params.cols, params.area_w_m, params.area_h_m)
+
+
+def wandering_world(seed: int, n_animals: int, hours: float = 12.0) -> Scenario:
+    """3 x 3 cells of 2 km (legs of 2-3 rounds), random walkers, an event every 20 min of a stay:
+    the references' small world."""
+    params = small_params(side_km=6.0, n=3, dt_stay_s=1200.0)
+    tracks = random_walk_tracks(np.random.default_rng(seed), n_animals=n_animals, hours=hours, side_m=6000.0)
+    return prepare_scenario(tracks, params, hours=hours)

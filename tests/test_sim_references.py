@@ -8,22 +8,18 @@ import sys
 
 import numpy as np
 import pytest
-from sim_kit import REPO_ROOT, random_walk_tracks, scenario, small_params
+from sim_kit import REPO_ROOT, scenario, small_params, wandering_world
 
 from uavmon.errors import BadInput
 from uavmon.planners import make_planner, parse_planner_list, planner_names
 from uavmon.sim.batch import run_once
 from uavmon.sim.oracle import BufferOracle
 from uavmon.sim.references import bound_summary, clairvoyant_once, parse_reference_list, voi_bound
-from uavmon.sim.scenario import prepare_scenario
 
 
 @pytest.fixture(scope="module")
 def small():
-    # 3 x 3 cells of 2 km (legs of 2-3 rounds), 4 animals for 12 h, an event every 20 min of a stay.
-    params = small_params(side_km=6.0, n=3, dt_stay_s=1200.0)
-    tracks = random_walk_tracks(np.random.default_rng(21), n_animals=4, hours=12.0, side_m=6000.0)
-    return prepare_scenario(tracks, params, hours=12.0)
+    return wandering_world(21, n_animals=4)
 
 
 def test_the_bound_is_a_times_the_events_up_to_the_horizon():
@@ -89,7 +85,7 @@ def test_the_clairvoyant_cannot_be_picked_as_a_planner():
             parse_planner_list(bad)
     with pytest.raises(BadInput):
         make_planner("clairvoyant", small_params())
-    assert parse_reference_list("all") == ["bound", "clairvoyant", "relaxation", "optimum"]
+    assert parse_reference_list("all") == ["bound", "clairvoyant", "informed", "relaxation", "optimum"]
     with pytest.raises(BadInput):
         parse_reference_list("oracle")
 
@@ -113,14 +109,16 @@ def test_simulate_prints_the_bound_and_adds_references_only_when_asked(tmp_path)
     assert both.returncode == 0, both.stderr
     assert "CHEATS" in both.stdout
     results = json.loads((tmp_path / "refs.json").read_text())
-    assert [r["planner"] for r in results] == ["mdp", "freshness", "bound", "clairvoyant", "relaxation",
-                                                "optimum"]
-    bound, clairvoyant, relaxation, optimum = results[2:]
+    assert [r["planner"] for r in results] == ["mdp", "freshness", "bound", "clairvoyant", "informed",
+                                                "relaxation", "optimum"]
+    bound, clairvoyant, informed, relaxation, optimum = results[2:]
     assert clairvoyant["voi_total"]["mean"] <= optimum["voi_total"]["mean"] <= relaxation["voi_total"]["mean"]
+    assert informed["voi_total"]["mean"] <= optimum["voi_total"]["mean"]
+    assert informed["reference"] and "CHEATS, less" in informed["note"]
     assert relaxation["voi_total"]["mean"] < bound["voi_total"]["mean"]
     assert optimum["solved"]["hours"] == 6 and relaxation["solved"]["method"] == "rounds"
     most = relaxation["events_collected"]["mean"]  # no flight collects more
-    assert max(r["events_collected"]["mean"] for r in (*results[:2], clairvoyant, optimum)) <= most
+    assert max(r["events_collected"]["mean"] for r in (*results[:2], clairvoyant, informed, optimum)) <= most
     assert most <= relaxation["events_generated"]
     assert bound["reference"] and clairvoyant["reference"] and "CHEATS" in clairvoyant["note"]
     assert not any(r.get("reference") for r in results[:2])

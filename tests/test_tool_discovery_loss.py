@@ -5,13 +5,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from sim_kit import random_walk_tracks, small_params
+from sim_kit import wandering_world
 
 from tools.discovery_loss import CLASSES, losses, sighting_classes
 from uavmon.model.events import EventTable
 from uavmon.sim.batch import run_planner
 from uavmon.sim.references import clairvoyant_once
-from uavmon.sim.scenario import prepare_scenario
 
 HOUR = 3600.0
 
@@ -30,9 +29,7 @@ def test_a_stay_is_first_then_unfound_until_a_visit_hands_one_over_then_known():
 
 @pytest.fixture(scope="module")
 def small_world():
-    params = small_params(side_km=6.0, n=3, dt_stay_s=1200.0)
-    tracks = random_walk_tracks(np.random.default_rng(3), n_animals=6, hours=12.0, side_m=6000.0)
-    return prepare_scenario(tracks, params, hours=12.0)
+    return wandering_world(3, n_animals=6)
 
 
 def test_the_classes_add_up_to_each_flights_voi_and_events(small_world):

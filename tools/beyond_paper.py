@@ -26,6 +26,7 @@ from tools.shared_data import DATASETS  # noqa: E402
 
 PLANNERS = "all,freshness"
 REFERENCE_ROWS = {"bound": "*bound A × events*", "clairvoyant": "*clairvoyant (cheats)*",
+                  "informed": "*informed (cheats: knows the present)*",
                   "relaxation": "*upper bound (relaxation)*", "optimum": "*optimum (exact)*"}
 GRIDS = (4, 5, 8)
 

@@ -6,6 +6,7 @@ spans, seed 0), each exactly as `uavmon simulate … --planner mdp,freshness,har
     python tools/harvest_table.py                    # the table in docs/planning-harvest.md
     python tools/harvest_table.py --datasets buffalo --grids 4 --no-freshness
     python tools/harvest_table.py --planner rendezvous --no-freshness   # docs/planning-rendezvous.md
+    python tools/harvest_table.py --planner rendezvous --no-freshness --informed   # and the present known
 
 Columns: VoI of each; harvest / clairvoyant (target ≥ 0.9); share of events harvest
 collects (target ≥ 99 %), and the clairvoyant's; the most any flight could collect
@@ -69,14 +70,14 @@ def most_collectable(unavoidable: int, events: int) -> str:
     return f"≤ {math.ceil(10000 * share - 1e-9) / 100:.2f} %" + (" ✗" if share < 0.99 else "")
 
 
-def row(name: str, n: int, freshness: bool, planner: str = "harvest") -> str:
+def row(name: str, n: int, freshness: bool, planner: str = "harvest", informed: bool = False) -> str:
     import math
 
     import numpy as np
 
     from uavmon.sim.batch import run_planner
     from uavmon.sim.collectable import unavoidable_misses
-    from uavmon.sim.references import clairvoyant_once
+    from uavmon.sim.references import clairvoyant_once, informed_once
 
     sc = scenario_of(name, n)
     mdp = run_planner(sc, "mdp", RUNS, 0)
@@ -98,6 +99,8 @@ def row(name: str, n: int, freshness: bool, planner: str = "harvest") -> str:
         fresh = run_planner(sc, "freshness", RUNS, 0)[0]
         cells += [f"{fresh.voi_total / clair:.2f}",
                   f"{100 * fresh.events_collected / max(fresh.events_generated, 1):.1f} %"]
+    if informed:
+        cells.append(f"{informed_once(sc).voi_total / clair:.2f}")
     return "| " + " | ".join(cells) + " |"
 
 
@@ -105,6 +108,8 @@ def main(argv: list[str]) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     add_cell_arguments(ap, "harvest")
     ap.add_argument("--no-freshness", action="store_true", help="leave out freshness's columns (faster)")
+    ap.add_argument("--informed", action="store_true",
+                    help="add informed / clairvoyant: the same planning, knowing only the present")
     args = ap.parse_args(argv)
     p, cells = chosen_cells(ap, args)
     head = ["dataset", "grid", "MDP VoI", f"{p} VoI", "clairvoyant VoI", f"{p} / clairvoyant (≥ 0.9)",
@@ -112,10 +117,12 @@ def main(argv: list[str]) -> int:
             "median delay vs MDP min (lower)"]
     if not args.no_freshness:
         head += ["freshness / clairvoyant", "freshness collected"]
+    if args.informed:
+        head.append("informed / clairvoyant")
     print("| " + " | ".join(head) + " |")
     print("|---|---|" + "---:|" * (len(head) - 2))
     for name, n in cells:
-        print(row(name, n, not args.no_freshness, p), flush=True)
+        print(row(name, n, not args.no_freshness, p, args.informed), flush=True)
     return 0
 
 

@@ -28,10 +28,11 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     add_scenario_arguments(p)
     p.add_argument("--planner", default="all", metavar="LIST",
                    help="comma-separated planners (mdp, greedy, greedy-stay, tsp, random, freshness, "
-                        "harvest); all = the paper's four (default: all)")
+                        "harvest, rendezvous); all = the paper's four (default: all)")
     p.add_argument("--reference", metavar="LIST",
                    help="add references as rows of the table and objects of the JSON: bound (A x events, "
-                        "everything collected at once), clairvoyant (CHEATS: knows every buffer), relaxation "
+                        "everything collected at once), clairvoyant (CHEATS: knows every buffer), informed "
+                        "(CHEATS less: knows every buffer now, not the future), relaxation "
                         "(an upper bound tighter than A x events), optimum (the exact best flight; small "
                         "instances only), or all")
     p.add_argument("--with-references", action="store_true", help="the same as --reference all")
@@ -64,7 +65,7 @@ def run(args: argparse.Namespace) -> int:
     parameters = scenario_parameters(options, scenario) | {"runs": runs, "planners": planners}
     if references:
         parameters["references"] = references
-    if "freshness" in planners or "clairvoyant" in references:
+    if "freshness" in planners or {"clairvoyant", "informed"} & set(references):
         from uavmon.planners.freshness import FreshnessSettings
 
         parameters["freshness"] = FreshnessSettings().to_dict()
@@ -170,8 +171,9 @@ def _reference_results(scenario: Scenario, references: list[str], runs: int, see
     for name in references:
         if name == "bound":
             done[name] = bound_summary(scenario, parameters)
-        elif name == "clairvoyant":
-            done[name], delays[name] = clairvoyant_summary(scenario, runs, seed, parameters, vehicle=vehicle)
+        elif name in ("clairvoyant", "informed"):
+            done[name], delays[name] = clairvoyant_summary(scenario, runs, seed, parameters,
+                                                           vehicle=vehicle, name=name)
         elif name == "optimum":
             try:
                 done[name], delays[name] = optimum_summary(scenario, parameters)
@@ -228,6 +230,7 @@ def print_table(results: list[dict[str, Any]], parameters: dict[str, Any],
 
 BATTERY_COLUMNS = ("flights", "hours on the ground", "energy Wh")
 REFERENCE_LABELS = {"bound": "bound (A × events)", "clairvoyant": "clairvoyant (CHEATS: knows buffers)",
+                    "informed": "informed (CHEATS: knows buffers now)",
                     "relaxation": "upper bound (relaxation)", "optimum": "optimum (exact, knows events)"}
 
 

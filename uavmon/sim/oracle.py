@@ -77,11 +77,16 @@ class OracleView:
         self._fresh_cum = np.concatenate(([0.0], np.cumsum(o.irs * np.exp(rel))))
 
     def held(self, cells: np.ndarray, since_s: np.ndarray, at_s: np.ndarray) -> np.ndarray:
+        return self.held_until(cells, since_s, at_s, np.inf)
+
+    def held_until(self, cells: np.ndarray, since_s: np.ndarray, at_s: np.ndarray,
+                   until_s: float) -> np.ndarray:
+        """`held`, counting only the events up to `until_s` (those after it left out)."""
         o = self.oracle
         if np.any(np.asarray(at_s) - self.now_s > AHEAD_S):
             raise ValueError(f"the oracle values buffers at most {AHEAD_S / 3600:g} h ahead")
         lo = o._upto(cells, since_s)
-        hi = np.maximum(o._upto(cells, at_s), lo)
+        hi = np.maximum(o._upto(cells, np.minimum(at_s, until_s)), lo)
         decay = np.exp(-o.b_per_s * (np.asarray(at_s, dtype=float) - self.now_s))
         fresh = decay * (self._fresh_cum[hi] - self._fresh_cum[lo])
         late = o._ir_cum[hi] - o._ir_cum[lo]

@@ -5,6 +5,9 @@
   event, 10 × the number of events).
 - `clairvoyant`: `ClairvoyantPlanner`, which is handed the truth about every buffer
   (`BufferOracle`) by this module. It cheats, and its rows are labelled so.
+- `informed`: `InformedPlanner`, `freshness` handed the truth about every buffer *now* (not
+  what is to come): against the clairvoyant, the same planning with the future added, it
+  says how much of the clairvoyant's VoI is foresight. It cheats too, and is labelled so.
 - `relaxation`: `sim.relaxation`'s Lagrangian bounds (one cell per window of the shortest
   leg; and, where affordable, one cell per round with every arrival's approach): no flight
   exceeds it, at any size, and it is below A × events.
@@ -35,6 +38,8 @@ from uavmon.sim.summary import delay_summary, mean_std, summarise
 REFERENCES: dict[str, str] = {
     "bound": "A × events: every event collected the instant it happens (no planner can do better)",
     "clairvoyant": "CHEATS: knows what every cluster head holds and will hold; a yardstick, not a planner",
+    "informed": "CHEATS, less: knows what every cluster head holds now, not what it will hold; "
+                "freshness's planning, as the clairvoyant's: their difference is foresight",
     "relaxation": "upper bound: at most one cell hands over per window of the shortest leg, priced "
                   "(Lagrangian relaxation); no flight can do better, nor collect more events than "
                   "it counts (those that arrive where no flight can still fetch them left out)",
@@ -73,24 +78,35 @@ def bound_summary(scenario: Scenario, parameters: dict[str, Any]) -> dict[str, A
 
 def clairvoyant_once(scenario: Scenario, seed: int, run_index: int,
                      settings: FreshnessSettings | None = None,
-                     vehicle: VehicleProfile | None = None) -> RunMetrics:
-    """One run of the clairvoyant reference (it draws no random numbers; the seed is kept
-    for the same run bookkeeping as the planners)."""
+                     vehicle: VehicleProfile | None = None, *, name: str = "clairvoyant") -> RunMetrics:
+    """One run of the clairvoyant reference, or with `name="informed"` of the informed one
+    (they draw no random numbers; the seed is kept for the same run bookkeeping as the planners)."""
     from uavmon.sim.clairvoyant import ClairvoyantPlanner
+    from uavmon.sim.informed import InformedPlanner
 
     settings = settings or FreshnessSettings()
-    planner = ClairvoyantPlanner(scenario.params, BufferOracle(scenario, settings.late_worth), settings)
+    kind = {"clairvoyant": ClairvoyantPlanner, "informed": InformedPlanner}[name]
+    planner = kind(scenario.params, BufferOracle(scenario, settings.late_worth), settings)
     return vehicle_metrics(scenario, planner, vehicle, run_seed(seed, run_index))
+
+
+def informed_once(scenario: Scenario, seed: int = 0, run_index: int = 0,
+                  settings: FreshnessSettings | None = None,
+                  vehicle: VehicleProfile | None = None) -> RunMetrics:
+    """One run of the informed reference (`clairvoyant_once`'s planning, the present known)."""
+    return clairvoyant_once(scenario, seed, run_index, settings, vehicle, name="informed")
 
 
 def clairvoyant_summary(scenario: Scenario, runs: int, seed: int, parameters: dict[str, Any],
                         settings: FreshnessSettings | None = None,
-                        vehicle: VehicleProfile | None = None) -> tuple[dict[str, Any], np.ndarray]:
-    """The clairvoyant's result object over `runs` runs (on `vehicle`), and its pooled delays. It
-    draws no random numbers and the scenario is the same in every run: it is flown once for all."""
-    metrics = [clairvoyant_once(scenario, seed, 0, settings, vehicle)] * runs
-    result = summarise("clairvoyant", metrics, parameters)
-    result.update({"reference": True, "note": REFERENCES["clairvoyant"]})
+                        vehicle: VehicleProfile | None = None, *,
+                        name: str = "clairvoyant") -> tuple[dict[str, Any], np.ndarray]:
+    """The clairvoyant's (or the informed reference's) result object over `runs` runs (on
+    `vehicle`), and its pooled delays. It draws no random numbers and the scenario is the same
+    in every run: it is flown once for all."""
+    metrics = [clairvoyant_once(scenario, seed, 0, settings, vehicle, name=name)] * runs
+    result = summarise(name, metrics, parameters)
+    result.update({"reference": True, "note": REFERENCES[name]})
     return result, np.concatenate([m.delays_min for m in metrics])
 
 
