@@ -36,6 +36,17 @@ def add_cell_arguments(ap: argparse.ArgumentParser, planner: str) -> None:
     ap.add_argument("--grids", default=",".join(map(str, GRIDS)))
 
 
+def known_datasets(text: str) -> list[str]:
+    """The comma-separated names of `--datasets`, each one of the four (else `BadInput`)."""
+    from uavmon.errors import BadInput
+
+    names = text.split(",")
+    for name in names:
+        if name not in DATASETS:
+            raise BadInput(f"--datasets: unknown dataset {name!r} (choose from {', '.join(DATASETS)})")
+    return names
+
+
 def chosen_cells(ap: argparse.ArgumentParser, args: argparse.Namespace) -> tuple[str, list[tuple[str, int]]]:
     """(the planner, [(dataset, grid), ...]) of `add_cell_arguments`' options; a bad one is
     one line and status 2 (`ap.error`)."""
@@ -45,9 +56,10 @@ def chosen_cells(ap: argparse.ArgumentParser, args: argparse.Namespace) -> tuple
     try:
         (planner,) = parse_planner_list(args.planner)
         grids = [int(g) for g in args.grids.split(",")]
+        datasets = known_datasets(args.datasets)
     except (BadInput, ValueError) as exc:
         ap.error(str(exc))
-    return planner, [(name, n) for name in args.datasets.split(",") for n in grids]
+    return planner, [(name, n) for name in datasets for n in grids]
 
 
 def scenario_of(name: str, n: int):
