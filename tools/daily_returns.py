@@ -63,34 +63,27 @@ def recurrence(active, quiet: int = 3) -> dict[str, float]:
 
 
 def main(argv: list[str]) -> int:
-    from tools.harvest_table import DATASETS, GRIDS, known_datasets, scenario_of
-    from uavmon.errors import BadInput
+    from tools.harvest_table import add_cell_arguments, chosen_cells, scenario_of
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--datasets", default=",".join(DATASETS))
-    ap.add_argument("--grids", default=",".join(map(str, GRIDS)))
+    add_cell_arguments(ap, None)
     ap.add_argument("--quiet", type=int, default=3, help="hours without a sighting before an arrival")
     args = ap.parse_args(argv)
-    try:
-        grids = [int(g) for g in args.grids.split(",")]
-        datasets = known_datasets(args.datasets)
-        if args.quiet < 1:
-            raise ValueError(f"--quiet must be at least 1 hour, got {args.quiet}")
-    except (BadInput, ValueError) as exc:
-        ap.error(str(exc))
+    _, cells = chosen_cells(ap, args)
+    if args.quiet < 1:
+        ap.error(f"--quiet must be at least 1 hour, got {args.quiet}")
     head = ["dataset", "grid", "cell-hours with a sighting", "after 1 h", "after 12 h", "after 24 h",
             "arrival", "arrival, one 24 h before (lift)"]
     print("| " + " | ".join(head) + " |")
     print("|---|---|" + "---:|" * (len(head) - 2))
-    for name in datasets:
-        for n in grids:
-            sc = scenario_of(name, n)
-            hours = int(sc.horizon_s // 3600)
-            r = recurrence(active_hours(sc.events.cell, sc.events.t_s, n * n, hours), args.quiet)
-            lift = r["arrival after one 24 h before"] / max(r["arrival"], 1e-12)
-            print(f"| {name} | {n}×{n} | {r['base']:.3f} | {r['after 1 h']:.2f} | {r['after 12 h']:.2f} | "
-                  f"{r['after 24 h']:.2f} | {r['arrival']:.3f} | "
-                  f"{r['arrival after one 24 h before']:.3f} ({lift:.0f}×) |", flush=True)
+    for name, n in cells:
+        sc = scenario_of(name, n)
+        hours = int(sc.horizon_s // 3600)
+        r = recurrence(active_hours(sc.events.cell, sc.events.t_s, n * n, hours), args.quiet)
+        lift = r["arrival after one 24 h before"] / max(r["arrival"], 1e-12)
+        print(f"| {name} | {n}×{n} | {r['base']:.3f} | {r['after 1 h']:.2f} | {r['after 12 h']:.2f} | "
+              f"{r['after 24 h']:.2f} | {r['arrival']:.3f} | "
+              f"{r['arrival after one 24 h before']:.3f} ({lift:.0f}×) |", flush=True)
     return 0
 
 

@@ -74,18 +74,14 @@ def voi_of(events, i: int, collected: dict[tuple[int, float], float], b_per_min:
 def losses(scenario, planner: str) -> dict[str, tuple[int, float, float]]:
     """{class: (sightings, the planner's VoI from them, the clairvoyant's)} for run 0."""
     from uavmon.planners import make_planner
-    from uavmon.planners.freshness import FreshnessSettings
     from uavmon.sim.batch import run_seed
-    from uavmon.sim.clairvoyant import ClairvoyantPlanner
     from uavmon.sim.engine import fly
-    from uavmon.sim.references import BufferOracle
+    from uavmon.sim.references import reference_planner
 
     horizon, b = scenario.horizon_s, scenario.params.voi_b_per_min
     flown = fly(scenario, make_planner(planner, scenario.params), run_seed(0, 0))
     mine = collection_times(flown.visits, horizon)
-    settings = FreshnessSettings()
-    oracle = ClairvoyantPlanner(scenario.params, BufferOracle(scenario, settings.late_worth), settings)
-    best = collection_times(fly(scenario, oracle, run_seed(0, 0)).visits, horizon)
+    best = collection_times(fly(scenario, reference_planner(scenario), run_seed(0, 0)).visits, horizon)
     out = {k: [0, 0.0, 0.0] for k in CLASSES}
     for i, kind in sighting_classes(scenario.events, horizon, mine):
         row = out[kind]

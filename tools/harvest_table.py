@@ -29,9 +29,11 @@ GRIDS = (4, 5, 8)
 RUNS = 10
 
 
-def add_cell_arguments(ap: argparse.ArgumentParser, planner: str) -> None:
-    """--planner, --datasets, --grids: which planner, over which of the twelve cells."""
-    ap.add_argument("--planner", default=planner, help=f"the planner measured (default: {planner})")
+def add_cell_arguments(ap: argparse.ArgumentParser, planner: str | None) -> None:
+    """--planner, --datasets, --grids: which planner, over which of the twelve cells (no
+    --planner when `planner` is None: a tool that flies none)."""
+    if planner is not None:
+        ap.add_argument("--planner", default=planner, help=f"the planner measured (default: {planner})")
     ap.add_argument("--datasets", default=",".join(DATASETS))
     ap.add_argument("--grids", default=",".join(map(str, GRIDS)))
 
@@ -48,13 +50,13 @@ def known_datasets(text: str) -> list[str]:
 
 
 def chosen_cells(ap: argparse.ArgumentParser, args: argparse.Namespace) -> tuple[str, list[tuple[str, int]]]:
-    """(the planner, [(dataset, grid), ...]) of `add_cell_arguments`' options; a bad one is
-    one line and status 2 (`ap.error`)."""
+    """(the planner, [(dataset, grid), ...]) of `add_cell_arguments`' options ("" without
+    --planner); a bad one is one line and status 2 (`ap.error`)."""
     from uavmon.errors import BadInput
     from uavmon.planners import parse_planner_list
 
     try:
-        (planner,) = parse_planner_list(args.planner)
+        (planner,) = parse_planner_list(args.planner) if hasattr(args, "planner") else ("",)
         grids = [int(g) for g in args.grids.split(",")]
         datasets = known_datasets(args.datasets)
     except (BadInput, ValueError) as exc:

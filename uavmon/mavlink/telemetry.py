@@ -164,30 +164,20 @@ class Telemetry:
         """What the vehicle said since then, for an error message: its warnings (or, if
         none, anything), deduplicated; waits up to `wait_s` wall seconds if it said nothing
         yet (the STATUSTEXT explaining a refusal may trail the refusal)."""
-        deadline = Deadline(wait_s)
-        texts = self.statustexts_since(vehicle_time_s)
-        while not texts and not deadline.expired():
-            time.sleep(0.02)
-            texts = self.statustexts_since(vehicle_time_s)
-        return _reason(texts)
+        return _reason(_awaited(lambda: self.statustexts_since(vehicle_time_s), wait_s))
 
     def reason_for_refusal(self, wait_s: float) -> str | None:
         """Why the vehicle refused what it just refused: the texts that reached us within
         `REFUSAL_LEAD_S` before the refusal (now) or up to `wait_s` after it. A text from
         earlier in the exchange ("EKF3 IMU0 is using GPS") is no explanation, and citing
         it when the real one was lost would mislead: then no reason is given."""
-        refused = wall_now()
-        deadline = Deadline(wait_s)
+        since = wall_now() - REFUSAL_LEAD_S
 
         def beside() -> list[StatusText]:
             with self._cond:
-                return [s for s in self.statustexts if s.wall_s >= refused - REFUSAL_LEAD_S]
+                return [s for s in self.statustexts if s.wall_s >= since]
 
-        texts = beside()
-        while not texts and not deadline.expired():
-            time.sleep(0.02)
-            texts = beside()
-        return _reason(texts)
+        return _reason(_awaited(beside, wait_s))
 
     def wait_until(self, predicate: Callable[[TelemetryState], bool], timeout_s: float,
                    what: str, *, fail_on_loss: bool = True) -> TelemetryState:
@@ -306,6 +296,17 @@ class Telemetry:
         self.statustexts.append(entry)
         for callback in self._statustext_callbacks:
             callback(entry)
+
+
+def _awaited(texts: Callable[[], list[StatusText]], wait_s: float) -> list[StatusText]:
+    """`texts()`, asked again for up to `wait_s` wall seconds while it is empty (an explanation
+    may trail what it explains)."""
+    deadline = Deadline(wait_s)
+    found = texts()
+    while not found and not deadline.expired():
+        time.sleep(0.02)
+        found = texts()
+    return found
 
 
 def _reason(texts: list[StatusText]) -> str | None:

@@ -76,17 +76,24 @@ def bound_summary(scenario: Scenario, parameters: dict[str, Any]) -> dict[str, A
     }
 
 
-def clairvoyant_once(scenario: Scenario, seed: int, run_index: int,
-                     settings: FreshnessSettings | None = None,
-                     vehicle: VehicleProfile | None = None, *, name: str = "clairvoyant") -> RunMetrics:
-    """One run of the clairvoyant reference, or with `name="informed"` of the informed one
-    (they draw no random numbers; the seed is kept for the same run bookkeeping as the planners)."""
+def reference_planner(scenario: Scenario, name: str = "clairvoyant",
+                      settings: FreshnessSettings | None = None):
+    """The clairvoyant's (or with `name="informed"` the informed reference's) planner for
+    `scenario`, handed its oracle: for a caller that needs the flight, not only its metrics."""
     from uavmon.sim.clairvoyant import ClairvoyantPlanner
     from uavmon.sim.informed import InformedPlanner
 
     settings = settings or FreshnessSettings()
     kind = {"clairvoyant": ClairvoyantPlanner, "informed": InformedPlanner}[name]
-    planner = kind(scenario.params, BufferOracle(scenario, settings.late_worth), settings)
+    return kind(scenario.params, BufferOracle(scenario, settings.late_worth), settings)
+
+
+def clairvoyant_once(scenario: Scenario, seed: int, run_index: int,
+                     settings: FreshnessSettings | None = None,
+                     vehicle: VehicleProfile | None = None, *, name: str = "clairvoyant") -> RunMetrics:
+    """One run of the clairvoyant reference, or with `name="informed"` of the informed one
+    (they draw no random numbers; the seed is kept for the same run bookkeeping as the planners)."""
+    planner = reference_planner(scenario, name, settings)
     return vehicle_metrics(scenario, planner, vehicle, run_seed(seed, run_index))
 
 
