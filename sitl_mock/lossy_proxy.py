@@ -390,15 +390,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     stop = threading.Event()
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
     signal.signal(signal.SIGINT, lambda *_: stop.set())
+    if cut_at is not None:  # armed before the port is announced: the first datagram may be the one
+        direction, message, n = cut_at
+        proxy.cut_at(direction, nth_message(message, n))
+        threading.Thread(target=_cut_then_mend, args=(proxy, f"{message} number {n} ({direction})",
+                                                      cut_for, stop), daemon=True).start()
     with proxy:
         host, port = proxy.address
         print(f"{PROG}: relaying udp {host}:{port} <-> {proxy.target[0]}:{proxy.target[1]} "
               f"(forward: {forward.describe()}; reverse: {reverse.describe()}; seed {seed})", flush=True)
-        if cut_at is not None:
-            direction, message, n = cut_at
-            proxy.cut_at(direction, nth_message(message, n))
-            threading.Thread(target=_cut_then_mend, args=(proxy, f"{message} number {n} ({direction})",
-                                                          cut_for, stop), daemon=True).start()
         while not stop.wait(every or 0.5):
             if every:
                 print(f"{PROG}: {format_stats(proxy.stats())}", flush=True)
