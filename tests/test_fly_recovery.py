@@ -149,13 +149,14 @@ def test_a_vehicle_that_lost_power_after_storing_a_write_but_before_its_ack_is_f
         fly = fly_through(connect, heads_port, out, "--reconnect-timeout", "30")
         assert mock.popen.wait(60) == 0
         assert "power cut after storing mission write 5, before its ACK" in mock.stderr()
-        time.sleep(4.0)  # past the heartbeat timeout: the write is not simply tried again
+        fly.wait_line("vehicle heartbeat lost")  # away past the timeout: the write is not simply tried again
         mock, _ = start_mock(*vehicle_args)  # rebooted, its mission from the store
-        code, _, stderr = fly.finish()
+        code, stdout, stderr = fly.finish()
     finally:
         mock.kill()
     flight, recovery = the_recovery(code, stderr, out)
-    assert recovery["rebooted"] and not recovery["resumed_in_place"]
+    assert recovery["rebooted"] and not recovery["resumed_in_place"], (recovery, stderr[-2000:])
+    assert "EOF on TCP socket" not in stdout and "Attempting reconnect" not in stdout  # stdout: results
     assert recovery["mission_on_board"] is True
     # PX4's whole-list upload is found by the recovery; an ArduPilot partial write whose ACK
     # was lost is mostly settled before that, by reading its item back once the vehicle

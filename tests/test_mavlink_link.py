@@ -23,31 +23,64 @@ def one_waypoint(home) -> list[MissionItem]:
                         y=encode_deg(home[1]), z=30.0)]
 
 
+class LossWatch:
+    """What the link told of the vehicle going and coming back, in order."""
+
+    def __init__(self, vehicle: Vehicle) -> None:
+        self.events: list[str] = []
+        self.lost, self.back = threading.Event(), threading.Event()
+        vehicle.link.on_lost(lambda: (self.events.append("lost"), self.lost.set()))
+        vehicle.link.on_regained(lambda rebooted: (self.events.append(f"back rebooted={rebooted}"),
+                                                   self.back.set()))
+        vehicle.wait_until(lambda s: vehicle.link.clock.rate() is not None, 10, "a measured speedup")
+
+
+def restarted(link: str, port: int) -> MockVehicle:
+    return MockVehicle(links=[f"{link}in:127.0.0.1:{port}"], autopilot="ardupilot", speedup=10).start()
+
+
 @pytest.mark.slow
 def test_heartbeat_loss_is_detected_and_a_rebooted_vehicle_is_rejoined():
     port = free_udp_port()
-    events: list[str] = []
-    lost, back = threading.Event(), threading.Event()
-    mock = MockVehicle(links=[f"udpin:127.0.0.1:{port}"], autopilot="ardupilot", speedup=10).start()
+    mock = restarted("udp", port)
     vehicle = Vehicle.connect(f"udpout:127.0.0.1:{port}", timeout_s=10, heartbeat_timeout_s=1.0)
     try:
-        vehicle.link.on_lost(lambda: (events.append("lost"), lost.set()))
-        vehicle.link.on_regained(lambda rebooted: (events.append(f"back rebooted={rebooted}"),
-                                                   back.set()))
         vehicle.upload_mission(one_waypoint(mock.home))
-        vehicle.wait_until(lambda s: vehicle.link.clock.rate() is not None, 10, "a measured speedup")
+        watch = LossWatch(vehicle)
         assert vehicle.link.clock.rate() == pytest.approx(10, rel=0.3)
         mock.stop()  # the vehicle dies: its clock stops, so only the wall-clock fallback can tell
         t0 = time.monotonic()
-        assert lost.wait(5)
+        assert watch.lost.wait(5)
         assert time.monotonic() - t0 < 2.0 and not vehicle.connected
-        mock = MockVehicle(links=[f"udpin:127.0.0.1:{port}"], autopilot="ardupilot", speedup=10).start()
-        assert back.wait(10) and vehicle.connected
-        assert events == ["lost", "back rebooted=True"]
+        mock = restarted("udp", port)
+        assert watch.back.wait(10) and vehicle.connected
+        assert watch.events == ["lost", "back rebooted=True"]
         assert vehicle.missions.known() is None  # forgotten: a rebooted vehicle is asked again
     finally:
         vehicle.close()
         mock.stop()
+
+
+def test_a_tcp_vehicle_that_goes_away_is_lost_while_away_and_rejoined_quietly(capfd):
+    # The reconnect must neither hold the link while the peer is away (the heartbeat and the
+    # loss check wait on it) nor print on stdout, which is for results.
+    port = free_tcp_port()
+    mock = restarted("tcp", port)
+    vehicle = Vehicle.connect(f"tcp:127.0.0.1:{port}", timeout_s=10, heartbeat_timeout_s=1.0)
+    try:
+        watch = LossWatch(vehicle)
+        mock.stop()  # the peer closes: refused until it listens again
+        assert watch.lost.wait(8), "the loss was not seen while the vehicle was away"
+        sent_while_away = vehicle.link.stats.sent
+        assert not watch.back.wait(1.5) and vehicle.link.stats.sent > sent_while_away  # our heartbeat goes on
+        mock = restarted("tcp", port)
+        assert watch.back.wait(10) and vehicle.connected
+        assert watch.events == ["lost", "back rebooted=True"]
+        assert vehicle.link.conn.reconnects == 1
+    finally:
+        vehicle.close()
+        mock.stop()
+    assert capfd.readouterr().out == ""
 
 
 def test_waits_on_vehicle_behaviour_run_on_vehicle_time():

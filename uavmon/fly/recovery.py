@@ -72,8 +72,9 @@ class LinkRecovery:
         self.vehicle.link.remove_callbacks(self._on_lost, self._on_regained)
 
     def _on_lost(self) -> None:
+        # `_rebooted` is kept: a reboot seen earlier in the same trouble (a second, short loss
+        # may follow it) is still a reboot; `wait_back` clears it when it reports it.
         self._regained.clear()
-        self._rebooted = False
         self.interrupted = True
 
     def _on_regained(self, rebooted: bool) -> None:
@@ -118,8 +119,9 @@ class LinkRecovery:
             time.sleep(POLL_S)
         self._in_place = 0
         self.interrupted = False
+        rebooted, self._rebooted = self._rebooted, False
         lost_s = max(time.monotonic() - started, 1e-3)  # > 0: it did go (a reboot may be that quick)
-        return Recovery(flight_s, lost_s, self._rebooted, None, False, str(cause))
+        return Recovery(flight_s, lost_s, rebooted, None, False, str(cause))
 
     def on_track(self, recovery: Recovery, expected: Sequence, in_flight: Sequence | None = None) -> bool:
         """Does the vehicle still fly the loop's mission, as it was? (Reads the mission.)

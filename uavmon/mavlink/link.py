@@ -38,6 +38,7 @@ from uavmon.mavlink.errors import LinkTimeout
 from uavmon.mavlink.link_quality import LossMeter
 from uavmon.mavlink.resend_timer import ResendTimer
 from uavmon.mavlink.signing import SigningKey, setup_signing, signing_rejections
+from uavmon.mavlink.tcp_client import ReconnectingTcp
 from uavmon.mavlink.tlog import TlogWriter
 from uavmon.mavlink.wire import mavlink, mavutil
 
@@ -173,10 +174,9 @@ class Link:
                 return mavutil.mavlink_connection(spec.device, baud=spec.baud, autoreconnect=True,
                                                   **kwargs)
             if spec.scheme == "tcp":
-                # pymavlink prints each refused attempt on stdout; stdout is for results.
+                # pymavlink prints each refused first attempt on stdout; stdout is for results.
                 with contextlib.redirect_stdout(io.StringIO()):
-                    return mavutil.mavlink_connection(spec.pymavlink_device, autoreconnect=True,
-                                                      retries=3, **kwargs)
+                    return ReconnectingTcp(f"{spec.host}:{spec.port}", retries=3, **kwargs)
             return mavutil.mavlink_connection(spec.pymavlink_device, **kwargs)
         except (OSError, ValueError) as exc:
             reason = getattr(exc, "strerror", None) or str(exc)
