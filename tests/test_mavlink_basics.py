@@ -40,6 +40,17 @@ def test_serial_baud_defaults_and_parses():
     assert parse_connection("/dev/ttyUSB0,921600").baud == 921600
 
 
+def test_a_link_to_a_terminal_device_outside_dev_is_a_serial_port_and_a_plain_file_is_not(tmp_path):
+    # socat's `pty,link=/tmp/ttyV0` and a user's own links name serial ports outside /dev.
+    radio, log = tmp_path / "ttyV0", tmp_path / "flight.tlog"
+    radio.symlink_to("/dev/null")  # a character device
+    log.write_bytes(b"")
+    spec = parse_connection(f"{radio},115200")
+    assert (spec.scheme, spec.device, spec.baud) == ("serial", str(radio), 115200)
+    with pytest.raises(BadInput, match="not a network address or a serial device"):
+        parse_connection(str(log))
+
+
 @pytest.mark.parametrize("text, why", [
     ("udpin:14550", "missing host before port 14550 (e.g. udpin:0.0.0.0:14550)"),
     ("udpin:0.0.0.0:port", "is not a number"),

@@ -5,10 +5,12 @@ from __future__ import annotations
 
 import threading
 import time
+from collections.abc import Callable
 
 import pytest
 
 from sitl_mock import MockVehicle, free_tcp_port, free_udp_port
+from tests.serial_radio import SerialRadio
 from uavmon.mavlink import LinkTimeout, MissionTransferFailed, TransferSettings, Vehicle
 from uavmon.mavlink.signing import parse_key_hex
 from uavmon.mavlink.wire import mavlink, mavutil
@@ -33,6 +35,19 @@ class LossWatch:
         vehicle.link.on_regained(lambda rebooted: (self.events.append(f"back rebooted={rebooted}"),
                                                    self.back.set()))
         vehicle.wait_until(lambda s: vehicle.link.clock.rate() is not None, 10, "a measured speedup")
+        self.link = vehicle.link
+
+    def through_an_absence(self, go: Callable[[], None], come_back: Callable[[], None],
+                           rebooted: bool) -> None:
+        """`go()`: the loss is seen while away, and our heartbeat goes on meanwhile (the link is
+        not held up); `come_back()`: the vehicle is back, rebooted or not."""
+        go()
+        assert self.lost.wait(8), "the loss was not seen while the vehicle was away"
+        sent = self.link.stats.sent
+        assert not self.back.wait(1.5) and self.link.stats.sent > sent
+        come_back()
+        assert self.back.wait(10) and self.link.vehicle_connected
+        assert self.events == ["lost", f"back rebooted={rebooted}"]
 
 
 def restarted(link: str, port: int) -> MockVehicle:
@@ -67,19 +82,41 @@ def test_a_tcp_vehicle_that_goes_away_is_lost_while_away_and_rejoined_quietly(ca
     port = free_tcp_port()
     mock = restarted("tcp", port)
     vehicle = Vehicle.connect(f"tcp:127.0.0.1:{port}", timeout_s=10, heartbeat_timeout_s=1.0)
+    mocks = [mock]
     try:
-        watch = LossWatch(vehicle)
-        mock.stop()  # the peer closes: refused until it listens again
-        assert watch.lost.wait(8), "the loss was not seen while the vehicle was away"
-        sent_while_away = vehicle.link.stats.sent
-        assert not watch.back.wait(1.5) and vehicle.link.stats.sent > sent_while_away  # our heartbeat goes on
-        mock = restarted("tcp", port)
-        assert watch.back.wait(10) and vehicle.connected
-        assert watch.events == ["lost", "back rebooted=True"]
+        LossWatch(vehicle).through_an_absence(
+            mock.stop,  # the peer closes: refused until it listens again
+            lambda: mocks.append(restarted("tcp", port)), rebooted=True)
         assert vehicle.link.conn.reconnects == 1
     finally:
         vehicle.close()
-        mock.stop()
+        for mock in mocks:
+            mock.stop()
+    assert capfd.readouterr().out == ""
+
+
+def test_a_serial_radio_unplugged_and_plugged_back_is_lost_then_rejoined_quietly(tmp_path, capfd):
+    # Named as udev names a radio (/dev/serial/by-id/...): plugged back, the same name leads
+    # to the new device. The vehicle stayed up: it did not reboot.
+    by_id = tmp_path / "usb-radio-if00"
+    with MockVehicle(links=["udpin:127.0.0.1:0"], autopilot="ardupilot", speedup=10) as mock:
+        radio = SerialRadio(mock.port()).__enter__()
+        by_id.symlink_to(radio.path)
+        vehicle = Vehicle.connect(f"{by_id},57600", timeout_s=10, heartbeat_timeout_s=1.0)
+        radios = [radio]
+
+        def plug_in_again() -> None:
+            radios.append(SerialRadio(mock.port()).__enter__())
+            by_id.unlink()
+            by_id.symlink_to(radios[-1].path)
+
+        try:
+            LossWatch(vehicle).through_an_absence(radio.unplug, plug_in_again, rebooted=False)
+            assert vehicle.link.conn.reopens == 1
+        finally:
+            vehicle.close()
+            for radio in radios:
+                radio.unplug()
     assert capfd.readouterr().out == ""
 
 

@@ -9,14 +9,18 @@ string and what was expected:
   is pymavlink's legacy spelling of the same
 - ``udpout:HOST:PORT`` send to a vehicle that listens; ``udpbcast:HOST:PORT`` broadcast
 - ``tcp:HOST:PORT`` connect (SITL: ``tcp:127.0.0.1:5760``); ``tcpin:HOST:PORT`` listen
-- ``DEVICE[,BAUD]`` serial, e.g. ``/dev/ttyUSB0,57600`` or ``COM3,115200`` (default 57600)
+- ``DEVICE[,BAUD]`` serial, e.g. ``/dev/ttyUSB0,57600`` or ``COM3,115200`` (default 57600);
+  also any other absolute path that names a character device, such as a link to one
+  (socat's ``pty,link=/tmp/ttyV0``)
 
 Port 0 is allowed for the listening forms (the OS picks a free port; tests use it).
 """
 
 from __future__ import annotations
 
+import os
 import re
+import stat
 from dataclasses import dataclass
 
 from uavmon.errors import BadInput
@@ -69,7 +73,8 @@ def parse_connection(text: str, option: str = "--connect") -> ConnectionSpec:
     scheme, sep, rest = raw.partition(":")
     if sep and scheme.lower() in NETWORK_SCHEMES:
         return _network(text, scheme.lower(), rest, bad)
-    if _SERIAL.match(raw.split(",", 1)[0]):
+    device = raw.split(",", 1)[0]
+    if _SERIAL.match(device) or _is_character_device(device):
         return _serial(text, raw, bad)
     if re.match(r"^[\w.-]+:\d+$", raw):
         raise bad("no scheme; say udpin:, udpout:, tcp: or tcpin: in front of HOST:PORT")
@@ -92,6 +97,16 @@ def _network(text: str, scheme: str, rest: str, bad) -> ConnectionSpec:
     if port > 65535 or (port == 0 and scheme not in LISTENING_SCHEMES):
         raise bad(f"port {port} out of range 1..65535")
     return ConnectionSpec(text=text, scheme=scheme, host=host, port=port)
+
+
+def _is_character_device(path: str) -> bool:
+    """An absolute path outside /dev that leads to a serial port (a terminal device)."""
+    if not os.path.isabs(path):
+        return False
+    try:
+        return stat.S_ISCHR(os.stat(path).st_mode)
+    except (OSError, ValueError):
+        return False
 
 
 def _serial(text: str, raw: str, bad) -> ConnectionSpec:

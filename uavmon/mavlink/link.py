@@ -37,6 +37,7 @@ from uavmon.mavlink.deadline import Deadline, VehicleClock, wall_now
 from uavmon.mavlink.errors import LinkTimeout
 from uavmon.mavlink.link_quality import LossMeter
 from uavmon.mavlink.resend_timer import ResendTimer
+from uavmon.mavlink.serial_client import ReopeningSerial
 from uavmon.mavlink.signing import SigningKey, setup_signing, signing_rejections
 from uavmon.mavlink.tcp_client import ReconnectingTcp
 from uavmon.mavlink.tlog import TlogWriter
@@ -171,8 +172,7 @@ class Link:
         kwargs = dict(source_system=self.source_system, source_component=self.source_component)
         try:
             if spec.scheme == "serial":
-                return mavutil.mavlink_connection(spec.device, baud=spec.baud, autoreconnect=True,
-                                                  **kwargs)
+                return ReopeningSerial(spec.device, spec.baud, **kwargs)
             if spec.scheme == "tcp":
                 # pymavlink prints each refused first attempt on stdout; stdout is for results.
                 with contextlib.redirect_stdout(io.StringIO()):
