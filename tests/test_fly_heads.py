@@ -4,11 +4,12 @@ the round schedule the loop flies by."""
 from __future__ import annotations
 
 import threading
+import time
 
 import numpy as np
 import pytest
 
-from sitl_mock import MockVehicle
+from sitl_mock import MockVehicle, free_tcp_port
 from uavmon.errors import BadInput
 from uavmon.fly.handover import Handover, HandoverSource
 from uavmon.fly.replay_heads import HeadsRadio, ReplayHeads
@@ -99,6 +100,45 @@ def test_the_heads_radio_asks_a_vehicle_for_positions_on_its_own_link_and_offers
     spacing = np.diff([o.at_boot_ms for o in offers])
     assert np.median(spacing) == pytest.approx(500.0, abs=1.0)  # 2 Hz of vehicle time
     assert radio.vehicle_sysid == 1
+
+
+def test_the_heads_radio_over_tcp_hears_a_restarted_vehicle_again(capfd):
+    """A companion link over TCP (SITL's second serial port, `tcp:127.0.0.1:5762`): the
+    vehicle goes away and comes back on the same port, and the heads hear it again, quietly."""
+    heads, frame, _grid = two_heads()
+    lat, lon = frame.to_latlon(-500.0, 0.0)
+    offers: list[Handover] = []
+    port = free_tcp_port()
+
+    def vehicle() -> MockVehicle:
+        mock = MockVehicle(links=["udpin:127.0.0.1:0"], autopilot="ardupilot", speedup=200.0,
+                           home=(float(lat), float(lon), 1800.0)).start()
+        mock.add_link(f"tcpin:127.0.0.1:{port}", max_stream_hz=400.0)
+        return mock
+
+    def offers_grow(beyond: int) -> bool:
+        deadline = time.monotonic() + 20.0
+        while time.monotonic() < deadline:
+            if len(offers) > beyond:
+                return True
+            time.sleep(0.02)
+        return False
+
+    mock = vehicle()
+    heads.start(0, offers.append)
+    radio = HeadsRadio(heads, f"tcp:127.0.0.1:{port}", position_hz=2.0)
+    try:
+        assert offers_grow(0)
+        mock.stop()
+        time.sleep(1.0)
+        mock = vehicle()
+        restarted_with = len(offers)
+        assert offers_grow(restarted_with + 2), f"{len(offers) - restarted_with} offers after the restart"
+        assert radio.conn.reconnects == 1
+    finally:
+        radio.close()
+        mock.stop()
+    assert capfd.readouterr().out == ""
 
 
 def test_timing_keeps_every_leg_inside_its_rounds_with_two_margins_to_spare():

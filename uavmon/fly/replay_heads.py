@@ -30,7 +30,9 @@ import numpy as np
 
 from uavmon.fly.handover import Handover, HandoverCallback
 from uavmon.geo.frame import LocalFrame
-from uavmon.mavlink.wire import mavlink, mavutil
+from uavmon.mavlink.connstr import parse_connection
+from uavmon.mavlink.opener import open_connection
+from uavmon.mavlink.wire import mavlink
 
 DEFAULT_RANGE_M = 50.0
 HEADS_SYSID = 254  # who the radio says it is on the vehicle's link
@@ -167,8 +169,9 @@ class HeadsRadio:
         self.heads = heads
         self.position_hz = float(position_hz)
         self.vehicle_sysid = vehicle_sysid
-        self.conn = mavutil.mavlink_connection(connection, source_system=HEADS_SYSID,
-                                               source_component=HEADS_COMPID)
+        # a TCP or serial link comes back by itself after the vehicle went away (`opener`)
+        self.conn = open_connection(parse_connection(connection, "--heads-connect"), HEADS_SYSID,
+                                    HEADS_COMPID)
         if signing_key is not None:  # a vehicle that requires signing takes only signed requests
             self.conn.setup_signing(signing_key, sign_outgoing=True,
                                     allow_unsigned_callback=lambda *_: False, link_id=2)

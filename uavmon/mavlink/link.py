@@ -23,7 +23,6 @@ stations and components on the same link are ignored.
 from __future__ import annotations
 
 import contextlib
-import io
 import logging
 import queue
 import threading
@@ -31,17 +30,15 @@ import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
-from uavmon.errors import OperationFailed
 from uavmon.mavlink.connstr import ConnectionSpec, parse_connection
 from uavmon.mavlink.deadline import Deadline, VehicleClock, wall_now
 from uavmon.mavlink.errors import LinkTimeout
 from uavmon.mavlink.link_quality import LossMeter
+from uavmon.mavlink.opener import open_connection
 from uavmon.mavlink.resend_timer import ResendTimer
-from uavmon.mavlink.serial_client import ReopeningSerial
 from uavmon.mavlink.signing import SigningKey, setup_signing, signing_rejections
-from uavmon.mavlink.tcp_client import ReconnectingTcp
 from uavmon.mavlink.tlog import TlogWriter
-from uavmon.mavlink.wire import mavlink, mavutil
+from uavmon.mavlink.wire import mavlink
 
 log = logging.getLogger("uavmon.mavlink")
 
@@ -169,18 +166,7 @@ class Link:
         return cls(spec, **options)
 
     def _connect(self, spec: ConnectionSpec):
-        kwargs = dict(source_system=self.source_system, source_component=self.source_component)
-        try:
-            if spec.scheme == "serial":
-                return ReopeningSerial(spec.device, spec.baud, **kwargs)
-            if spec.scheme == "tcp":
-                # pymavlink prints each refused first attempt on stdout; stdout is for results.
-                with contextlib.redirect_stdout(io.StringIO()):
-                    return ReconnectingTcp(f"{spec.host}:{spec.port}", retries=3, **kwargs)
-            return mavutil.mavlink_connection(spec.pymavlink_device, **kwargs)
-        except (OSError, ValueError) as exc:
-            reason = getattr(exc, "strerror", None) or str(exc)
-            raise OperationFailed(f"cannot open {spec.text!r}: {reason}") from exc
+        return open_connection(spec, self.source_system, self.source_component)
 
     # ---- addresses and identity -------------------------------------------------------
 

@@ -41,38 +41,45 @@ class ReconnectingTcp(mavutil.mavtcp):
 
     # ---- reading, writing: a peer that closed or reset is dropped at once ------------------
 
+    # (Each call holds its own reference to the socket: a sender thread may drop it meanwhile.)
+
     def recv(self, n: int | None = None) -> bytes:
         if self.port is None and not self._poll_connect():
             return b""
+        port = self.port
+        if port is None:
+            return b""
         try:
-            data = self.port.recv(self.mav.bytes_needed() if n is None else n)
+            data = port.recv(self.mav.bytes_needed() if n is None else n)
         except (BlockingIOError, InterruptedError):
             return b""
         except OSError:  # reset, timed out, unreachable
-            self._drop()
+            self._drop(port)
             return b""
         if not data:  # the peer closed
-            self._drop()
+            self._drop(port)
         return data
 
     def write(self, buf) -> None:
-        if self.port is None:
+        port = self.port
+        if port is None:
             return  # the peer is away: dropped, as a radio out of range drops it
         try:
-            self.port.send(buf)
+            port.send(buf)
         except (BlockingIOError, InterruptedError):
             pass  # a full send buffer: dropped, as pymavlink drops it
         except OSError:
-            self._drop()
+            self._drop(port)
 
     def reconnect(self) -> None:
-        self._drop()  # if pymavlink asks: the next `recv` makes the attempt
+        self._drop(self.port)  # if pymavlink asks: the next `recv` makes the attempt
 
-    def _drop(self) -> None:
-        if self.port is not None:
-            self.port.close()
-            self.port = None
+    def _drop(self, port: socket.socket | None) -> None:
+        if port is None or port is not self.port:
+            return  # already dropped (and perhaps replaced)
+        self.port = None
         self.fd = None  # mavfile.select then sleeps briefly instead of selecting a closed fd
+        port.close()
 
     # ---- coming back ----------------------------------------------------------------------
 
