@@ -37,7 +37,10 @@ class SerialRadio:
         self.unplug()
 
     def unplug(self) -> None:
-        """Gone, as a USB radio pulled out: its tty reads and writes fail from now on."""
+        """Gone, as a USB radio pulled out: its tty reads and writes fail from now on. Once:
+        closed again, its descriptors' numbers may already belong to another radio."""
+        if self._stop.is_set():
+            return
         self._stop.set()
         self._thread.join(2)
         for fd in (self._master, self._slave):
