@@ -3,6 +3,7 @@ timeouts on vehicle time, MAVLink 2 signing, TCP, and ignoring other ground stat
 
 from __future__ import annotations
 
+import contextlib
 import threading
 import time
 from collections.abc import Callable
@@ -37,7 +38,7 @@ class LossWatch:
         vehicle.wait_until(lambda s: vehicle.link.clock.rate() is not None, 10, "a measured speedup")
         self.link = vehicle.link
 
-    def through_an_absence(self, go: Callable[[], None], come_back: Callable[[], None],
+    def through_an_absence(self, go: Callable[[], object], come_back: Callable[[], object],
                            rebooted: bool) -> None:
         """`go()`: the loss is seen while away, and our heartbeat goes on meanwhile (the link is
         not held up); `come_back()`: the vehicle is back, rebooted or not."""
@@ -80,18 +81,15 @@ def test_a_tcp_vehicle_that_goes_away_is_lost_while_away_and_rejoined_quietly(ca
     # The reconnect must neither hold the link while the peer is away (the heartbeat and the
     # loss check wait on it) nor print on stdout, which is for results.
     port = free_tcp_port()
-    mock = restarted("tcp", port)
-    vehicle = Vehicle.connect(f"tcp:127.0.0.1:{port}", timeout_s=10, heartbeat_timeout_s=1.0)
-    mocks = [mock]
-    try:
+    with contextlib.ExitStack() as cleanup:
+        mock = restarted("tcp", port)
+        cleanup.callback(mock.stop)
+        vehicle = Vehicle.connect(f"tcp:127.0.0.1:{port}", timeout_s=10, heartbeat_timeout_s=1.0)
+        cleanup.callback(vehicle.close)
         LossWatch(vehicle).through_an_absence(
             mock.stop,  # the peer closes: refused until it listens again
-            lambda: mocks.append(restarted("tcp", port)), rebooted=True)
+            lambda: cleanup.callback(restarted("tcp", port).stop), rebooted=True)
         assert vehicle.link.conn.reconnects == 1
-    finally:
-        vehicle.close()
-        for mock in mocks:
-            mock.stop()
     assert capfd.readouterr().out == ""
 
 
@@ -99,24 +97,20 @@ def test_a_serial_radio_unplugged_and_plugged_back_is_lost_then_rejoined_quietly
     # Named as udev names a radio (/dev/serial/by-id/...): plugged back, the same name leads
     # to the new device. The vehicle stayed up: it did not reboot.
     by_id = tmp_path / "usb-radio-if00"
-    with MockVehicle(links=["udpin:127.0.0.1:0"], autopilot="ardupilot", speedup=10) as mock:
-        radio = SerialRadio(mock.port()).__enter__()
-        by_id.symlink_to(radio.path)
+    with MockVehicle(links=["udpin:127.0.0.1:0"], autopilot="ardupilot", speedup=10) as mock, \
+            contextlib.ExitStack() as cleanup:
+
+        def plug_in() -> SerialRadio:
+            radio = cleanup.enter_context(SerialRadio(mock.port()))
+            by_id.unlink(missing_ok=True)
+            by_id.symlink_to(radio.path)
+            return radio
+
+        first = plug_in()
         vehicle = Vehicle.connect(f"{by_id},57600", timeout_s=10, heartbeat_timeout_s=1.0)
-        radios = [radio]
-
-        def plug_in_again() -> None:
-            radios.append(SerialRadio(mock.port()).__enter__())
-            by_id.unlink()
-            by_id.symlink_to(radios[-1].path)
-
-        try:
-            LossWatch(vehicle).through_an_absence(radio.unplug, plug_in_again, rebooted=False)
-            assert vehicle.link.conn.reopens == 1
-        finally:
-            vehicle.close()
-            for radio in radios:
-                radio.unplug()
+        cleanup.callback(vehicle.close)
+        LossWatch(vehicle).through_an_absence(first.unplug, plug_in, rebooted=False)
+        assert vehicle.link.conn.reopens == 1
     assert capfd.readouterr().out == ""
 
 
